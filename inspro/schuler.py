@@ -1,0 +1,686 @@
+r"""Single-channel Schuler-loop error model of a local-level platform.
+
+One horizontal channel: the north accelerometer, the east gyro that keeps the platform
+level, and the vertical (azimuth) gyro. States and sources are in SI units:
+
+======== ============================================ =======
+symbol   meaning                                      unit
+======== ============================================ =======
+x        position error (north)                        m
+v        velocity error                                m/s
+psi      platform tilt about east                      rad
+psi_z    azimuth error                                 rad
+psi0     initial tilt                                  rad
+eps_a    north accelerometer bias                      m/s^2
+eps_g    east gyro drift (platform drift rate)         rad/s
+eps_gz   vertical gyro drift                           rad/s
+v0       initial velocity error                        m/s
+psi_z0   initial azimuth error                         rad
+======== ============================================ =======
+
+Sign convention (every closed form of the lecture notes comes out with a + sign)::
+
+    x'     = v
+    v'     = g psi + eps_a
+    psi'   = -v / R + Omega cos(lat) psi_z + eps_g
+    psi_z' = eps_gz
+
+With w0 = sqrt(g/R) and c = Omega cos(lat), the closed forms (:func:`closed_form`) are
+
+- psi0:   x = R psi0 (1 - cos w0 t)                               bounded   (first kind)
+- eps_a:  x = eps_a / w0^2 (1 - cos w0 t)                         bounded   (first kind)
+- eps_g:  x = R eps_g (t - sin(w0 t) / w0)                        linear    (second kind)
+- eps_gz: x = R c eps_gz (t^2/2 - (1 - cos w0 t) / w0^2)          quadratic (third kind)
+- v0:     x = v0 sin(w0 t) / w0                                   bounded
+- psi_z0: x = R c psi_z0 (t - sin(w0 t) / w0)                     linear
+
+Mapping onto the 3D phi-angle model (errors computed minus true, sensor errors measured minus
+true): psi = phi_E, eps_a = nabla_N, eps_g = -eps_E, psi_z = phi_D, eps_gz = -eps_D.
+
+What the model leaves out (see ``inspro.local_level`` when it lands): the coupling of the two
+horizontal channels through Earth rate (Foucault modulation, the 24 h mode). It holds for
+t well below a few hours; after 4-8 h the gyro-drift responses are off by tens of percent,
+and an east gyro bias, "linear" here, is bounded in 3D.
+
+:func:`propagate` integrates the model by exact zero-order-hold transitions (the matrix
+exponential of the system augmented with its constant inputs), scanned with ``lax.scan``:
+the result does not depend on the step. Internally the states are scaled to radians
+(x / R, v / (R w0), eps_a / g, eps_g / w0, eps_gz / w0) so the matrix exponential is
+well conditioned; inputs and outputs are SI.
+
+References: the source lecture notes (``shared/seed``); K. R. Britting, *Inertial Navigation
+Systems Analysis*, Wiley 1971, ch. 5-6; D. H. Titterton and J. L. Weston, *Strapdown Inertial
+Navigation Technology*, 2nd ed., IET 2004, sec. 12.2.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import lax
+from jax.scipy.linalg import expm
+
+from . import _checks, _growth
+from ._config import DTYPE, ensure_x64
+from ._pytree import pytree_dataclass
+from .earth import WGS84, Earth
+
+__all__ = [
+    "SOURCES",
+    "ChannelErrors",
+    "ChannelState",
+    "DriftTable",
+    "closed_form",
+    "contributions",
+    "drift_table",
+    "duration_sensitivity",
+    "growth",
+    "growth_kinds",
+    "latitude_sensitivity",
+    "propagate",
+    "sensitivity",
+    "system_matrices",
+]
+
+#: Names of the error sources, in the order of :class:`ChannelErrors`' fields.
+SOURCES = ("psi0", "eps_a", "eps_g", "eps_gz", "v0", "psi_z0")
+
+#: Human-readable description and SI unit of each source.
+SOURCE_INFO = {
+    "psi0": ("initial tilt", "rad"),
+    "eps_a": ("accelerometer bias", "m/s^2"),
+    "eps_g": ("level gyro drift", "rad/s"),
+    "eps_gz": ("azimuth gyro drift", "rad/s"),
+    "v0": ("initial velocity error", "m/s"),
+    "psi_z0": ("initial azimuth error", "rad"),
+}
+
+_OUTPUTS = ("position", "velocity", "tilt", "azimuth")
+
+
+@pytree_dataclass
+class ChannelErrors:
+    """Error sources of one Schuler channel, SI units (a JAX pytree).
+
+    Each field is a scalar or an array; fields of different shapes broadcast against each
+    other, so a batch of bias sets is one ``ChannelErrors`` with array fields (or use
+    ``jax.vmap``).
+
+    Attributes:
+        psi0: initial platform tilt [rad].
+        eps_a: accelerometer bias [m/s^2].
+        eps_g: level (east) gyro drift, the platform's drift rate [rad/s].
+        eps_gz: vertical (azimuth) gyro drift [rad/s].
+        v0: initial velocity error [m/s].
+        psi_z0: initial azimuth error [rad].
+
+    Example:
+        >>> from inspro import units
+        >>> from inspro.schuler import ChannelErrors
+        >>> e = ChannelErrors(eps_g=0.01 * units.DEG_PER_HOUR, eps_a=50 * units.MICRO_G)
+        >>> e.psi0
+        0.0
+    """
+
+    psi0: Any = 0.0
+    eps_a: Any = 0.0
+    eps_g: Any = 0.0
+    eps_gz: Any = 0.0
+    v0: Any = 0.0
+    psi_z0: Any = 0.0
+
+
+@pytree_dataclass
+class ChannelState:
+    """Navigation errors of one channel on a time grid (a JAX pytree).
+
+    Attributes:
+        position: position error x [m].
+        velocity: velocity error v [m/s].
+        tilt: platform tilt psi [rad].
+        azimuth: azimuth error psi_z [rad].
+
+    Each field has shape ``batch_shape + t.shape`` (``batch_shape`` that of the error
+    sources' broadcast fields).
+    """
+
+    position: Any
+    velocity: Any
+    tilt: Any
+    azimuth: Any
+
+
+# --- the model ------------------------------------------------------------------------------
+
+
+def system_matrices(latitude, earth: Earth = WGS84):
+    """State-space form x' = A x + B u of the channel, in SI units.
+
+    Args:
+        latitude: geodetic latitude [rad].
+        earth: Earth constants.
+
+    Returns:
+        ``(A, B)``: ``A`` (4, 4) for the state (x [m], v [m/s], psi [rad], psi_z [rad]),
+        ``B`` (4, 3) for the constant inputs (eps_a [m/s^2], eps_g [rad/s], eps_gz [rad/s]).
+    """
+    ensure_x64()
+    g, r = earth.gravity, earth.radius
+    c = earth.rate * jnp.cos(latitude)
+    z = jnp.zeros((), DTYPE)
+    one = jnp.ones((), DTYPE)
+    a = jnp.array(
+        [
+            [z, one, z, z],
+            [z, z, g * one, z],
+            [z, -one / r, z, c],
+            [z, z, z, z],
+        ]
+    )
+    b = jnp.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=DTYPE)
+    return a, b
+
+
+def _scaled_matrix(latitude, earth: Earth):
+    """Augmented 7x7 matrix in scaled coordinates (all entries O(w0) or O(Omega))."""
+    w = earth.schuler_frequency
+    c = earth.rate * jnp.cos(latitude)
+    m = jnp.zeros((7, 7), DTYPE)
+    m = m.at[0, 1].set(w)  # xs' = w vs
+    m = m.at[1, 2].set(w)  # vs' = w psi + w a
+    m = m.at[1, 4].set(w)
+    m = m.at[2, 1].set(-w)  # psi' = -w vs + c psi_z + w gg
+    m = m.at[2, 3].set(c)
+    m = m.at[2, 5].set(w)
+    m = m.at[3, 6].set(w)  # psi_z' = w gz
+    return m
+
+
+def _scaled_initial_state(errors: ChannelErrors, earth: Earth, batch: tuple[int, ...]):
+    """(prod(batch), 7) scaled initial augmented states."""
+    w = earth.schuler_frequency
+    r = earth.radius
+    cols = [
+        jnp.zeros(batch, DTYPE),
+        errors.v0 / (r * w),
+        errors.psi0,
+        errors.psi_z0,
+        errors.eps_a / earth.gravity,
+        errors.eps_g / w,
+        errors.eps_gz / w,
+    ]
+    cols = [jnp.broadcast_to(jnp.asarray(col, DTYPE), batch).reshape(-1) for col in cols]
+    return jnp.stack(cols, axis=-1)
+
+
+def _unscale(out, earth: Earth, batch: tuple[int, ...], t_shape: tuple[int, ...]):
+    """(n, b, 4) scaled outputs -> ChannelState with fields of shape batch + t_shape."""
+    w = earth.schuler_frequency
+    r = earth.radius
+    out = jnp.moveaxis(out, 0, 1)  # (b, n, 4)
+    shape = batch + t_shape
+    return ChannelState(
+        position=(r * out[..., 0]).reshape(shape),
+        velocity=(r * w * out[..., 1]).reshape(shape),
+        tilt=out[..., 2].reshape(shape),
+        azimuth=out[..., 3].reshape(shape),
+    )
+
+
+class _Grid(NamedTuple):
+    """Static description of the output grid (hashable: a jit static argument)."""
+
+    uniform: bool
+    n: int
+    block: int
+    scalar: bool
+
+
+def _grid_for(t: np.ndarray | None, shape: tuple[int, ...]) -> tuple[_Grid, tuple]:
+    """Choose the propagation scheme; returns the static grid and its dynamic parameters."""
+    n = 1 if len(shape) == 0 else shape[0]
+    scalar = len(shape) == 0
+    if t is not None and n >= 2:
+        flat = np.atleast_1d(t).astype(np.float64)
+        dt = (flat[-1] - flat[0]) / (n - 1)
+        ideal = flat[0] + dt * np.arange(n)
+        if np.max(np.abs(flat - ideal)) <= 1e-12 * max(abs(flat[-1]), dt):
+            block = max(1, min(n, math.isqrt(n - 1) + 1))
+            params = (jnp.asarray(flat[0], DTYPE), jnp.asarray(dt, DTYPE))
+            return _Grid(True, n, block, scalar), params
+    return _Grid(False, n, 0, scalar), (jnp.reshape(jnp.asarray(t if t is not None else 0.0, DTYPE), (n,)),)
+
+
+def _powers(phi, count: int):
+    """phi^0 .. phi^(count-1) stacked, by doubling (log2(count) batched products)."""
+    powers = jnp.eye(phi.shape[0], dtype=phi.dtype)[None]
+    step = phi
+    while powers.shape[0] < count:
+        powers = jnp.concatenate([powers, powers @ step], axis=0)
+        step = step @ step
+    return powers[:count]
+
+
+def _scan_uniform(m, z0, t0, dt, grid: _Grid):
+    """States at t0 + k dt, k < n: blocks of ``block`` steps, each a batched product with
+    precomputed powers of the one-step transition; ``lax.scan`` carries the state from block
+    to block with the exact block transition."""
+    start = z0 @ expm(m * t0).T
+    powers = _powers(expm(m * dt), grid.block)[:, :4, :]  # only the output rows
+    phi_block = expm(m * (dt * grid.block))
+    n_blocks = -(-grid.n // grid.block)
+
+    def step(z, _):
+        return z @ phi_block.T, jnp.einsum("kij,bj->kbi", powers, z)
+
+    _, out = lax.scan(step, start, None, length=n_blocks)
+    return out.reshape((n_blocks * grid.block,) + out.shape[2:])[: grid.n]
+
+
+def _scan_general(m, z0, t):
+    """States at arbitrary increasing times: one exact transition per interval."""
+    dts = jnp.diff(t, prepend=jnp.zeros((1,), t.dtype))
+    phis = jax.vmap(lambda d: expm(m * d))(dts)
+
+    def step(z, phi):
+        z = z @ phi.T
+        return z, z[:, :4]
+
+    _, out = lax.scan(step, z0, phis, unroll=8)
+    return out
+
+
+def _propagate_core(errors: ChannelErrors, tparams: tuple, latitude, earth: Earth, grid: _Grid):
+    batch = jnp.broadcast_shapes(*(jnp.shape(leaf) for leaf in jax.tree.leaves(errors)))
+    z0 = _scaled_initial_state(errors, earth, batch)
+    m = _scaled_matrix(latitude, earth)
+    if grid.uniform:
+        out = _scan_uniform(m, z0, tparams[0], tparams[1], grid)
+    else:
+        out = _scan_general(m, z0, tparams[0])
+    return _unscale(out, earth, batch, () if grid.scalar else (grid.n,))
+
+
+_propagate_jit = jax.jit(_propagate_core, static_argnames="grid")
+
+
+def _as_f64(tree):
+    return jax.tree.map(lambda x: jnp.asarray(x, DTYPE), tree)
+
+
+def _prepare(errors, t, latitude, earth):
+    """Boundary checks and normalisation shared by the public functions."""
+    ensure_x64()
+    if not isinstance(errors, ChannelErrors):
+        raise ValueError(f"errors must be an inspro.schuler.ChannelErrors, got {type(errors).__name__}")
+    _checks.check_earth(earth)
+    _checks.check_finite_leaves(errors, "errors")
+    _checks.check_latitude(latitude)
+    t_np = _checks.check_time_grid(t)
+    grid, tparams = _grid_for(t_np, np.shape(t))
+    if t_np is None:  # traced times: keep them traced (e.g. d/d duration)
+        tparams = (jnp.reshape(jnp.asarray(t, DTYPE), (grid.n,)),)
+    return _as_f64(errors), grid, tparams, jnp.asarray(latitude, DTYPE), _as_f64(earth)
+
+
+def propagate(errors: ChannelErrors, t, latitude, earth: Earth = WGS84) -> ChannelState:
+    """Propagate the channel errors by exact zero-order-hold transitions (jit, ``lax.scan``).
+
+    The augmented system z = (x, v, psi, psi_z, eps_a, eps_g, eps_gz), z' = M z, is advanced
+    over each interval by exp(M dt): exact for any step, so a 600 s grid gives the same
+    numbers as a 1 s grid at the common times. A uniform grid uses precomputed powers of the
+    one-step transition in blocks (a ``lax.scan`` over blocks); a non-uniform grid one
+    transition per interval.
+
+    Args:
+        errors: the error sources (SI); array fields broadcast to a batch.
+        t: output times [s], a scalar or a strictly increasing 1-d grid with ``t[0] >= 0``
+            (non-uniform allowed). The errors start at t = 0.
+        latitude: [rad], in [-pi/2, pi/2].
+        earth: Earth constants.
+
+    Returns:
+        :class:`ChannelState`, each field of shape ``batch_shape + t.shape``.
+
+    Raises:
+        ValueError: bad type, non-finite source, latitude out of range, bad time grid.
+            Values are checked only when concrete; under a caller's ``jit``/``vmap``/``grad``
+            only shapes are (tracers have no values to check).
+
+    Jit-safe: yes (pure JAX; differentiable in the errors, ``latitude``, ``earth`` and, for a
+    traced ``t``, the times).
+
+    Example:
+        >>> import numpy as np
+        >>> from inspro import units, schuler
+        >>> t = np.arange(0.0, 4 * units.HOUR + 1, 60.0)
+        >>> s = schuler.propagate(schuler.ChannelErrors(eps_g=0.01 * units.DEG_PER_HOUR),
+        ...                       t, 45 * units.DEG)
+        >>> round(float(s.position[-1]) / units.NMI, 2)     # ~0.6 nmi/h for 0.01 deg/h
+        2.25
+    """
+    errors, grid, tparams, lat, earth = _prepare(errors, t, latitude, earth)
+    return _propagate_jit(errors, tparams, lat, earth, grid=grid)
+
+
+# --- closed forms ---------------------------------------------------------------------------
+
+
+def _one_minus_cos(x):
+    return 2.0 * jnp.sin(0.5 * x) ** 2
+
+
+def _x_minus_sin(x):
+    """x - sin(x) without cancellation for small x."""
+    small = jnp.abs(x) < 1e-2
+    xs = jnp.where(small, x, 0.0)
+    series = xs**3 / 6 - xs**5 / 120 + xs**7 / 5040
+    return jnp.where(small, series, x - jnp.sin(x))
+
+
+def _half_x2_minus_one_minus_cos(x):
+    """x^2/2 - (1 - cos x) without cancellation for small x."""
+    small = jnp.abs(x) < 1e-2
+    xs = jnp.where(small, x, 0.0)
+    series = xs**4 / 24 - xs**6 / 720 + xs**8 / 40320
+    return jnp.where(small, series, 0.5 * x**2 - _one_minus_cos(x))
+
+
+def closed_form(errors: ChannelErrors, t, latitude, earth: Earth = WGS84) -> ChannelState:
+    """The lecture notes' closed-form responses, summed over the sources (superposition).
+
+    Arguments and result as :func:`propagate`. Per source (w0 = sqrt(g/R), c = Omega cos lat):
+
+    ======== =================================== ===================== ======================= ==========
+    source   position [m]                        velocity [m/s]        tilt [rad]              azimuth
+    ======== =================================== ===================== ======================= ==========
+    psi0     R psi0 (1 - cos w0t)                R w0 psi0 sin w0t     psi0 cos w0t            0
+    eps_a    eps_a (1 - cos w0t) / w0^2          eps_a sin(w0t) / w0   -eps_a/g (1 - cos w0t)  0
+    eps_g    R eps_g (t - sin(w0t)/w0)           R eps_g (1 - cos w0t) eps_g sin(w0t) / w0     0
+    eps_gz   R c eps_gz (t^2/2 - (1-cos)/w0^2)   R c eps_gz (t - s/w0) c eps_gz (1-cos)/w0^2   eps_gz t
+    v0       v0 sin(w0t) / w0                    v0 cos w0t            -v0 sin(w0t) / (R w0)   0
+    psi_z0   R c psi_z0 (t - sin(w0t)/w0)        R c psi_z0 (1-cos)    c psi_z0 sin(w0t) / w0  psi_z0
+    ======== =================================== ===================== ======================= ==========
+    """
+    errors, _grid, _tp, lat, earth = _prepare(errors, t, latitude, earth)
+    t = jnp.asarray(t, DTYPE)
+    g, r = earth.gravity, earth.radius
+    w = earth.schuler_frequency
+    c = earth.rate * jnp.cos(lat)
+    e = jax.tree.map(lambda leaf: jnp.reshape(leaf, jnp.shape(leaf) + (1,) * t.ndim), errors)
+    x = w * t
+    s, co = jnp.sin(x), jnp.cos(x)
+    omc = _one_minus_cos(x)
+    xms = _x_minus_sin(x) / w  # t - sin(w t)/w
+    quad = _half_x2_minus_one_minus_cos(x) / w**2  # t^2/2 - (1 - cos w t)/w^2
+    position = (
+        r * e.psi0 * omc
+        + e.eps_a * omc / w**2
+        + r * e.eps_g * xms
+        + r * c * e.eps_gz * quad
+        + e.v0 * s / w
+        + r * c * e.psi_z0 * xms
+    )
+    velocity = (
+        r * w * e.psi0 * s
+        + e.eps_a * s / w
+        + r * e.eps_g * omc
+        + r * c * e.eps_gz * xms
+        + e.v0 * co
+        + r * c * e.psi_z0 * omc
+    )
+    tilt = (
+        e.psi0 * co
+        - e.eps_a / g * omc
+        + e.eps_g * s / w
+        + c * e.eps_gz * omc / w**2
+        - e.v0 * s / (r * w)
+        + c * e.psi_z0 * s / w
+    )
+    azimuth = e.eps_gz * t + e.psi_z0 * jnp.ones_like(t)
+    batch = jnp.broadcast_shapes(*(jnp.shape(leaf) for leaf in jax.tree.leaves(errors)))
+    shape = batch + t.shape
+    return ChannelState(*(jnp.broadcast_to(f, shape) for f in (position, velocity, tilt, azimuth)))
+
+
+# --- sensitivities (autodiff) ---------------------------------------------------------------
+
+
+def _zero_errors() -> ChannelErrors:
+    return ChannelErrors(*(jnp.zeros((), DTYPE) for _ in SOURCES))
+
+
+def _sensitivity_core(tparams, latitude, earth, grid: _Grid, output: str):
+    def out(errors):
+        return getattr(_propagate_core(errors, tparams, latitude, earth, grid), output)
+
+    return jax.jacfwd(out)(_zero_errors())
+
+
+_sensitivity_jit = jax.jit(_sensitivity_core, static_argnames=("grid", "output"))
+
+
+def sensitivity(t, latitude, earth: Earth = WGS84, *, output: str = "position") -> ChannelErrors:
+    """d output(t) / d source for every source, by forward-mode autodiff through :func:`propagate`.
+
+    The model is linear, so these are also the unit responses: ``output(t) = sum over
+    sources of sensitivity.source * errors.source``.
+
+    Args:
+        t: output times [s] (as in :func:`propagate`).
+        latitude: [rad].
+        earth: Earth constants.
+        output: ``"position"`` (default), ``"velocity"``, ``"tilt"`` or ``"azimuth"``.
+
+    Returns:
+        :class:`ChannelErrors` whose fields are arrays of ``t``'s shape, in output unit per
+        source unit (e.g. position: m/rad for psi0, s^2 for eps_a, m s/rad for eps_g).
+
+    Example:
+        >>> from inspro import units, schuler
+        >>> s = schuler.sensitivity(1 * units.HOUR, 45 * units.DEG)
+        >>> round(float(s.eps_g) * 0.01 * units.DEG_PER_HOUR / units.NMI, 3)   # nmi after 1 h
+        0.057
+    """
+    if output not in _OUTPUTS:
+        raise ValueError(f"output={output!r}; expected one of {', '.join(_OUTPUTS)}")
+    _errors, grid, tparams, lat, earth = _prepare(_zero_errors(), t, latitude, earth)
+    return _sensitivity_jit(tparams, lat, earth, grid=grid, output=output)
+
+
+def latitude_sensitivity(errors: ChannelErrors, t, latitude, earth: Earth = WGS84):
+    """d position(t) / d latitude [m/rad], by autodiff (only the Earth-rate terms depend on it).
+
+    Arguments as :func:`propagate`; returns an array of shape ``batch_shape + t.shape``.
+    """
+    errors, grid, tparams, lat, earth = _prepare(errors, t, latitude, earth)
+    return jax.jacfwd(lambda la: _propagate_jit(errors, tparams, la, earth, grid=grid).position)(lat)
+
+
+def duration_sensitivity(errors: ChannelErrors, duration, latitude, earth: Earth = WGS84):
+    """d position(T) / d T [m/s] at mission duration T [s], by autodiff through the propagator.
+
+    Physically this is the velocity error at T (x' = v); computing it by differentiating the
+    exact transition exp(M T) checks the propagator's time dependence. ``duration`` must be a
+    scalar.
+    """
+    if np.ndim(duration) != 0:
+        raise ValueError(f"duration must be a scalar [s], got shape {np.shape(duration)}")
+    errors, grid, _tp, lat, earth = _prepare(errors, duration, latitude, earth)
+
+    def position(tt):
+        return _propagate_jit(errors, (jnp.reshape(tt, (1,)),), lat, earth, grid=grid).position
+
+    return jax.jacfwd(position)(jnp.asarray(duration, DTYPE))
+
+
+# --- growth classification ------------------------------------------------------------------
+
+
+def growth(source: str, latitude, earth: Earth = WGS84, *, output: str = "position") -> _growth.Growth:
+    """Growth class of ``output``'s response to one source, derived from the system matrix.
+
+    The degree of the secular (polynomial) part of the response is found algebraically
+    (see :mod:`inspro._growth`): 0 bounded ("first kind" in the lecture notes), 1 linear
+    ("second kind"), 2 quadratic ("third kind").
+
+    Example:
+        >>> from inspro import schuler, units
+        >>> [str(schuler.growth(s, 45 * units.DEG)) for s in ("psi0", "eps_g", "eps_gz")]
+        ['bounded (first kind)', 'linear (second kind)', 'quadratic (third kind)']
+    """
+    if source not in SOURCES:
+        raise ValueError(f"source={source!r}; expected one of {', '.join(SOURCES)}")
+    if output not in _OUTPUTS:
+        raise ValueError(f"output={output!r}; expected one of {', '.join(_OUTPUTS)}")
+    _checks.check_latitude(latitude)
+    m = np.asarray(_scaled_matrix(jnp.asarray(latitude, DTYPE), _as_f64(earth)))
+    unit = ChannelErrors(**{s: (1.0 if s == source else 0.0) for s in SOURCES})
+    z0 = np.asarray(_scaled_initial_state(_as_f64(unit), _as_f64(earth), ()))[0]
+    z0 = np.where(z0 != 0, 1.0, 0.0)  # unit excitation in scaled coordinates
+    c = np.zeros(7)
+    c[_OUTPUTS.index(output)] = 1.0
+    return _growth.classify(m, c, z0)
+
+
+def growth_kinds(latitude, earth: Earth = WGS84, *, output: str = "position") -> dict[str, _growth.Growth]:
+    """:func:`growth` for every source: ``{source: Growth}``."""
+    return {s: growth(s, latitude, earth, output=output) for s in SOURCES}
+
+
+# --- per-source breakdown -------------------------------------------------------------------
+
+
+def _split(errors: ChannelErrors) -> tuple[list[str], ChannelErrors]:
+    """One batch row per non-zero source (scalar errors only)."""
+    values = {s: float(np.asarray(getattr(errors, s))) for s in SOURCES}
+    active = [s for s in SOURCES if values[s] != 0.0]
+    rows = {s: np.array([values[s] if a == s else 0.0 for a in active]) for s in SOURCES}
+    return active, ChannelErrors(**rows)
+
+
+def contributions(errors: ChannelErrors, t, latitude, earth: Earth = WGS84) -> dict[str, ChannelState]:
+    """Response to each non-zero source alone (one batched propagation): ``{source: state}``.
+
+    ``errors`` must have scalar fields. By linearity the states add up to the response to
+    all sources together.
+    """
+    for s in SOURCES:
+        if np.ndim(getattr(errors, s)) != 0:
+            raise ValueError(f"contributions needs scalar error sources; errors.{s} has shape {np.shape(getattr(errors, s))}")
+    _checks.check_finite_leaves(errors, "errors")
+    active, rows = _split(errors)
+    if not active:
+        return {}
+    states = propagate(rows, t, latitude, earth)
+    return {s: jax.tree.map(lambda f, i=i: f[i], states) for i, s in enumerate(active)}
+
+
+@dataclasses.dataclass(frozen=True)
+class DriftTable:
+    """Position error per source at chosen marks: what ``inspro drift`` prints.
+
+    Attributes:
+        sources: names of the non-zero sources (rows).
+        values: each source's value [SI].
+        growth: each source's :class:`~inspro._growth.Growth`.
+        marks: times of the columns [s].
+        position: (len(sources), len(marks)) position error [m] of each source alone.
+        max_abs: (len(sources),) max |position error| over the whole grid [m].
+        total: (len(marks),) position error with all sources together [m].
+        total_max_abs: max |total| over the grid [m].
+        rss: (len(marks),) root-sum-square of the per-source errors [m].
+        latitude: [rad]. duration: [s]. step: [s].
+        earth: the Earth constants used.
+    """
+
+    sources: tuple[str, ...]
+    values: tuple[float, ...]
+    growth: tuple[_growth.Growth, ...]
+    marks: np.ndarray
+    position: np.ndarray
+    max_abs: np.ndarray
+    total: np.ndarray
+    total_max_abs: float
+    rss: np.ndarray
+    latitude: float
+    duration: float
+    step: float
+    earth: Earth
+
+
+_MARK_CANDIDATES = np.array([5, 10, 15, 30, 60, 120, 240, 360, 480, 720, 1440, 2880, 4320]) * 60.0
+
+
+def default_marks(duration: float, count: int = 6) -> np.ndarray:
+    """Round times [s] up to ``duration`` for a table: the last ``count`` of 5, 10, 15, 30 min,
+    1, 2, 4, 6, 8, 12, 24, 48, 72 h that fit, and ``duration`` itself."""
+    marks = _MARK_CANDIDATES[_MARK_CANDIDATES < duration][-(count - 1) :]
+    return np.append(marks, duration)
+
+
+def time_grid(duration: float, step: float) -> np.ndarray:
+    """0, step, 2 step, ... and ``duration`` itself [s]."""
+    if not (math.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration={duration!r} s must be a finite positive number")
+    if not (math.isfinite(step) and 0 < step <= duration):
+        raise ValueError(f"step={step!r} s must be positive and at most the duration ({duration!r} s)")
+    n = int(math.floor(duration / step * (1 + 1e-12)))
+    t = step * np.arange(n + 1)
+    if duration - t[-1] > 1e-9 * step:
+        t = np.append(t, duration)
+    return t
+
+
+def drift_table(
+    errors: ChannelErrors,
+    duration: float,
+    latitude,
+    *,
+    step: float = 10.0,
+    marks=None,
+    earth: Earth = WGS84,
+) -> DriftTable:
+    """Per-source and total position error at ``marks`` (default :func:`default_marks`).
+
+    Args:
+        errors: scalar error sources (SI).
+        duration: mission length [s].
+        latitude: [rad].
+        step: grid step [s] for the maxima (the values at the marks are exact whatever it is).
+        marks: column times [s], increasing, within (0, duration].
+        earth: Earth constants.
+    """
+    t = time_grid(duration, step)
+    marks = default_marks(duration) if marks is None else np.asarray(marks, dtype=float)
+    _checks.check_time_grid(marks, "marks")
+    if marks[-1] > duration:
+        raise ValueError(f"marks end at {marks[-1]!r} s, after the duration {duration!r} s")
+    at_marks = contributions(errors, marks, latitude, earth)
+    on_grid = contributions(errors, t, latitude, earth)
+    sources = tuple(at_marks)
+    pos = np.array([np.asarray(at_marks[s].position) for s in sources]).reshape(len(sources), len(marks))
+    grid_pos = np.array([np.asarray(on_grid[s].position) for s in sources]).reshape(len(sources), len(t))
+    total_grid = propagate(errors, t, latitude, earth).position
+    total = propagate(errors, marks, latitude, earth).position
+    kinds = growth_kinds(latitude, earth)
+    return DriftTable(
+        sources=sources,
+        values=tuple(float(np.asarray(getattr(errors, s))) for s in sources),
+        growth=tuple(kinds[s] for s in sources),
+        marks=marks,
+        position=pos,
+        max_abs=np.max(np.abs(grid_pos), axis=1) if sources else np.zeros(0),
+        total=np.asarray(total),
+        total_max_abs=float(np.max(np.abs(np.asarray(total_grid)))),
+        rss=np.sqrt(np.sum(pos**2, axis=0)),
+        latitude=float(latitude),
+        duration=float(duration),
+        step=float(step),
+        earth=earth,
+    )
