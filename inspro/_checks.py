@@ -57,13 +57,13 @@ def check_time_grid(t, name: str = "t") -> np.ndarray | None:
         raise ValueError(f"{name} contains a non-finite value at index {bad}; times must be finite [s]")
     flat = np.atleast_1d(arr)
     if flat[0] < 0:
-        raise ValueError(f"{name} starts at {flat[0]!r} s; the grid must start at or after 0 s")
+        raise ValueError(f"{name} starts at {float(flat[0])!r} s; the grid must start at or after 0 s")
     steps = np.diff(flat)
     if np.any(steps <= 0):
         k = int(np.flatnonzero(steps <= 0)[0])
         raise ValueError(
-            f"{name} must be strictly increasing; {name}[{k + 1}]={flat[k + 1]!r} s follows "
-            f"{name}[{k}]={flat[k]!r} s"
+            f"{name} must be strictly increasing; {name}[{k + 1}]={float(flat[k + 1])!r} s follows "
+            f"{name}[{k}]={float(flat[k])!r} s"
         )
     return arr
 

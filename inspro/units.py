@@ -185,6 +185,11 @@ class _Parser:
         self.i += 1
         return tok
 
+    def _close(self, message: str) -> None:
+        if self._peek() != ")":
+            raise self._error(message)
+        self.i += 1
+
     def parse(self) -> tuple[float, _Dim]:
         value = self._product()
         if self._peek() is not None:
@@ -223,15 +228,13 @@ class _Parser:
             if self._peek() == "(":
                 self._take()
                 factor, dim = self._product()
-                if self._take() != ")":
-                    raise self._error("missing ')' after sqrt(")
+                self._close("missing ')' after sqrt(")
             else:
                 factor, dim = self._atom()
             return math.sqrt(factor), _mul(dim, Fraction(1, 2))
         if tok == "(":
             value = self._product()
-            if self._take() != ")":
-                raise self._error("missing ')'")
+            self._close("missing ')'")
             return value
         if tok == "1":
             return 1.0, _NONE

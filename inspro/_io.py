@@ -1,0 +1,43 @@
+"""Files written whole or not at all: write to a temporary file beside the target, then rename."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from pathlib import Path
+
+FIGURE_FORMATS = (".png", ".pdf", ".svg")
+
+
+def check_output_path(path: str | os.PathLike, suffixes: tuple[str, ...], flag: str) -> Path:
+    """Validate an output path before any work is done (so bad input loses nothing)."""
+    p = Path(path)
+    if p.suffix.lower() not in suffixes:
+        raise ValueError(f"{flag} {str(path)!r}: expected a file ending in {', '.join(suffixes)}")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise ValueError(f"{flag} {str(path)!r}: directory {str(parent)!r} does not exist")
+    if p.is_dir():
+        raise ValueError(f"{flag} {str(path)!r} is a directory")
+    return p
+
+
+def write_atomic(path: str | os.PathLike, write) -> None:
+    """Call ``write(tmp_path)`` and rename the result onto ``path``; on any error nothing is left."""
+    p = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=p.suffix, dir=p.parent or ".")
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, p)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def save_figure(fig, path: str | os.PathLike, **kwargs) -> None:
+    """Save a matplotlib Figure atomically; the format follows the file's suffix."""
+    fmt = Path(path).suffix.lstrip(".").lower()
+    write_atomic(path, lambda tmp: fig.savefig(tmp, format=fmt, **kwargs))

@@ -1,0 +1,272 @@
+"""Command line: a thin layer over the Python API (every number printed comes from it).
+
+Bad input prints one line on stderr, ``inspro <command>: error: <flag>: <problem>``, and
+exits with status 2; nothing is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from . import units
+from .earth import WGS84, Earth
+
+_LENGTH_UNITS = {"m": 1.0, "km": units.KM, "nmi": units.NMI}
+
+
+class _UsageError(Exception):
+    """A bad flag value: reported on one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, no usage dump
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+# Source flags of `inspro drift`: (flag, field, expected dimension, default, help).
+_SOURCE_FLAGS = (
+    ("--tilt", "psi0", "angle", "10 arcsec", "initial platform tilt psi0"),
+    ("--accel-bias", "eps_a", "acceleration", "50 ug", "accelerometer bias eps_a"),
+    ("--gyro-drift", "eps_g", "angular rate", "0.01 deg/h", "level (east) gyro drift eps_g"),
+    ("--azimuth-drift", "eps_gz", "angular rate", "0.01 deg/h", "vertical (azimuth) gyro drift eps_gz"),
+    ("--velocity-error", "v0", "velocity", "0 m/s", "initial velocity error v0"),
+    ("--azimuth-error", "psi_z0", "angle", "0 arcmin", "initial azimuth error psi_z0"),
+)
+
+
+def _value(args, flag: str, expected: str, default_unit: str | None = None) -> float:
+    text = getattr(args, flag.lstrip("-").replace("-", "_"))
+    try:
+        return units.parse(text, expected, default_unit=default_unit)
+    except ValueError as err:
+        raise _UsageError(f"{flag}: {err}") from None
+
+
+def _drift_parser(sub) -> None:
+    p = sub.add_parser(
+        "drift",
+        help="position error of each error source over a mission (single-channel Schuler model)",
+        description=(
+            "Free-inertial position error of a local-level platform, per error source and in "
+            "total, from the single-channel Schuler model (exact closed-form-equivalent "
+            "propagation). Values take engineering units, e.g. --gyro-drift '0.01 deg/h'."
+        ),
+    )
+    for flag, field, expected, default, text in _SOURCE_FLAGS:
+        p.add_argument(flag, default=default, metavar="VALUE", help=f"{text} [{expected}; default {default!r}]")
+    p.add_argument("--latitude", default="45 deg", metavar="ANGLE", help="latitude [default '45 deg'; a bare number is degrees]")
+    p.add_argument("--duration", default="4 h", metavar="TIME", help="mission duration [default '4 h'; a bare number is hours]")
+    p.add_argument("--step", default="10 s", metavar="TIME", help="grid step for the maxima and the plot [default '10 s'; a bare number is seconds]")
+    p.add_argument("--marks", default=None, metavar="TIMES", help="comma-separated table columns, e.g. '30 min,1 h,2 h' [default: round times up to the duration]")
+    p.add_argument("--unit", default="nmi", choices=sorted(_LENGTH_UNITS), help="length unit of the table [default nmi]")
+    p.add_argument("--earth-radius", default=f"{WGS84.radius} m", metavar="LENGTH", help="Earth radius R [default WGS84 a]")
+    p.add_argument("--gravity", default=f"{WGS84.gravity} m/s^2", metavar="ACCEL", help="gravity g [default 9.80665 m/s^2]")
+    p.add_argument("--earth-rate", default=f"{WGS84.rate} rad/s", metavar="RATE", help="Earth rate Omega [default 7.292115e-5 rad/s]")
+    p.add_argument("--json", action="store_true", help="print machine-readable JSON instead of the table")
+    p.add_argument("--plot", default=None, metavar="FILE", help="write tilt / velocity / position vs time (.png, .pdf or .svg)")
+    p.set_defaults(run=_run_drift)
+
+
+def _drift_inputs(args):
+    from . import schuler
+
+    values = {field: _value(args, flag, expected) for flag, field, expected, _d, _h in _SOURCE_FLAGS}
+    latitude = _value(args, "--latitude", "angle", "deg")
+    if abs(latitude) > math.pi / 2:
+        raise _UsageError(f"--latitude: {args.latitude!r} is outside [-90, 90] deg")
+    duration = _value(args, "--duration", "time", "h")
+    step = _value(args, "--step", "time", "s")
+    if duration <= 0:
+        raise _UsageError(f"--duration: {args.duration!r} must be positive")
+    if step <= 0 or step > duration:
+        raise _UsageError(f"--step: {args.step!r} must be positive and at most the duration ({args.duration})")
+    if duration / step > 5e6:
+        raise _UsageError(f"--step: {args.step!r} makes {duration / step:.3g} steps; use at most 5e6")
+    marks = None
+    if args.marks is not None:
+        try:
+            marks = [units.parse(m, "time", default_unit="h") for m in args.marks.split(",")]
+        except ValueError as err:
+            raise _UsageError(f"--marks: {err}") from None
+        if any(b <= a for a, b in zip(marks, marks[1:], strict=False)) or marks[0] <= 0 or marks[-1] > duration:
+            raise _UsageError(f"--marks: {args.marks!r} must be increasing, positive and within the duration")
+    try:
+        earth = Earth(
+            radius=_value(args, "--earth-radius", "length"),
+            gravity=_value(args, "--gravity", "acceleration"),
+            rate=_value(args, "--earth-rate", "angular rate"),
+        )
+    except ValueError as err:
+        raise _UsageError(str(err)) from None
+    plot = None
+    if args.plot is not None:
+        from ._io import FIGURE_FORMATS, check_output_path
+
+        try:
+            plot = check_output_path(args.plot, FIGURE_FORMATS, "--plot")
+        except ValueError as err:
+            raise _UsageError(str(err)) from None
+    return schuler.ChannelErrors(**values), latitude, duration, step, marks, earth, plot
+
+
+def _fmt_time(seconds: float) -> str:
+    if seconds < units.HOUR and abs(seconds / 60 - round(seconds / 60)) < 1e-9:
+        return f"{seconds / 60:g} min"
+    if abs(seconds / units.HOUR - round(seconds / units.HOUR)) < 1e-9:
+        return f"{seconds / units.HOUR:g} h"
+    return f"{seconds / units.HOUR:.3g} h"
+
+
+def _fmt_source_value(field: str, value: float) -> str:
+    unit = {"psi0": "arcsec", "eps_a": "ug", "eps_g": "deg/h", "eps_gz": "deg/h", "v0": "m/s", "psi_z0": "arcmin"}[field]
+    return f"{units.to(value, unit):.4g} {unit}"
+
+
+def _drift_text(table, length_unit: str) -> str:
+    from . import schuler
+
+    scale = _LENGTH_UNITS[length_unit]
+    lines = [
+        f"inspro drift: single-channel Schuler model, latitude {math.degrees(table.latitude):.4g} deg, "
+        f"{_fmt_time(table.duration)}",
+        f"Earth R = {float(table.earth.radius):.10g} m, g = {float(table.earth.gravity):.8g} m/s^2, "
+        f"Omega = {float(table.earth.rate):.8g} rad/s; Schuler period "
+        f"{float(table.earth.schuler_period) / 60:.2f} min",
+        f"position error [{length_unit}] of each source alone; maxima over a {table.step:g} s grid",
+        "",
+    ]
+    heads = ["source", "value", "growth"] + [_fmt_time(m) for m in table.marks] + ["max |x|"]
+    rows = []
+    for i, s in enumerate(table.sources):
+        desc = schuler.SOURCE_INFO[s][0]
+        rows.append(
+            [f"{s} ({desc})", _fmt_source_value(s, table.values[i]), str(table.growth[i])]
+            + [f"{v / scale:.4g}" for v in table.position[i]]
+            + [f"{table.max_abs[i] / scale:.4g}"]
+        )
+    rows.append(["total (all together)", "", ""] + [f"{v / scale:.4g}" for v in table.total] + [f"{table.total_max_abs / scale:.4g}"])
+    rows.append(["RSS of the sources", "", ""] + [f"{v / scale:.4g}" for v in table.rss] + [""])
+    widths = [max(len(r[k]) for r in [heads, *rows]) for k in range(len(heads))]
+    def line(cells):
+        left = [c.ljust(w) for c, w in zip(cells[:3], widths[:3], strict=True)]
+        right = [c.rjust(w) for c, w in zip(cells[3:], widths[3:], strict=True)]
+        return "  ".join(left + right).rstrip()
+    lines.append(line(heads))
+    lines.append("  ".join("-" * w for w in widths))
+    lines.extend(line(r) for r in rows)
+    if not table.sources:
+        lines.append("(every source is zero)")
+    return "\n".join(lines)
+
+
+def _drift_json(table) -> dict:
+    from . import schuler
+
+    return {
+        "model": "single-channel",
+        "latitude_deg": math.degrees(table.latitude),
+        "duration_s": table.duration,
+        "step_s": table.step,
+        "earth": {
+            "radius_m": float(table.earth.radius),
+            "gravity_m_s2": float(table.earth.gravity),
+            "rate_rad_s": float(table.earth.rate),
+        },
+        "schuler_period_s": float(table.earth.schuler_period),
+        "marks_s": [float(m) for m in table.marks],
+        "sources": [
+            {
+                "name": s,
+                "description": schuler.SOURCE_INFO[s][0],
+                "value_si": table.values[i],
+                "unit_si": schuler.SOURCE_INFO[s][1],
+                "growth": table.growth[i].label,
+                "kind": table.growth[i].kind,
+                "secular_degree": table.growth[i].degree,
+                "position_m": [float(v) for v in table.position[i]],
+                "max_abs_position_m": float(table.max_abs[i]),
+            }
+            for i, s in enumerate(table.sources)
+        ],
+        "total": {
+            "position_m": [float(v) for v in table.total],
+            "max_abs_position_m": table.total_max_abs,
+        },
+        "rss_position_m": [float(v) for v in table.rss],
+    }
+
+
+def _run_drift(args) -> int:
+    errors, latitude, duration, step, marks, earth, plot = _drift_inputs(args)
+    from . import schuler
+
+    table = schuler.drift_table(errors, duration, latitude, step=step, marks=marks, earth=earth)
+    if plot is not None:
+        from . import plots
+        from ._io import save_figure
+
+        t = schuler.time_grid(duration, step)
+        states = schuler.contributions(errors, t, latitude, earth)
+        states["total"] = schuler.propagate(errors, t, latitude, earth)
+        fig = plots.channel_responses(
+            t,
+            states,
+            earth=earth,
+            length_unit=args.unit,
+            title=f"Single-channel Schuler errors, latitude {math.degrees(latitude):.3g} deg",
+        )
+        save_figure(fig, plot, dpi=120)
+    if args.json:
+        out = _drift_json(table)
+        if plot is not None:
+            out["plot"] = str(plot)
+        print(json.dumps(out, indent=2))
+    else:
+        print(_drift_text(table, args.unit))
+        if plot is not None:
+            print(f"\nplot written to {plot}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="inspro",
+        description="Differentiable INS error budgets and sensor-specification studies.",
+    )
+    parser.add_argument("--version", action="version", version=_version())
+    sub = parser.add_subparsers(title="commands", dest="command", metavar="COMMAND")
+    _drift_parser(sub)
+    return parser
+
+
+def _version() -> str:
+    from . import __version__
+
+    return f"inspro {__version__}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``inspro`` command; returns the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exit_:  # --help, --version or a usage error (already printed)
+        return int(exit_.code or 0)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    try:
+        return args.run(args)
+    except _UsageError as err:
+        print(f"inspro {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except ValueError as err:  # the API's own boundary checks
+        print(f"inspro {args.command}: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

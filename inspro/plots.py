@@ -1,0 +1,113 @@
+"""Figures (each function returns a :class:`matplotlib.figure.Figure`; nothing is shown or saved).
+
+Figures are built without pyplot, so they work the same in scripts, notebooks and the CLI.
+Save one with ``fig.savefig(path)`` (or the CLI's ``--plot``, which writes atomically).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from . import schuler, units
+from .earth import WGS84, Earth
+
+__all__ = ["channel_responses", "position_errors"]
+
+_LENGTH_UNITS = {"m": 1.0, "km": units.KM, "nmi": units.NMI}
+
+
+def _mark_schuler(ax, t_end_h: float, earth: Earth) -> None:
+    period_h = float(earth.schuler_period) / units.HOUR
+    for k in range(1, int(t_end_h / period_h) + 1):
+        ax.axvline(k * period_h, color="0.6", lw=0.8, ls=":", zorder=0)
+
+
+def _label(source: str) -> str:
+    return f"{source} ({schuler.SOURCE_INFO[source][0]})"
+
+
+def channel_responses(
+    t,
+    states: dict[str, schuler.ChannelState],
+    *,
+    earth: Earth = WGS84,
+    length_unit: str = "nmi",
+    title: str | None = None,
+) -> Figure:
+    """Tilt, velocity error and position error vs time for each source (the lecture notes'
+    figures), with multiples of the Schuler period marked by dotted lines.
+
+    Args:
+        t: times [s], shape (n,).
+        states: ``{source: ChannelState}`` with fields of shape (n,), e.g. from
+            :func:`inspro.schuler.contributions`; a key ``"total"`` is drawn in black.
+        earth: Earth used (for the Schuler period).
+        length_unit: ``"m"``, ``"km"`` or ``"nmi"`` for the position panel.
+        title: figure title.
+    """
+    if length_unit not in _LENGTH_UNITS:
+        raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
+    th = np.asarray(t) / units.HOUR
+    fig = Figure(figsize=(8.5, 8.0), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    panels = (
+        ("tilt", units.ARCSEC, "tilt psi [arcsec]"),
+        ("velocity", 1.0, "velocity error [m/s]"),
+        ("position", _LENGTH_UNITS[length_unit], f"position error [{length_unit}]"),
+    )
+    for ax, (field, scale, ylabel) in zip(axes, panels, strict=True):
+        for name, state in states.items():
+            y = np.asarray(getattr(state, field)) / scale
+            if name == "total":
+                ax.plot(th, y, color="k", lw=1.6, label="total")
+            else:
+                ax.plot(th, y, lw=1.2, label=_label(name))
+        ax.axhline(0.0, color="0.3", lw=0.5)
+        _mark_schuler(ax, th[-1], earth)
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, loc="best")
+    axes[-1].set_xlabel("time [h]   (dotted: multiples of the Schuler period)")
+    axes[-1].set_xlim(th[0], th[-1])
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def position_errors(
+    t,
+    positions: dict[str, np.ndarray],
+    *,
+    earth: Earth = WGS84,
+    length_unit: str = "nmi",
+    log: bool = False,
+    title: str | None = None,
+) -> Figure:
+    """|position error| vs time for several curves (sources, models, methods).
+
+    Args:
+        t: times [s], shape (n,).
+        positions: ``{label: position error [m], shape (n,)}``.
+        log: log-log axes (shows growth orders as slopes).
+    """
+    if length_unit not in _LENGTH_UNITS:
+        raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
+    th = np.asarray(t) / units.HOUR
+    fig = Figure(figsize=(7.5, 4.5), layout="constrained")
+    ax = fig.subplots()
+    for label, x in positions.items():
+        y = np.abs(np.asarray(x)) / _LENGTH_UNITS[length_unit]
+        if log:
+            ax.loglog(th[1:], y[1:], label=label)
+        else:
+            ax.plot(th, y, label=label)
+    if not log:
+        _mark_schuler(ax, th[-1], earth)
+    ax.set_xlabel("time [h]")
+    ax.set_ylabel(f"|position error| [{length_unit}]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title)
+    return fig
