@@ -1,0 +1,115 @@
+"""The CLI is a thin layer: its numbers must be the API's, its errors one line with status 2."""
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from inspro import cli, schuler, units
+
+SMALL = ["--duration", "3 h", "--step", "60 s"]
+
+
+def run(capsys, *argv):
+    code = cli.main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_drift_table_default_scenario(capsys):
+    code, out, err = run(capsys, "drift", *SMALL)
+    assert code == 0, err
+    assert "Schuler period 84.45 min" in out
+    lines = {line.split(" (")[0]: line for line in out.splitlines()}
+    assert "bounded (first kind)" in lines["psi0"]
+    assert "bounded (first kind)" in lines["eps_a"]
+    assert "linear (second kind)" in lines["eps_g"]
+    assert "quadratic (third kind)" in lines["eps_gz"]
+    assert "total (all together)" in out and "RSS of the sources" in out
+
+
+def test_drift_json_matches_the_api(capsys):
+    code, out, _ = run(
+        capsys, "drift", *SMALL, "--json", "--gyro-drift", "0.02 deg/h", "--latitude", "30", "--tilt", "0 arcsec"
+    )
+    assert code == 0
+    data = json.loads(out)
+    assert data["model"] == "single-channel"
+    assert data["latitude_deg"] == pytest.approx(30.0)
+    names = [s["name"] for s in data["sources"]]
+    assert names == ["eps_a", "eps_g", "eps_gz"]  # the zero tilt is left out
+    gyro = data["sources"][1]
+    assert gyro["growth"] == "linear" and gyro["kind"] == "second kind" and gyro["secular_degree"] == 1
+    marks = np.array(data["marks_s"])
+    assert marks[-1] == 3 * units.HOUR
+    eps = 0.02 * units.DEG_PER_HOUR
+    ref = schuler.closed_form(schuler.ChannelErrors(eps_g=eps), marks, math.radians(30)).position
+    assert np.allclose(gyro["position_m"], ref, rtol=1e-9)
+    total = sum(np.array(s["position_m"]) for s in data["sources"])
+    assert np.allclose(data["total"]["position_m"], total, rtol=1e-9)
+    assert set(data) >= {"earth", "schuler_period_s", "duration_s", "step_s", "rss_position_m"}
+
+
+def test_drift_marks_and_units(capsys):
+    code, out, _ = run(capsys, "drift", *SMALL, "--marks", "30 min,1,2.5 h", "--unit", "km", "--json")
+    assert code == 0
+    assert json.loads(out)["marks_s"] == [1800.0, 3600.0, 9000.0]
+    code, out, _ = run(capsys, "drift", *SMALL, "--unit", "km")
+    assert "position error [km]" in out
+
+
+def test_drift_plot_is_written(tmp_path, capsys):
+    target = tmp_path / "drift.png"
+    code, out, _ = run(capsys, "drift", *SMALL, "--plot", str(target))
+    assert code == 0
+    assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert f"plot written to {target}" in out
+    assert [p.name for p in tmp_path.iterdir()] == ["drift.png"]  # no temporary left behind
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--gyro-drift", "0.01"], "--gyro-drift: '0.01' has no unit; expected a value of dimension angular rate"),
+        (["--gyro-drift", "0.01 deg"], "--gyro-drift: '0.01 deg' has dimension angle, expected angular rate"),
+        (["--accel-bias", "50 furlongs"], "--accel-bias: '50 furlongs': unknown unit 'furlongs'"),
+        (["--tilt", "nan arcsec"], "--tilt: 'nan arcsec': expected a number followed by a unit"),
+        (["--latitude", "91"], "--latitude: '91' is outside [-90, 90] deg"),
+        (["--duration", "-1 h"], "--duration: '-1 h' must be positive"),
+        (["--step", "5 h"], "--step: '5 h' must be positive and at most the duration (3 h)"),
+        (["--marks", "2 h,1 h"], "--marks: '2 h,1 h' must be increasing"),
+        (["--gravity", "0 m/s^2"], "Earth gravity=0.0 must be a finite positive number"),
+        (["--plot", "/nonexistent-dir/x.png"], "--plot '/nonexistent-dir/x.png': directory '/nonexistent-dir' does not exist"),
+        (["--plot", "drift.jpg"], "--plot 'drift.jpg': expected a file ending in .png, .pdf, .svg"),
+        (["--unit", "furlong"], "argument --unit: invalid choice: 'furlong'"),
+        (["--no-such-flag"], "unrecognized arguments: --no-such-flag"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(capsys, argv, message):
+    code, out, err = run(capsys, "drift", *SMALL, *argv)
+    assert code == 2
+    assert out == ""
+    assert err.count("\n") == 1 and err.startswith("inspro")
+    assert message in err
+
+
+def test_entry_point_exit_code_and_no_traceback(tmp_path):
+    target = tmp_path / "never.png"
+    proc = subprocess.run(
+        [sys.executable, "-m", "inspro.cli", "drift", "--azimuth-drift", "1 m", "--plot", str(target)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert proc.stderr.strip() == "inspro drift: error: --azimuth-drift: '1 m' has dimension length, expected angular rate"
+    assert not target.exists()
+
+
+def test_help_lists_commands(capsys):
+    code, out, _ = run(capsys, "--help")
+    assert code == 0 and "drift" in out and "position error of each error source" in out
