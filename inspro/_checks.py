@@ -54,10 +54,14 @@ def check_time_grid(t, name: str = "t") -> np.ndarray | None:
     arr = arr.astype(np.float64)
     if not np.all(np.isfinite(arr)):
         bad = int(np.flatnonzero(~np.isfinite(np.atleast_1d(arr)))[0])
-        raise ValueError(f"{name} contains a non-finite value at index {bad}; times must be finite [s]")
+        raise ValueError(
+            f"{name} contains a non-finite value at index {bad}; times must be finite [s]"
+        )
     flat = np.atleast_1d(arr)
     if flat[0] < 0:
-        raise ValueError(f"{name} starts at {float(flat[0])!r} s; the grid must start at or after 0 s")
+        raise ValueError(
+            f"{name} starts at {float(flat[0])!r} s; the grid must start at or after 0 s"
+        )
     steps = np.diff(flat)
     if np.any(steps <= 0):
         k = int(np.flatnonzero(steps <= 0)[0])
@@ -76,9 +80,7 @@ def check_finite_leaves(tree, name: str) -> None:
             continue
         if not np.all(np.isfinite(arr)):
             field = jax.tree_util.keystr(path).lstrip(".")
-            raise ValueError(
-                f"{name}.{field}={leaf!r} must be finite (SI units); got NaN or inf"
-            )
+            raise ValueError(f"{name}.{field}={leaf!r} must be finite (SI units); got NaN or inf")
 
 
 def check_earth(earth) -> None:

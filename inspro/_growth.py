@@ -90,5 +90,11 @@ def classify(m: np.ndarray, c: np.ndarray, z0: np.ndarray, rel_tol: float = 1e-9
         for lam_i in lam[lam.real <= 1e-4]:
             q_stable = q_stable @ (mn - lam_i * np.eye(n)) / max(abs(lam_i), 1.0)
         left = abs(c @ (q_stable @ z0))
-        exponential = bool(left > rel_tol * np.linalg.norm(c) * np.linalg.norm(q_stable, 2) * max(np.linalg.norm(z0), math.ulp(1)))
+        exponential = bool(
+            left
+            > rel_tol
+            * np.linalg.norm(c)
+            * np.linalg.norm(q_stable, 2)
+            * max(np.linalg.norm(z0), math.ulp(1))
+        )
     return Growth(degree=degree, exponential=exponential)

@@ -7,6 +7,7 @@ exits with status 2; nothing is written.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 import sys
@@ -31,7 +32,13 @@ _SOURCE_FLAGS = (
     ("--tilt", "psi0", "angle", "10 arcsec", "initial platform tilt psi0"),
     ("--accel-bias", "eps_a", "acceleration", "50 ug", "accelerometer bias eps_a"),
     ("--gyro-drift", "eps_g", "angular rate", "0.01 deg/h", "level (east) gyro drift eps_g"),
-    ("--azimuth-drift", "eps_gz", "angular rate", "0.01 deg/h", "vertical (azimuth) gyro drift eps_gz"),
+    (
+        "--azimuth-drift",
+        "eps_gz",
+        "angular rate",
+        "0.01 deg/h",
+        "vertical (azimuth) gyro drift eps_gz",
+    ),
     ("--velocity-error", "v0", "velocity", "0 m/s", "initial velocity error v0"),
     ("--azimuth-error", "psi_z0", "angle", "0 arcmin", "initial azimuth error psi_z0"),
 )
@@ -55,25 +62,76 @@ def _drift_parser(sub) -> None:
             "propagation). Values take engineering units, e.g. --gyro-drift '0.01 deg/h'."
         ),
     )
-    for flag, field, expected, default, text in _SOURCE_FLAGS:
-        p.add_argument(flag, default=default, metavar="VALUE", help=f"{text} [{expected}; default {default!r}]")
-    p.add_argument("--latitude", default="45 deg", metavar="ANGLE", help="latitude [default '45 deg'; a bare number is degrees]")
-    p.add_argument("--duration", default="4 h", metavar="TIME", help="mission duration [default '4 h'; a bare number is hours]")
-    p.add_argument("--step", default="10 s", metavar="TIME", help="grid step for the maxima and the plot [default '10 s'; a bare number is seconds]")
-    p.add_argument("--marks", default=None, metavar="TIMES", help="comma-separated table columns, e.g. '30 min,1 h,2 h' [default: round times up to the duration]")
-    p.add_argument("--unit", default="nmi", choices=sorted(_LENGTH_UNITS), help="length unit of the table [default nmi]")
-    p.add_argument("--earth-radius", default=f"{WGS84.radius} m", metavar="LENGTH", help="Earth radius R [default WGS84 a]")
-    p.add_argument("--gravity", default=f"{WGS84.gravity} m/s^2", metavar="ACCEL", help="gravity g [default 9.80665 m/s^2]")
-    p.add_argument("--earth-rate", default=f"{WGS84.rate} rad/s", metavar="RATE", help="Earth rate Omega [default 7.292115e-5 rad/s]")
-    p.add_argument("--json", action="store_true", help="print machine-readable JSON instead of the table")
-    p.add_argument("--plot", default=None, metavar="FILE", help="write tilt / velocity / position vs time (.png, .pdf or .svg)")
+    for flag, _field, expected, default, text in _SOURCE_FLAGS:
+        p.add_argument(
+            flag, default=default, metavar="VALUE", help=f"{text} [{expected}; default {default!r}]"
+        )
+    p.add_argument(
+        "--latitude",
+        default="45 deg",
+        metavar="ANGLE",
+        help="latitude [default '45 deg'; a bare number is degrees]",
+    )
+    p.add_argument(
+        "--duration",
+        default="4 h",
+        metavar="TIME",
+        help="mission duration [default '4 h'; a bare number is hours]",
+    )
+    p.add_argument(
+        "--step",
+        default="10 s",
+        metavar="TIME",
+        help="grid step for the maxima and the plot [default '10 s'; a bare number is seconds]",
+    )
+    p.add_argument(
+        "--marks",
+        default=None,
+        metavar="TIMES",
+        help="comma-separated table columns, e.g. '30 min,1 h,2 h' [default: round times up to the duration]",
+    )
+    p.add_argument(
+        "--unit",
+        default="nmi",
+        choices=sorted(_LENGTH_UNITS),
+        help="length unit of the table [default nmi]",
+    )
+    p.add_argument(
+        "--earth-radius",
+        default=f"{WGS84.radius} m",
+        metavar="LENGTH",
+        help="Earth radius R [default WGS84 a]",
+    )
+    p.add_argument(
+        "--gravity",
+        default=f"{WGS84.gravity} m/s^2",
+        metavar="ACCEL",
+        help="gravity g [default 9.80665 m/s^2]",
+    )
+    p.add_argument(
+        "--earth-rate",
+        default=f"{WGS84.rate} rad/s",
+        metavar="RATE",
+        help="Earth rate Omega [default 7.292115e-5 rad/s]",
+    )
+    p.add_argument(
+        "--json", action="store_true", help="print machine-readable JSON instead of the table"
+    )
+    p.add_argument(
+        "--plot",
+        default=None,
+        metavar="FILE",
+        help="write tilt / velocity / position vs time (.png, .pdf or .svg)",
+    )
     p.set_defaults(run=_run_drift)
 
 
 def _drift_inputs(args):
     from . import schuler
 
-    values = {field: _value(args, flag, expected) for flag, field, expected, _d, _h in _SOURCE_FLAGS}
+    values = {
+        field: _value(args, flag, expected) for flag, field, expected, _d, _h in _SOURCE_FLAGS
+    }
     latitude = _value(args, "--latitude", "angle", "deg")
     if abs(latitude) > math.pi / 2:
         raise _UsageError(f"--latitude: {args.latitude!r} is outside [-90, 90] deg")
@@ -82,17 +140,27 @@ def _drift_inputs(args):
     if duration <= 0:
         raise _UsageError(f"--duration: {args.duration!r} must be positive")
     if step <= 0 or step > duration:
-        raise _UsageError(f"--step: {args.step!r} must be positive and at most the duration ({args.duration})")
+        raise _UsageError(
+            f"--step: {args.step!r} must be positive and at most the duration ({args.duration})"
+        )
     if duration / step > 5e6:
-        raise _UsageError(f"--step: {args.step!r} makes {duration / step:.3g} steps; use at most 5e6")
+        raise _UsageError(
+            f"--step: {args.step!r} makes {duration / step:.3g} steps; use at most 5e6"
+        )
     marks = None
     if args.marks is not None:
         try:
             marks = [units.parse(m, "time", default_unit="h") for m in args.marks.split(",")]
         except ValueError as err:
             raise _UsageError(f"--marks: {err}") from None
-        if any(b <= a for a, b in zip(marks, marks[1:], strict=False)) or marks[0] <= 0 or marks[-1] > duration:
-            raise _UsageError(f"--marks: {args.marks!r} must be increasing, positive and within the duration")
+        if (
+            any(b <= a for a, b in itertools.pairwise(marks))
+            or marks[0] <= 0
+            or marks[-1] > duration
+        ):
+            raise _UsageError(
+                f"--marks: {args.marks!r} must be increasing, positive and within the duration"
+            )
     try:
         earth = Earth(
             radius=_value(args, "--earth-radius", "length"),
@@ -121,7 +189,14 @@ def _fmt_time(seconds: float) -> str:
 
 
 def _fmt_source_value(field: str, value: float) -> str:
-    unit = {"psi0": "arcsec", "eps_a": "ug", "eps_g": "deg/h", "eps_gz": "deg/h", "v0": "m/s", "psi_z0": "arcmin"}[field]
+    unit = {
+        "psi0": "arcsec",
+        "eps_a": "ug",
+        "eps_g": "deg/h",
+        "eps_gz": "deg/h",
+        "v0": "m/s",
+        "psi_z0": "arcmin",
+    }[field]
     return f"{units.to(value, unit):.4g} {unit}"
 
 
@@ -147,13 +222,19 @@ def _drift_text(table, length_unit: str) -> str:
             + [f"{v / scale:.4g}" for v in table.position[i]]
             + [f"{table.max_abs[i] / scale:.4g}"]
         )
-    rows.append(["total (all together)", "", ""] + [f"{v / scale:.4g}" for v in table.total] + [f"{table.total_max_abs / scale:.4g}"])
+    rows.append(
+        ["total (all together)", "", ""]
+        + [f"{v / scale:.4g}" for v in table.total]
+        + [f"{table.total_max_abs / scale:.4g}"]
+    )
     rows.append(["RSS of the sources", "", ""] + [f"{v / scale:.4g}" for v in table.rss] + [""])
     widths = [max(len(r[k]) for r in [heads, *rows]) for k in range(len(heads))]
+
     def line(cells):
         left = [c.ljust(w) for c, w in zip(cells[:3], widths[:3], strict=True)]
         right = [c.rjust(w) for c, w in zip(cells[3:], widths[3:], strict=True)]
         return "  ".join(left + right).rstrip()
+
     lines.append(line(heads))
     lines.append("  ".join("-" * w for w in widths))
     lines.extend(line(r) for r in rows)

@@ -15,7 +15,7 @@ import numpy as np
 
 from ._pytree import pytree_dataclass
 
-__all__ = ["WGS84", "Earth", "MEAN_SPHERE"]
+__all__ = ["MEAN_SPHERE", "WGS84", "Earth"]
 
 
 @pytree_dataclass

@@ -67,7 +67,7 @@ def channel_responses(
         _mark_schuler(ax, th[-1], earth)
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8, loc="best")
+    axes[-1].legend(fontsize=8, loc="upper left")
     axes[-1].set_xlabel("time [h]   (dotted: multiples of the Schuler period)")
     axes[-1].set_xlim(th[0], th[-1])
     if title:

@@ -251,9 +251,11 @@ def _grid_for(t: np.ndarray | None, shape: tuple[int, ...]) -> tuple[_Grid, tupl
         ideal = flat[0] + dt * np.arange(n)
         if np.max(np.abs(flat - ideal)) <= 1e-12 * max(abs(flat[-1]), dt):
             block = max(1, min(n, math.isqrt(n - 1) + 1))
-            params = (jnp.asarray(flat[0], DTYPE), jnp.asarray(dt, DTYPE))
+            params = (np.float64(flat[0]), np.float64(dt))
             return _Grid(True, n, block, scalar), params
-    return _Grid(False, n, 0, scalar), (jnp.reshape(jnp.asarray(t if t is not None else 0.0, DTYPE), (n,)),)
+    return _Grid(False, n, 0, scalar), (
+        jnp.reshape(jnp.asarray(t if t is not None else 0.0, DTYPE), (n,)),
+    )
 
 
 def _powers(phi, count: int):
@@ -279,7 +281,7 @@ def _scan_uniform(m, z0, t0, dt, grid: _Grid):
         return z @ phi_block.T, jnp.einsum("kij,bj->kbi", powers, z)
 
     _, out = lax.scan(step, start, None, length=n_blocks)
-    return out.reshape((n_blocks * grid.block,) + out.shape[2:])[: grid.n]
+    return out.reshape((n_blocks * grid.block, *out.shape[2:]))[: grid.n]
 
 
 def _scan_general(m, z0, t):
@@ -310,14 +312,24 @@ _propagate_jit = jax.jit(_propagate_core, static_argnames="grid")
 
 
 def _as_f64(tree):
-    return jax.tree.map(lambda x: jnp.asarray(x, DTYPE), tree)
+    """Leaves as float64: NumPy for concrete values (cheapest to hand to a jitted function),
+    unchanged dtype-cast tracers otherwise. Python floats would be weakly typed and cost a
+    second compilation."""
+
+    def cast(x):
+        arr = _checks.concrete(x)
+        return jnp.asarray(x, DTYPE) if arr is None else arr.astype(np.float64, copy=False)
+
+    return jax.tree.map(cast, tree)
 
 
 def _prepare(errors, t, latitude, earth):
     """Boundary checks and normalisation shared by the public functions."""
     ensure_x64()
     if not isinstance(errors, ChannelErrors):
-        raise ValueError(f"errors must be an inspro.schuler.ChannelErrors, got {type(errors).__name__}")
+        raise ValueError(
+            f"errors must be an inspro.schuler.ChannelErrors, got {type(errors).__name__}"
+        )
     _checks.check_earth(earth)
     _checks.check_finite_leaves(errors, "errors")
     _checks.check_latitude(latitude)
@@ -325,7 +337,7 @@ def _prepare(errors, t, latitude, earth):
     grid, tparams = _grid_for(t_np, np.shape(t))
     if t_np is None:  # traced times: keep them traced (e.g. d/d duration)
         tparams = (jnp.reshape(jnp.asarray(t, DTYPE), (grid.n,)),)
-    return _as_f64(errors), grid, tparams, jnp.asarray(latitude, DTYPE), _as_f64(earth)
+    return _as_f64(errors), grid, tparams, _as_f64(latitude), _as_f64(earth)
 
 
 def propagate(errors: ChannelErrors, t, latitude, earth: Earth = WGS84) -> ChannelState:
@@ -499,7 +511,9 @@ def latitude_sensitivity(errors: ChannelErrors, t, latitude, earth: Earth = WGS8
     Arguments as :func:`propagate`; returns an array of shape ``batch_shape + t.shape``.
     """
     errors, grid, tparams, lat, earth = _prepare(errors, t, latitude, earth)
-    return jax.jacfwd(lambda la: _propagate_jit(errors, tparams, la, earth, grid=grid).position)(lat)
+    return jax.jacfwd(lambda la: _propagate_jit(errors, tparams, la, earth, grid=grid).position)(
+        lat
+    )
 
 
 def duration_sensitivity(errors: ChannelErrors, duration, latitude, earth: Earth = WGS84):
@@ -522,7 +536,9 @@ def duration_sensitivity(errors: ChannelErrors, duration, latitude, earth: Earth
 # --- growth classification ------------------------------------------------------------------
 
 
-def growth(source: str, latitude, earth: Earth = WGS84, *, output: str = "position") -> _growth.Growth:
+def growth(
+    source: str, latitude, earth: Earth = WGS84, *, output: str = "position"
+) -> _growth.Growth:
     """Growth class of ``output``'s response to one source, derived from the system matrix.
 
     The degree of the secular (polynomial) part of the response is found algebraically
@@ -548,7 +564,9 @@ def growth(source: str, latitude, earth: Earth = WGS84, *, output: str = "positi
     return _growth.classify(m, c, z0)
 
 
-def growth_kinds(latitude, earth: Earth = WGS84, *, output: str = "position") -> dict[str, _growth.Growth]:
+def growth_kinds(
+    latitude, earth: Earth = WGS84, *, output: str = "position"
+) -> dict[str, _growth.Growth]:
     """:func:`growth` for every source: ``{source: Growth}``."""
     return {s: growth(s, latitude, earth, output=output) for s in SOURCES}
 
@@ -564,7 +582,9 @@ def _split(errors: ChannelErrors) -> tuple[list[str], ChannelErrors]:
     return active, ChannelErrors(**rows)
 
 
-def contributions(errors: ChannelErrors, t, latitude, earth: Earth = WGS84) -> dict[str, ChannelState]:
+def contributions(
+    errors: ChannelErrors, t, latitude, earth: Earth = WGS84
+) -> dict[str, ChannelState]:
     """Response to each non-zero source alone (one batched propagation): ``{source: state}``.
 
     ``errors`` must have scalar fields. By linearity the states add up to the response to
@@ -572,7 +592,9 @@ def contributions(errors: ChannelErrors, t, latitude, earth: Earth = WGS84) -> d
     """
     for s in SOURCES:
         if np.ndim(getattr(errors, s)) != 0:
-            raise ValueError(f"contributions needs scalar error sources; errors.{s} has shape {np.shape(getattr(errors, s))}")
+            raise ValueError(
+                f"contributions needs scalar error sources; errors.{s} has shape {np.shape(getattr(errors, s))}"
+            )
     _checks.check_finite_leaves(errors, "errors")
     active, rows = _split(errors)
     if not active:
@@ -629,8 +651,10 @@ def time_grid(duration: float, step: float) -> np.ndarray:
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration={duration!r} s must be a finite positive number")
     if not (math.isfinite(step) and 0 < step <= duration):
-        raise ValueError(f"step={step!r} s must be positive and at most the duration ({duration!r} s)")
-    n = int(math.floor(duration / step * (1 + 1e-12)))
+        raise ValueError(
+            f"step={step!r} s must be positive and at most the duration ({duration!r} s)"
+        )
+    n = math.floor(duration / step * (1 + 1e-12))
     t = step * np.arange(n + 1)
     if duration - t[-1] > 1e-9 * step:
         t = np.append(t, duration)
@@ -664,8 +688,12 @@ def drift_table(
     at_marks = contributions(errors, marks, latitude, earth)
     on_grid = contributions(errors, t, latitude, earth)
     sources = tuple(at_marks)
-    pos = np.array([np.asarray(at_marks[s].position) for s in sources]).reshape(len(sources), len(marks))
-    grid_pos = np.array([np.asarray(on_grid[s].position) for s in sources]).reshape(len(sources), len(t))
+    pos = np.array([np.asarray(at_marks[s].position) for s in sources]).reshape(
+        len(sources), len(marks)
+    )
+    grid_pos = np.array([np.asarray(on_grid[s].position) for s in sources]).reshape(
+        len(sources), len(t)
+    )
     total_grid = propagate(errors, t, latitude, earth).position
     total = propagate(errors, marks, latitude, earth).position
     kinds = growth_kinds(latitude, earth)

@@ -330,9 +330,7 @@ def parse(text: str, expected: str | None = None, *, default_unit: str | None = 
             )
     factor, dim = _unit(unit_text, text)
     if want is not None and dim != want:
-        raise ValueError(
-            f"{text!r} has dimension {_describe(dim)}, expected {_describe(want)}"
-        )
+        raise ValueError(f"{text!r} has dimension {_describe(dim)}, expected {_describe(want)}")
     value = number * factor
     if not math.isfinite(value):
         raise ValueError(f"{text!r} is not a finite number")

@@ -33,7 +33,16 @@ def test_drift_table_default_scenario(capsys):
 
 def test_drift_json_matches_the_api(capsys):
     code, out, _ = run(
-        capsys, "drift", *SMALL, "--json", "--gyro-drift", "0.02 deg/h", "--latitude", "30", "--tilt", "0 arcsec"
+        capsys,
+        "drift",
+        *SMALL,
+        "--json",
+        "--gyro-drift",
+        "0.02 deg/h",
+        "--latitude",
+        "30",
+        "--tilt",
+        "0 arcsec",
     )
     assert code == 0
     data = json.loads(out)
@@ -42,7 +51,9 @@ def test_drift_json_matches_the_api(capsys):
     names = [s["name"] for s in data["sources"]]
     assert names == ["eps_a", "eps_g", "eps_gz"]  # the zero tilt is left out
     gyro = data["sources"][1]
-    assert gyro["growth"] == "linear" and gyro["kind"] == "second kind" and gyro["secular_degree"] == 1
+    assert (
+        gyro["growth"] == "linear" and gyro["kind"] == "second kind" and gyro["secular_degree"] == 1
+    )
     marks = np.array(data["marks_s"])
     assert marks[-1] == 3 * units.HOUR
     eps = 0.02 * units.DEG_PER_HOUR
@@ -54,7 +65,9 @@ def test_drift_json_matches_the_api(capsys):
 
 
 def test_drift_marks_and_units(capsys):
-    code, out, _ = run(capsys, "drift", *SMALL, "--marks", "30 min,1,2.5 h", "--unit", "km", "--json")
+    code, out, _ = run(
+        capsys, "drift", *SMALL, "--marks", "30 min,1,2.5 h", "--unit", "km", "--json"
+    )
     assert code == 0
     assert json.loads(out)["marks_s"] == [1800.0, 3600.0, 9000.0]
     code, out, _ = run(capsys, "drift", *SMALL, "--unit", "km")
@@ -73,8 +86,14 @@ def test_drift_plot_is_written(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--gyro-drift", "0.01"], "--gyro-drift: '0.01' has no unit; expected a value of dimension angular rate"),
-        (["--gyro-drift", "0.01 deg"], "--gyro-drift: '0.01 deg' has dimension angle, expected angular rate"),
+        (
+            ["--gyro-drift", "0.01"],
+            "--gyro-drift: '0.01' has no unit; expected a value of dimension angular rate",
+        ),
+        (
+            ["--gyro-drift", "0.01 deg"],
+            "--gyro-drift: '0.01 deg' has dimension angle, expected angular rate",
+        ),
         (["--accel-bias", "50 furlongs"], "--accel-bias: '50 furlongs': unknown unit 'furlongs'"),
         (["--tilt", "nan arcsec"], "--tilt: 'nan arcsec': expected a number followed by a unit"),
         (["--latitude", "91"], "--latitude: '91' is outside [-90, 90] deg"),
@@ -82,7 +101,10 @@ def test_drift_plot_is_written(tmp_path, capsys):
         (["--step", "5 h"], "--step: '5 h' must be positive and at most the duration (3 h)"),
         (["--marks", "2 h,1 h"], "--marks: '2 h,1 h' must be increasing"),
         (["--gravity", "0 m/s^2"], "Earth gravity=0.0 must be a finite positive number"),
-        (["--plot", "/nonexistent-dir/x.png"], "--plot '/nonexistent-dir/x.png': directory '/nonexistent-dir' does not exist"),
+        (
+            ["--plot", "/nonexistent-dir/x.png"],
+            "--plot '/nonexistent-dir/x.png': directory '/nonexistent-dir' does not exist",
+        ),
         (["--plot", "drift.jpg"], "--plot 'drift.jpg': expected a file ending in .png, .pdf, .svg"),
         (["--unit", "furlong"], "argument --unit: invalid choice: 'furlong'"),
         (["--no-such-flag"], "unrecognized arguments: --no-such-flag"),
@@ -99,14 +121,26 @@ def test_bad_input_is_one_line_and_exit_2(capsys, argv, message):
 def test_entry_point_exit_code_and_no_traceback(tmp_path):
     target = tmp_path / "never.png"
     proc = subprocess.run(
-        [sys.executable, "-m", "inspro.cli", "drift", "--azimuth-drift", "1 m", "--plot", str(target)],
+        [
+            sys.executable,
+            "-m",
+            "inspro.cli",
+            "drift",
+            "--azimuth-drift",
+            "1 m",
+            "--plot",
+            str(target),
+        ],
         capture_output=True,
         text=True,
         timeout=120,
     )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
-    assert proc.stderr.strip() == "inspro drift: error: --azimuth-drift: '1 m' has dimension length, expected angular rate"
+    assert (
+        proc.stderr.strip()
+        == "inspro drift: error: --azimuth-drift: '1 m' has dimension length, expected angular rate"
+    )
     assert not target.exists()
 
 

@@ -41,7 +41,9 @@ FIELDS = ("position", "velocity", "tilt", "azimuth")
 
 def one_source_each() -> ChannelErrors:
     """Batch of 6: row i has only source i, at its typical value."""
-    return ChannelErrors(**{s: np.where(np.arange(6) == i, TYPICAL[s], 0.0) for i, s in enumerate(SOURCES)})
+    return ChannelErrors(
+        **{s: np.where(np.arange(6) == i, TYPICAL[s], 0.0) for i, s in enumerate(SOURCES)}
+    )
 
 
 def rel_err(a, b):
@@ -121,7 +123,9 @@ def test_scalar_time():
     e = ChannelErrors(eps_g=TYPICAL["eps_g"])
     s = schuler.propagate(e, 5000.0, 0.3)
     assert np.shape(s.position) == ()
-    assert float(s.position) == pytest.approx(R * e.eps_g * (5000.0 - math.sin(W0 * 5000.0) / W0), rel=1e-10)
+    assert float(s.position) == pytest.approx(
+        R * e.eps_g * (5000.0 - math.sin(W0 * 5000.0) / W0), rel=1e-10
+    )
 
 
 def test_step_independence():
@@ -260,7 +264,10 @@ def test_sensitivity_matches_analytic_and_finite_differences():
         h = TYPICAL[s] * 1e-3
         plus = dataclasses.replace(base, **{s: TYPICAL[s] + h})
         minus = dataclasses.replace(base, **{s: TYPICAL[s] - h})
-        fd = (np.asarray(schuler.propagate(plus, t, lat).position) - np.asarray(schuler.propagate(minus, t, lat).position)) / (2 * h)
+        fd = (
+            np.asarray(schuler.propagate(plus, t, lat).position)
+            - np.asarray(schuler.propagate(minus, t, lat).position)
+        ) / (2 * h)
         assert rel_err(fd, analytic[s]) < 1e-6, s
 
 
@@ -278,7 +285,12 @@ def test_latitude_sensitivity():
     e = ChannelErrors(**TYPICAL)
     d = np.asarray(schuler.latitude_sensitivity(e, t, lat))
     x = W0 * t
-    ref = -OMEGA * math.sin(lat) * R * (e.eps_gz * (t**2 / 2 - (1 - np.cos(x)) / W0**2) + e.psi_z0 * (t - np.sin(x) / W0))
+    ref = (
+        -OMEGA
+        * math.sin(lat)
+        * R
+        * (e.eps_gz * (t**2 / 2 - (1 - np.cos(x)) / W0**2) + e.psi_z0 * (t - np.sin(x) / W0))
+    )
     assert rel_err(d, ref) < 1e-9
     f = lambda la: schuler.propagate(e, t, la).position  # noqa: E731
     check_grads(f, (lat,), order=1, modes=("fwd", "rev"), atol=1e-6, rtol=1e-6)
@@ -367,7 +379,9 @@ def test_float64_even_when_the_caller_left_x64_off():
         """
     )
     env = {"JAX_ENABLE_X64": "0", "JAX_PLATFORMS": "cpu", "PATH": "/usr/bin:/bin"}
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300
+    )
     assert out.returncode == 0, out.stderr
     assert out.stdout.startswith("ok float64")
 
@@ -386,22 +400,39 @@ def test_no_recompilation_on_second_call():
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"latitude": math.radians(95.0)}, r"latitude=1.658.* rad \(95 deg\) is outside \[-90, 90\] deg"),
-        ({"latitude": 45.0}, r"latitude=45.0 rad .* outside \[-90, 90\] deg; latitude is in radians"),
+        (
+            {"latitude": math.radians(95.0)},
+            r"latitude=1.658.* rad \(95 deg\) is outside \[-90, 90\] deg",
+        ),
+        (
+            {"latitude": 45.0},
+            r"latitude=45.0 rad .* outside \[-90, 90\] deg; latitude is in radians",
+        ),
         ({"latitude": float("nan")}, r"latitude=nan must be a finite number"),
-        ({"t": np.array([0.0, 20.0, 10.0])}, r"t must be strictly increasing; t\[2\]=10.0 s follows t\[1\]=20.0 s"),
+        (
+            {"t": np.array([0.0, 20.0, 10.0])},
+            r"t must be strictly increasing; t\[2\]=10.0 s follows t\[1\]=20.0 s",
+        ),
         ({"t": np.array([0.0, np.nan])}, r"t contains a non-finite value at index 1"),
         ({"t": np.array([-5.0, 0.0])}, r"t starts at -5.0 s; the grid must start at or after 0 s"),
         ({"t": np.zeros((2, 2))}, r"t must be a scalar or a 1-d grid"),
         ({"t": np.array([])}, r"t is empty"),
         ({"errors": ChannelErrors(eps_g=float("nan"))}, r"errors.eps_g=nan must be finite"),
-        ({"errors": ChannelErrors(eps_a=np.array([1.0, np.inf]))}, r"errors.eps_a=.* must be finite"),
+        (
+            {"errors": ChannelErrors(eps_a=np.array([1.0, np.inf]))},
+            r"errors.eps_a=.* must be finite",
+        ),
         ({"errors": {"eps_g": 1.0}}, r"errors must be an inspro.schuler.ChannelErrors, got dict"),
         ({"earth": "WGS84"}, r"earth must be an inspro.Earth, got str"),
     ],
 )
 def test_bad_input_messages(kwargs, match):
-    args = {"errors": ChannelErrors(eps_g=1e-7), "t": np.array([0.0, 10.0]), "latitude": 0.5, "earth": WGS84}
+    args = {
+        "errors": ChannelErrors(eps_g=1e-7),
+        "t": np.array([0.0, 10.0]),
+        "latitude": 0.5,
+        "earth": WGS84,
+    }
     args.update(kwargs)
     for fn in (schuler.propagate, schuler.closed_form):
         with pytest.raises(ValueError, match=match):
