@@ -189,15 +189,9 @@ def _fmt_time(seconds: float) -> str:
 
 
 def _fmt_source_value(field: str, value: float) -> str:
-    unit = {
-        "psi0": "arcsec",
-        "eps_a": "ug",
-        "eps_g": "deg/h",
-        "eps_gz": "deg/h",
-        "v0": "m/s",
-        "psi_z0": "arcmin",
-    }[field]
-    return f"{units.to(value, unit):.4g} {unit}"
+    from .schuler import DISPLAY_UNITS
+
+    return f"{units.to(value, DISPLAY_UNITS[field]):.4g} {DISPLAY_UNITS[field]}"
 
 
 def _drift_text(table, length_unit: str) -> str:

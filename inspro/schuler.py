@@ -100,6 +100,16 @@ SOURCE_INFO = {
     "psi_z0": ("initial azimuth error", "rad"),
 }
 
+#: Engineering unit each source is shown in (tables, CLI, budget reports).
+DISPLAY_UNITS = {
+    "psi0": "arcsec",
+    "eps_a": "ug",
+    "eps_g": "deg/h",
+    "eps_gz": "deg/h",
+    "v0": "m/s",
+    "psi_z0": "arcmin",
+}
+
 _OUTPUTS = ("position", "velocity", "tilt", "azimuth")
 
 
@@ -373,8 +383,8 @@ def propagate(errors: ChannelErrors, t, latitude, earth: Earth = WGS84) -> Chann
         >>> t = np.arange(0.0, 4 * units.HOUR + 1, 60.0)
         >>> s = schuler.propagate(schuler.ChannelErrors(eps_g=0.01 * units.DEG_PER_HOUR),
         ...                       t, 45 * units.DEG)
-        >>> round(float(s.position[-1]) / units.NMI, 2)     # ~0.6 nmi/h for 0.01 deg/h
-        2.25
+        >>> round(float(s.position[-1]) / units.NMI, 2)  # R eps (t - sin(w0 t)/w0): ~0.6 nmi/h
+        2.52
     """
     errors, grid, tparams, lat, earth = _prepare(errors, t, latitude, earth)
     return _propagate_jit(errors, tparams, lat, earth, grid=grid)
@@ -497,7 +507,7 @@ def sensitivity(t, latitude, earth: Earth = WGS84, *, output: str = "position") 
         >>> from inspro import units, schuler
         >>> s = schuler.sensitivity(1 * units.HOUR, 45 * units.DEG)
         >>> round(float(s.eps_g) * 0.01 * units.DEG_PER_HOUR / units.NMI, 3)   # nmi after 1 h
-        0.057
+        0.732
     """
     if output not in _OUTPUTS:
         raise ValueError(f"output={output!r}; expected one of {', '.join(_OUTPUTS)}")
