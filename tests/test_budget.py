@@ -1,0 +1,258 @@
+"""Budget allocation: feasibility re-checked by the forward model, optimality against a
+closed-form Lagrangian and brute force, duals against finite differences."""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from inspro import budget, catalog, schuler, units
+from inspro.budget import Mission, Requirement, SourceBudget
+
+DEG_H = units.DEG_PER_HOUR
+MISSION = Mission(duration=4 * units.HOUR, latitude=45 * units.DEG, points=61)
+RATE = Requirement(rate=1 * units.NMI_PER_HOUR, statistic="95%")
+
+
+def sources(**fixed):
+    src = {
+        "eps_g": SourceBudget(0.01 * DEG_H, 30e3, lower=1e-4 * DEG_H, upper=10 * DEG_H),
+        "eps_gz": SourceBudget(0.01 * DEG_H, 20e3, lower=1e-4 * DEG_H, upper=10 * DEG_H),
+        "eps_a": SourceBudget(
+            50 * units.MICRO_G, 10e3, lower=1 * units.MICRO_G, upper=1e4 * units.MICRO_G
+        ),
+        "psi0": SourceBudget(fixed=5 * units.ARCSEC),
+        "psi_z0": SourceBudget(fixed=0.5 * units.ARCMIN),
+    }
+    src.update({k: SourceBudget(fixed=v) for k, v in fixed.items()})
+    return src
+
+
+@pytest.fixture(scope="module")
+def allocator():
+    return budget.Allocator(MISSION, RATE, sources())
+
+
+@pytest.fixture(scope="module")
+def solved(allocator):
+    return allocator.solve()
+
+
+def forward_error(specs, t, statistic, mission=MISSION):
+    """Independent re-check: unit responses from the propagator (uniform-grid path)."""
+    k = budget.STATISTICS[statistic]
+    x = {
+        s: np.asarray(
+            schuler.propagate(schuler.ChannelErrors(**{s: v}), t, mission.latitude).position
+        )
+        for s, v in specs.items()
+    }
+    if k is None:
+        return sum(np.abs(v) for v in x.values())
+    return k * np.sqrt(sum(v**2 for v in x.values()))
+
+
+def test_allocation_meets_the_bound_everywhere_and_is_tight(solved):
+    assert solved.feasible
+    t = solved.times
+    err = forward_error(solved.specs, t, "95%")
+    assert np.all(err <= solved.bound * (1 + 1e-6))
+    active = np.isin(t, solved.critical_times)
+    assert np.all(solved.shadow_prices[~active] == 0) and np.all(solved.shadow_prices[active] < 0)
+    assert active.any()
+    assert np.allclose(err[active], solved.bound[active], rtol=1e-4)
+    # between the grid points too (a 60 s grid over the constrained span)
+    fine = np.arange(RATE.grace, MISSION.duration + 1, 60.0)
+    err_fine = forward_error(solved.specs, fine, "95%")
+    assert np.all(err_fine <= RATE.bound_at(fine) * 1.02)
+
+
+def test_closed_form_lagrangian_one_active_time():
+    """Worst case, one constraint time T: s_i = (p c_i r_i^p / (lam a_i))^(1/(p+1))."""
+    T = 3 * units.HOUR
+    m = Mission(duration=T, latitude=0.6, points=2)
+    b = 2 * units.NMI
+    req = Requirement(profile=((T, b),), statistic="worst-case")
+    src = {
+        "eps_g": SourceBudget(0.01 * DEG_H, 30e3, exponent=1.5),
+        "eps_gz": SourceBudget(0.01 * DEG_H, 20e3, exponent=1.5),
+        "eps_a": SourceBudget(50 * units.MICRO_G, 10e3, exponent=1.5),
+    }
+    alloc = budget.allocate(m, req, src)
+    sens = schuler.sensitivity(T, 0.6)
+    p = 1.5
+    a = {s: abs(float(getattr(sens, s))) for s in src}
+    w = {s: (p * src[s].cost * src[s].reference ** p / a[s]) ** (1 / (p + 1)) for s in src}
+    lam = (sum(a[s] * w[s] for s in src) / b) ** (p + 1)
+    spec = {s: w[s] / lam ** (1 / (p + 1)) for s in src}
+    cost = sum(src[s].cost * (src[s].reference / spec[s]) ** p for s in src)
+    for s in src:
+        assert alloc.specs[s] == pytest.approx(spec[s], rel=1e-5), s
+    assert alloc.cost == pytest.approx(cost, rel=1e-6)
+    assert alloc.shadow_price == pytest.approx(-lam, rel=1e-4)  # d cost*/d b = -lambda
+
+
+def test_shadow_price_matches_finite_differences(allocator, solved):
+    h = 1e-3
+    up, down = allocator.solve(1 + h).cost, allocator.solve(1 - h).cost
+    # uniform relaxation delta: here the bound is scaled, so d cost/d scale = sum_t dc/db_t b_t
+    fd = (up - down) / (2 * h)
+    assert float(np.sum(solved.shadow_prices * solved.bound)) == pytest.approx(fd, rel=2e-3)
+
+
+def test_cost_derivative_against_finite_differences(allocator, solved):
+    d = allocator.cost_derivative(solved)
+    h_lat, h_dur = 1e-4, 30.0
+
+    def cost(**kw):
+        m = Mission(
+            **{"duration": MISSION.duration, "latitude": MISSION.latitude, "points": MISSION.points}
+            | kw
+        )
+        return budget.allocate(m, RATE, sources()).cost
+
+    fd_lat = (cost(latitude=MISSION.latitude + h_lat) - cost(latitude=MISSION.latitude - h_lat)) / (
+        2 * h_lat
+    )
+    fd_dur = (cost(duration=MISSION.duration + h_dur) - cost(duration=MISSION.duration - h_dur)) / (
+        2 * h_dur
+    )
+    assert d["latitude"] == pytest.approx(fd_lat, rel=1e-2)
+    assert d["duration"] == pytest.approx(
+        fd_dur, rel=1e-2, abs=1e-3 * abs(solved.cost) / MISSION.duration
+    )
+
+
+def test_monotonic_in_bound_and_duration(allocator):
+    scales, costs = allocator.pareto(np.linspace(0.7, 3.0, 8))
+    finite = np.isfinite(costs)
+    assert finite.sum() >= 6
+    assert np.all(np.diff(costs[finite]) <= 1e-6 * costs[finite][:-1])
+    req = Requirement(bound=3 * units.NMI, statistic="1-sigma")
+    durations = np.array([2.0, 3.0, 4.0, 5.0]) * units.HOUR
+    c = [
+        budget.allocate(Mission(duration=d, latitude=0.8, points=41), req, sources()).cost
+        for d in durations
+    ]
+    assert np.all(np.diff(c) >= -1e-6 * np.array(c[:-1]))
+
+
+def test_catalog_milp_equals_brute_force():
+    cat = catalog.load()
+    slots = {"gyro": ("eps_g", "eps_gz"), "accelerometer": ("eps_a",)}
+    fixed = {"psi0": 5 * units.ARCSEC, "psi_z0": 0.5 * units.ARCMIN}
+    for req in (RATE, Requirement(bound=1.5 * units.NMI, statistic="worst-case")):
+        result = budget.allocate_catalog(MISSION, req, cat, slots, fixed)
+        best = (math.inf, None)
+        t = result.times
+        for g_gyro, g_acc in itertools.product(cat.grades, repeat=2):
+            specs = {
+                "eps_g": cat.spec(g_gyro, "eps_g"),
+                "eps_gz": cat.spec(g_gyro, "eps_gz"),
+                "eps_a": cat.spec(g_acc, "eps_a"),
+            } | fixed
+            err = forward_error(specs, t, req.statistic)
+            cost = cat.cost(g_gyro, "gyro") + cat.cost(g_acc, "accelerometer")
+            if np.all(err <= req.bound_at(t) * (1 + 1e-9)) and cost < best[0]:
+                best = (cost, {"gyro": g_gyro, "accelerometer": g_acc})
+        assert result.feasible
+        assert result.cost == best[0] and result.grades == best[1]
+
+
+def test_alignment_couplings_cancel_in_the_single_channel():
+    """Levelling cancels eps_a; gyrocompassing cancels eps_g (single-channel physics)."""
+    lev = budget.Allocator(
+        Mission(duration=4 * units.HOUR, latitude=0.7, alignment="levelled", points=11),
+        RATE,
+        {"eps_a": SourceBudget(1e-4, 1.0)},
+    )
+    assert np.max(np.abs(lev.sens["eps_a"])) < 1e-9 * np.max(
+        np.abs(budget.Allocator(MISSION, RATE, {"eps_a": SourceBudget(1e-4, 1.0)}).sens["eps_a"])
+    )
+    slf = budget.Allocator(
+        Mission(duration=4 * units.HOUR, latitude=0.7, alignment="self", points=11),
+        RATE,
+        {"eps_g": SourceBudget(1e-7, 1.0)},
+    )
+    given = budget.Allocator(MISSION, RATE, {"eps_g": SourceBudget(1e-7, 1.0)})
+    assert np.max(np.abs(slf.sens["eps_g"])) < 1e-12 * np.max(np.abs(given.sens["eps_g"]))
+
+
+def test_infeasible_gets_a_diagnosis_naming_the_cause(allocator):
+    bad = allocator.solve(0.05)
+    assert not bad.feasible and math.isinf(bad.cost)
+    assert "fixed sources alone give" in bad.diagnosis and "psi_z0" in bad.diagnosis
+    tight = budget.Allocator(
+        MISSION, Requirement(bound=0.01 * units.NMI), sources(psi_z0=0.0, psi0=0.0)
+    ).solve()
+    assert not tight.feasible
+    assert "even with every free source at its best available spec" in tight.diagnosis
+    assert np.all(tight.best_achievable > 0)
+
+
+@pytest.mark.parametrize(
+    ("build", "match"),
+    [
+        (lambda: Requirement(bound=-1.0), r"bound=-1.0 m must be a finite positive"),
+        (lambda: Requirement(), r"give exactly one of bound, rate or profile; got none"),
+        (lambda: Requirement(bound=1.0, rate=1.0), r"got bound, rate"),
+        (lambda: Requirement(bound=1.0, statistic="99%"), r"statistic='99%'; expected one of"),
+        (
+            lambda: SourceBudget(1.0, 10.0, lower=2.0, upper=1.0),
+            r"limits conflict: lower=2.0 must be positive and <= upper=1.0",
+        ),
+        (lambda: SourceBudget(1.0, -5.0), r"cost=-5.0 must be a finite positive"),
+        (lambda: Mission(duration=3600.0, latitude=45.0), r"latitude=45.0 rad is outside"),
+        (lambda: Mission(duration=3600.0, latitude=0.1, alignment="magic"), r"alignment='magic'"),
+        (
+            lambda: budget.allocate(MISSION, RATE, {"eps_q": SourceBudget(1.0, 1.0)}),
+            r"unknown source 'eps_q'",
+        ),
+        (
+            lambda: budget.allocate(
+                Mission(duration=3600.0, latitude=0.1, alignment="levelled"),
+                RATE,
+                {"psi0": SourceBudget(1.0, 1.0)},
+            ),
+            r"alignment='levelled' determines it",
+        ),
+        (
+            lambda: budget.allocate(MISSION, RATE, {"eps_a": SourceBudget(fixed=1e-4)}),
+            r"every source is fixed",
+        ),
+        (
+            lambda: budget.allocate_catalog(
+                MISSION,
+                RATE,
+                catalog.Catalog("empty", {"gyro": (("eps_g",), "gyro_bias")}, {}),
+                {"gyro": ("eps_g",)},
+            ),
+            r"the catalog has no grades",
+        ),
+        (
+            lambda: budget.allocate_catalog(MISSION, RATE, catalog.load(), {"laser": ("eps_g",)}),
+            r"unknown slot 'laser'",
+        ),
+    ],
+)
+def test_bad_inputs(build, match):
+    with pytest.raises(ValueError, match=match):
+        build()
+
+
+def test_catalog_file_errors(tmp_path):
+    with pytest.raises(ValueError, match=r"does not exist"):
+        catalog.load(tmp_path / "none.toml")
+    p = tmp_path / "c.toml"
+    p.write_text('[slots]\ngyro = { sources = ["eps_g"], spec = "gyro_bias" }\n')
+    with pytest.raises(ValueError, match=r"the catalog is empty"):
+        catalog.load(p)
+    p.write_text(
+        '[slots]\ngyro = { sources = ["eps_g"], spec = "gyro_bias" }\n[grades.a]\ngyro_bias = "1 ug"\ngyro_cost = 1\n'
+    )
+    with pytest.raises(
+        ValueError,
+        match=r"grades.a.gyro_bias: '1 ug' has dimension acceleration, expected angular rate",
+    ):
+        catalog.load(p)
