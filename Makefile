@@ -19,6 +19,7 @@ $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
 	touch $@ $(VENV)/.installed
 
 demo: $(VENV)/.installed
+	$(BIN)/inspro budget --plot demo-budget.png
 	$(BIN)/inspro drift --plot demo-drift.png
 
 test: $(VENV)/.installed-test
@@ -38,4 +39,4 @@ bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/bench_schuler.py
 
 clean:
-	rm -rf $(VENV) demo-drift.png .pytest_cache
+	rm -rf $(VENV) demo-drift.png demo-budget.png .pytest_cache

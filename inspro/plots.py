@@ -111,3 +111,57 @@ def position_errors(
     if title:
         ax.set_title(title)
     return fig
+
+
+def budget_allocation(
+    allocation, pareto=None, *, length_unit: str = "nmi", title: str | None = None
+) -> Figure:
+    """Bound vs achieved error with each source's contribution, and (optionally) the Pareto
+    front of cost against the bound.
+
+    Args:
+        allocation: an :class:`inspro.budget.Allocation`.
+        pareto: ``(bound_scales, costs)`` from :meth:`inspro.budget.Allocator.pareto`.
+    """
+    if length_unit not in _LENGTH_UNITS:
+        raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
+    scale = _LENGTH_UNITS[length_unit]
+    fig = Figure(figsize=(8.5, 7.5 if pareto is not None else 4.5), layout="constrained")
+    axes = fig.subplots(2 if pareto is not None else 1, 1, squeeze=False)[:, 0]
+    ax = axes[0]
+    th = np.asarray(allocation.times) / units.HOUR
+    ax.plot(th, allocation.bound / scale, color="k", lw=2, ls="--", label="bound")
+    label = "achieved" if allocation.feasible else "best achievable"
+    ax.plot(
+        th,
+        allocation.achieved / scale,
+        color="k",
+        lw=1.6,
+        label=f"{label} ({allocation.statistic})",
+    )
+    for name, c in allocation.contributions.items():
+        ax.plot(
+            th,
+            np.asarray(c) / scale,
+            lw=1.0,
+            label=f"{name} {allocation.specs_display.get(name, '')}",
+        )
+    for tc in allocation.critical_times:
+        ax.axvline(tc / units.HOUR, color="tab:red", lw=0.6, alpha=0.5)
+    ax.set_xlabel("time [h]   (red: active constraints)")
+    ax.set_ylabel(f"position error [{length_unit}]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    if pareto is not None:
+        s, c = (np.asarray(v, dtype=float) for v in pareto)
+        ok = np.isfinite(c)
+        ax2 = axes[1]
+        ax2.semilogy(s[ok], c[ok], "o-", ms=3)
+        ax2.axvline(1.0, color="0.5", ls=":")
+        ax2.set_xlabel("bound / required bound")
+        ax2.set_ylabel("minimum cost")
+        ax2.set_title("Pareto front (infeasible scales omitted)", fontsize=10)
+        ax2.grid(alpha=0.3, which="both")
+    if title:
+        fig.suptitle(title)
+    return fig

@@ -125,7 +125,7 @@ def test_cost_derivative_against_finite_differences(allocator, solved):
 
 
 def test_monotonic_in_bound_and_duration(allocator):
-    scales, costs = allocator.pareto(np.linspace(0.7, 3.0, 8))
+    _scales, costs = allocator.pareto(np.linspace(0.7, 3.0, 8))
     finite = np.isfinite(costs)
     assert finite.sum() >= 6
     assert np.all(np.diff(costs[finite]) <= 1e-6 * costs[finite][:-1])

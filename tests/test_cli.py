@@ -147,3 +147,64 @@ def test_entry_point_exit_code_and_no_traceback(tmp_path):
 def test_help_lists_commands(capsys):
     code, out, _ = run(capsys, "--help")
     assert code == 0 and "drift" in out and "position error of each error source" in out
+
+
+# --- inspro budget ---------------------------------------------------------------------------
+
+EXAMPLES = __import__("pathlib").Path(__file__).parent.parent / "examples"
+
+
+def test_budget_json_meets_the_bound(capsys):
+    code, out, err = run(capsys, "budget", "--json", "--pareto", "3")
+    assert code == 0, err
+    data = json.loads(out)  # nothing else on stdout (HiGHS's banner is silenced)
+    assert data["feasible"] and data["cost"] > 0
+    assert np.all(np.array(data["achieved_m"]) <= np.array(data["bound_m"]) * (1 + 1e-6))
+    names = {s["name"] for s in data["sources"]}
+    assert names == {"eps_a", "eps_g", "eps_gz", "psi0", "psi_z0"}
+    assert data["catalog"]["feasible"] and data["catalog"]["cost"] >= data["cost"]
+    assert np.all(np.diff([c for c in data["pareto"]["cost"] if c is not None]) <= 0)
+
+
+def test_budget_example_files_run(capsys, tmp_path):
+    for path in sorted(EXAMPLES.glob("*.toml")):
+        code, out, err = run(
+            capsys, "budget", str(path), "--plot", str(tmp_path / f"{path.stem}.png")
+        )
+        assert code == 0, (path, err)
+        assert "total cost:" in out
+        assert (tmp_path / f"{path.stem}.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_budget_infeasible_exits_1_with_a_diagnosis(capsys, tmp_path):
+    study = tmp_path / "tight.toml"
+    text = (
+        (EXAMPLES / "cruise-4h.toml").read_text().replace('rate = "1 nmi/h"', 'rate = "0.05 nmi/h"')
+    )
+    study.write_text(text)
+    code, out, _ = run(capsys, "budget", str(study))
+    assert code == 1
+    assert "infeasible: at t = 1 h the bound is 0.05 nmi, but the fixed sources alone give" in out
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[mission]\nduration = '4 h'\n", "missing [requirement] table"),
+        ("not toml [", "not valid TOML"),
+        (
+            "[mission]\nduration='4 h'\nlatitude='45 deg'\n[requirement]\nrate='1 nmi'\n[sources.eps_g]\nreference='0.01 deg/h'\ncost=1\n",
+            "requirement.rate: '1 nmi' has dimension length, expected velocity",
+        ),
+        (
+            "[mission]\nduration='4 h'\nlatitude='45 deg'\n[requirement]\nbound='1 nmi'\n[sources.eps_x]\nfixed='1 deg/h'\n",
+            "unknown source [sources.eps_x]",
+        ),
+    ],
+)
+def test_budget_bad_study_files(capsys, tmp_path, text, message):
+    study = tmp_path / "bad.toml"
+    study.write_text(text)
+    code, out, err = run(capsys, "budget", str(study))
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and message in err
