@@ -54,6 +54,18 @@ def _value(args, flag: str, expected: str, default_unit: str | None = None) -> f
         raise _UsageError(f"{flag}: {err}") from None
 
 
+def _plot_path(args):
+    """The --plot target, checked before any work is done (None when not asked for)."""
+    if args.plot is None:
+        return None
+    from ._io import FIGURE_FORMATS, check_output_path
+
+    try:
+        return check_output_path(args.plot, FIGURE_FORMATS, "--plot")
+    except ValueError as err:
+        raise _UsageError(str(err)) from None
+
+
 def _drift_parser(sub) -> None:
     p = sub.add_parser(
         "drift",
@@ -171,14 +183,7 @@ def _drift_inputs(args):
         )
     except ValueError as err:
         raise _UsageError(str(err)) from None
-    plot = None
-    if args.plot is not None:
-        from ._io import FIGURE_FORMATS, check_output_path
-
-        try:
-            plot = check_output_path(args.plot, FIGURE_FORMATS, "--plot")
-        except ValueError as err:
-            raise _UsageError(str(err)) from None
+    plot = _plot_path(args)
     return schuler.ChannelErrors(**values), latitude, duration, step, marks, earth, plot
 
 
@@ -340,14 +345,7 @@ def _budget_parser(sub) -> None:
 def _run_budget(args) -> int:
     from . import budget
 
-    plot = None
-    if args.plot is not None:
-        from ._io import FIGURE_FORMATS, check_output_path
-
-        try:
-            plot = check_output_path(args.plot, FIGURE_FORMATS, "--plot")
-        except ValueError as err:
-            raise _UsageError(str(err)) from None
+    plot = _plot_path(args)
     if not 2 <= args.pareto <= 500:
         raise _UsageError(f"--pareto: {args.pareto} must be between 2 and 500")
     try:
