@@ -57,15 +57,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, NamedTuple
+from typing import Any
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jax import lax
-from jax.scipy.linalg import expm
 
-from . import _checks, _growth
+from . import _checks, _growth, _propagation
 from ._config import DTYPE, ensure_x64
 from ._pytree import pytree_dataclass
 from .earth import WGS84, Earth
@@ -242,69 +240,8 @@ def _unscale(out, earth: Earth, batch: tuple[int, ...], t_shape: tuple[int, ...]
     )
 
 
-class _Grid(NamedTuple):
-    """Static description of the output grid (hashable: a jit static argument)."""
-
-    uniform: bool
-    n: int
-    block: int
-    scalar: bool
-
-
-def _grid_for(t: np.ndarray | None, shape: tuple[int, ...]) -> tuple[_Grid, tuple]:
-    """Choose the propagation scheme; returns the static grid and its dynamic parameters."""
-    n = 1 if len(shape) == 0 else shape[0]
-    scalar = len(shape) == 0
-    if t is not None and n >= 2:
-        flat = np.atleast_1d(t).astype(np.float64)
-        dt = (flat[-1] - flat[0]) / (n - 1)
-        ideal = flat[0] + dt * np.arange(n)
-        if np.max(np.abs(flat - ideal)) <= 1e-12 * max(abs(flat[-1]), dt):
-            block = max(1, min(n, math.isqrt(n - 1) + 1))
-            params = (np.float64(flat[0]), np.float64(dt))
-            return _Grid(True, n, block, scalar), params
-    return _Grid(False, n, 0, scalar), (
-        jnp.reshape(jnp.asarray(t if t is not None else 0.0, DTYPE), (n,)),
-    )
-
-
-def _powers(phi, count: int):
-    """phi^0 .. phi^(count-1) stacked, by doubling (log2(count) batched products)."""
-    powers = jnp.eye(phi.shape[0], dtype=phi.dtype)[None]
-    step = phi
-    while powers.shape[0] < count:
-        powers = jnp.concatenate([powers, powers @ step], axis=0)
-        step = step @ step
-    return powers[:count]
-
-
-def _scan_uniform(m, z0, t0, dt, grid: _Grid):
-    """States at t0 + k dt, k < n: blocks of ``block`` steps, each a batched product with
-    precomputed powers of the one-step transition; ``lax.scan`` carries the state from block
-    to block with the exact block transition."""
-    start = z0 @ expm(m * t0).T
-    powers = _powers(expm(m * dt), grid.block)[:, :4, :]  # only the output rows
-    phi_block = expm(m * (dt * grid.block))
-    n_blocks = -(-grid.n // grid.block)
-
-    def step(z, _):
-        return z @ phi_block.T, jnp.einsum("kij,bj->kbi", powers, z)
-
-    _, out = lax.scan(step, start, None, length=n_blocks)
-    return out.reshape((n_blocks * grid.block, *out.shape[2:]))[: grid.n]
-
-
-def _scan_general(m, z0, t):
-    """States at arbitrary increasing times: one exact transition per interval."""
-    dts = jnp.diff(t, prepend=jnp.zeros((1,), t.dtype))
-    phis = jax.vmap(lambda d: expm(m * d))(dts)
-
-    def step(z, phi):
-        z = z @ phi.T
-        return z, z[:, :4]
-
-    _, out = lax.scan(step, z0, phis, unroll=8)
-    return out
+_Grid = _propagation.Grid
+_grid_for = _propagation.grid_for
 
 
 def _propagate_core(errors: ChannelErrors, tparams: tuple, latitude, earth: Earth, grid: _Grid):
@@ -312,9 +249,10 @@ def _propagate_core(errors: ChannelErrors, tparams: tuple, latitude, earth: Eart
     z0 = _scaled_initial_state(errors, earth, batch)
     m = _scaled_matrix(latitude, earth)
     if grid.uniform:
-        out = _scan_uniform(m, z0, tparams[0], tparams[1], grid)
+        out = _propagation.scan_uniform(m, z0, tparams[0], tparams[1], grid, 4)
     else:
-        out = _scan_general(m, z0, tparams[0])
+        dts = _propagation.interval_lengths(tparams[0])
+        out = _propagation.scan_intervals(m, z0, dts, 4)
     return _unscale(out, earth, batch, () if grid.scalar else (grid.n,))
 
 

@@ -1,0 +1,100 @@
+"""Exact zero-order-hold propagation of augmented linear systems z' = M z (shared machinery).
+
+Every model of inspro is linear with constant (or piecewise-constant) inputs carried as extra
+states of zero derivative, so the transition over a step of length dt is exp(M dt): exact for
+any dt. Two schemes, both driven by ``lax.scan``:
+
+- uniform grid, constant M: powers Phi^0..Phi^(B-1) of the one-step transition are formed by
+  doubling, the output at B consecutive times is one batched product with the state at the
+  start of the block, and ``lax.scan`` carries the state from block to block with the exact
+  block transition exp(M B dt). Cost per step: one small matrix-vector product, no per-step
+  loop overhead beyond 1/B of a scan iteration.
+- any grid or piecewise-constant M: one transition per interval, exp(M_k dt_k) computed
+  vectorised (``vmap``), then scanned.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import lax
+from jax.scipy.linalg import expm
+
+from ._config import DTYPE
+
+
+class Grid(NamedTuple):
+    """Static description of the output grid (hashable: a jit static argument)."""
+
+    uniform: bool
+    n: int
+    block: int
+    scalar: bool
+
+
+def grid_for(t: np.ndarray | None, shape: tuple[int, ...]) -> tuple[Grid, tuple]:
+    """Choose the scheme for output times ``t`` (None when traced); returns the static grid
+    and its dynamic parameters: ``(t0, dt)`` for a uniform grid, ``(t,)`` otherwise."""
+    n = 1 if len(shape) == 0 else shape[0]
+    scalar = len(shape) == 0
+    if t is not None and n >= 2:
+        flat = np.atleast_1d(t).astype(np.float64)
+        dt = (flat[-1] - flat[0]) / (n - 1)
+        ideal = flat[0] + dt * np.arange(n)
+        if np.max(np.abs(flat - ideal)) <= 1e-12 * max(abs(flat[-1]), dt):
+            block = max(1, min(n, math.isqrt(n - 1) + 1))
+            return Grid(True, n, block, scalar), (np.float64(flat[0]), np.float64(dt))
+    times = np.zeros(n) if t is None else np.reshape(np.asarray(t, np.float64), (n,))
+    return Grid(False, n, 0, scalar), (times,)
+
+
+def powers(phi, count: int):
+    """phi^0 .. phi^(count-1) stacked, by doubling (log2(count) batched products)."""
+    out = jnp.eye(phi.shape[0], dtype=phi.dtype)[None]
+    step = phi
+    while out.shape[0] < count:
+        out = jnp.concatenate([out, out @ step], axis=0)
+        step = step @ step
+    return out[:count]
+
+
+def scan_uniform(m, z0, t0, dt, grid: Grid, n_out: int):
+    """Outputs z[:n_out] at t0 + k dt (k < n) for initial states z0 (b, N) at t = 0.
+
+    Returns (n, b, n_out)."""
+    start = z0 @ expm(m * t0).T
+    pw = powers(expm(m * dt), grid.block)[:, :n_out, :]  # only the output rows
+    phi_block = expm(m * (dt * grid.block))
+    n_blocks = -(-grid.n // grid.block)
+
+    def step(z, _):
+        return z @ phi_block.T, jnp.einsum("kij,bj->kbi", pw, z)
+
+    _, out = lax.scan(step, start, None, length=n_blocks)
+    return out.reshape((n_blocks * grid.block, *out.shape[2:]))[: grid.n]
+
+
+def interval_lengths(t):
+    """dt_k = t_k - t_{k-1} with t_{-1} = 0 (the errors start at t = 0)."""
+    t = jnp.asarray(t, DTYPE)
+    return jnp.diff(t, prepend=jnp.zeros((1,), t.dtype))
+
+
+def scan_intervals(ms, z0, dts, n_out: int):
+    """Outputs z[:n_out] after each interval: ``ms`` (N, N) constant or (n, N, N) one per
+    interval, ``dts`` (n,) interval lengths, ``z0`` (b, N). Returns (n, b, n_out)."""
+    if ms.ndim == 2:
+        phis = jax.vmap(lambda d: expm(ms * d))(dts)
+    else:
+        phis = jax.vmap(lambda m, d: expm(m * d))(ms, dts)
+
+    def step(z, phi):
+        z = z @ phi.T
+        return z, z[:, :n_out]
+
+    _, out = lax.scan(step, z0, phis, unroll=8)
+    return out
