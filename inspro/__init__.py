@@ -1,17 +1,41 @@
 """inspro: differentiable error budgets and sensitivities for inertial navigation systems.
 
-Importing inspro turns on JAX's float64 mode (see :mod:`inspro._config`).
+Importing inspro turns on JAX's float64 mode (see :mod:`inspro._config`). The budget layer
+(:mod:`inspro.budget`, which imports cvxpy) is loaded on first use.
 """
 
 from . import _config  # noqa: F401  (float64 first, before any array is made)
+from . import catalog as catalog
 from . import earth as earth
+from . import local_level as local_level
 from . import schuler as schuler
 from . import units as units
 from ._growth import Growth as Growth
 from .earth import MEAN_SPHERE as MEAN_SPHERE
 from .earth import WGS84 as WGS84
 from .earth import Earth as Earth
+from .local_level import compare_models as compare_models
 
 __version__ = "0.1.0"
 
-__all__ = ["MEAN_SPHERE", "WGS84", "Earth", "Growth", "earth", "schuler", "units"]
+__all__ = [
+    "MEAN_SPHERE",
+    "WGS84",
+    "Earth",
+    "Growth",
+    "budget",
+    "catalog",
+    "compare_models",
+    "earth",
+    "local_level",
+    "schuler",
+    "units",
+]
+
+
+def __getattr__(name):
+    if name == "budget":
+        import importlib
+
+        return importlib.import_module(".budget", __name__)
+    raise AttributeError(f"module 'inspro' has no attribute {name!r}")
