@@ -567,7 +567,8 @@ def _prepare(errors, t, trajectory_or_latitude, vertical, attitude, earth, baro_
     earth64 = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), earth)
     env_steps, env_out, constant = _env_arrays(trajectory_or_latitude, t_np, att, earth)
     grid, tparams = _propagation.grid_for(t_np, np.shape(t))
-    if t_np is None:
+    if t_np is None or not constant:  # traced times or time-varying dynamics: per interval
+        grid = _propagation.Grid(False, grid.n, 0, grid.scalar)
         tparams = (jnp.reshape(jnp.asarray(t, DTYPE), (grid.n,)),)
     static = _Static(vertical, grid, constant)
     errors = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), errors)
@@ -802,7 +803,7 @@ def modes(
         periods=periods,
         time_constants=np.sort(1 / np.abs(real.real)),
         schuler_periods=schuler,
-        earth_period=2 * math.pi / earth_rate,
+        earth_period=2 * math.pi / earth_rate if earth_rate > 0 else math.inf,
         foucault_period=2 * math.pi / fouc if fouc > 0 else math.inf,
     )
 
