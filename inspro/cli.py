@@ -129,6 +129,20 @@ def _drift_parser(sub) -> None:
         help="Earth rate Omega [default 7.292115e-5 rad/s]",
     )
     p.add_argument(
+        "--model",
+        default="single-channel",
+        choices=("single-channel", "local-level"),
+        help="single-channel Schuler model (the lecture notes) or the full 3D local-level "
+        "model (north/east/down); the flags map onto 3D as psi0 -> tilt about east, eps_a -> "
+        "north accelerometer, eps_g -> -east gyro, eps_gz -> -down gyro (level, heading north)",
+    )
+    p.add_argument(
+        "--vertical",
+        default="none",
+        choices=("none", "free", "baro"),
+        help="vertical channel of the local-level model [default none]",
+    )
+    p.add_argument(
         "--json", action="store_true", help="print machine-readable JSON instead of the table"
     )
     p.add_argument(
@@ -285,6 +299,11 @@ def _run_drift(args) -> int:
     errors, latitude, duration, step, marks, earth, plot = _drift_inputs(args)
     from . import schuler
 
+    if args.model == "local-level":
+        return _run_drift_3d(args, errors, latitude, duration, step, marks, earth, plot)
+    if args.vertical != "none":
+        raise _UsageError("--vertical: applies to --model local-level only")
+
     table = schuler.drift_table(errors, duration, latitude, step=step, marks=marks, earth=earth)
     if plot is not None:
         from . import plots
@@ -311,6 +330,133 @@ def _run_drift(args) -> int:
         if plot is not None:
             print(f"\nplot written to {plot}")
     return 0
+
+
+def _run_drift_3d(args, errors, latitude, duration, step, marks, earth, plot) -> int:
+    from . import local_level, schuler
+
+    table = local_level.drift_table(
+        errors, duration, latitude, step=step, marks=marks, vertical=args.vertical, earth=earth
+    )
+    if plot is not None:
+        from . import plots
+        from ._io import save_figure
+
+        t = schuler.time_grid(duration, step)
+        curves = {}
+        for s in table.sources:
+            one = schuler.ChannelErrors(**{s: float(np.asarray(getattr(errors, s)))})
+            curves[s] = local_level.propagate(
+                local_level.to_ins_errors(one), t, latitude, vertical=args.vertical, earth=earth
+            )
+        curves["total"] = local_level.propagate(
+            local_level.to_ins_errors(errors), t, latitude, vertical=args.vertical, earth=earth
+        )
+        fig = plots.ned_errors(
+            t,
+            curves,
+            earth=earth,
+            length_unit=args.unit,
+            title=f"Local-level (3D) errors, latitude {math.degrees(latitude):.3g} deg, "
+            f"vertical {args.vertical}",
+        )
+        save_figure(fig, plot, dpi=120)
+    if args.json:
+        out = _drift3d_json(table)
+        if plot is not None:
+            out["plot"] = str(plot)
+        print(json.dumps(out, indent=2))
+    else:
+        print(_drift3d_text(table, args.unit))
+        if plot is not None:
+            print(f"\nplot written to {plot}")
+    return 0
+
+
+def _table(heads, rows, left: int) -> list[str]:
+    widths = [max(len(r[k]) for r in [heads, *rows]) for k in range(len(heads))]
+
+    def line(cells):
+        a = [c.ljust(w) for c, w in zip(cells[:left], widths[:left], strict=True)]
+        b = [c.rjust(w) for c, w in zip(cells[left:], widths[left:], strict=True)]
+        return "  ".join(a + b).rstrip()
+
+    return [line(heads), "  ".join("-" * w for w in widths), *(line(r) for r in rows)]
+
+
+def _drift3d_text(table, length_unit: str) -> str:
+    from . import schuler
+
+    scale = _LENGTH_UNITS[length_unit]
+    end = _fmt_time(table.duration)
+    lines = [
+        f"inspro drift: local-level (3D) model, vertical {table.vertical}, latitude "
+        f"{math.degrees(table.latitude):.4g} deg, {_fmt_time(table.duration)}",
+        f"Earth R = {float(table.earth.radius):.10g} m, g = {float(table.earth.gravity):.8g} "
+        f"m/s^2, Omega = {float(table.earth.rate):.8g} rad/s",
+        f"horizontal position error [{length_unit}] of each source alone, then north / east / "
+        f"down at {end}; maxima over a {table.step:g} s grid",
+        "",
+    ]
+    heads = ["source", "value", "growth (3D)"] + [_fmt_time(m) for m in table.marks]
+    heads += ["max", f"N {end}", f"E {end}", f"D {end}"]
+    rows = []
+    for i, s in enumerate(table.sources):
+        rows.append(
+            [
+                f"{s} ({schuler.SOURCE_INFO[s][0]})",
+                _fmt_source_value(s, table.values[i]),
+                str(table.growth[i]),
+            ]
+            + [f"{v / scale:.4g}" for v in table.horizontal[i]]
+            + [f"{table.max_horizontal[i] / scale:.4g}"]
+            + [f"{v / scale:.4g}" for v in table.position[i, -1]]
+        )
+    rows.append(
+        ["total (all together)", "", ""]
+        + [f"{v / scale:.4g}" for v in table.total_horizontal]
+        + [f"{table.total_max_horizontal / scale:.4g}"]
+        + [f"{v / scale:.4g}" for v in table.total_position[-1]]
+    )
+    lines += _table(heads, rows, 3)
+    return "\n".join(lines)
+
+
+def _drift3d_json(table) -> dict:
+    from . import schuler
+
+    return {
+        "model": "local-level",
+        "vertical": table.vertical,
+        "latitude_deg": math.degrees(table.latitude),
+        "duration_s": table.duration,
+        "step_s": table.step,
+        "earth": {
+            "radius_m": float(table.earth.radius),
+            "gravity_m_s2": float(table.earth.gravity),
+            "rate_rad_s": float(table.earth.rate),
+        },
+        "marks_s": [float(m) for m in table.marks],
+        "sources": [
+            {
+                "name": s,
+                "description": schuler.SOURCE_INFO[s][0],
+                "value_si": table.values[i],
+                "unit_si": schuler.SOURCE_INFO[s][1],
+                "growth": table.growth[i].label,
+                "secular_degree": table.growth[i].degree,
+                "horizontal_m": [float(v) for v in table.horizontal[i]],
+                "position_ned_m": [[float(x) for x in row] for row in table.position[i]],
+                "max_horizontal_m": float(table.max_horizontal[i]),
+            }
+            for i, s in enumerate(table.sources)
+        ],
+        "total": {
+            "horizontal_m": [float(v) for v in table.total_horizontal],
+            "position_ned_m": [[float(x) for x in row] for row in table.total_position],
+            "max_horizontal_m": table.total_max_horizontal,
+        },
+    }
 
 
 def _budget_parser(sub) -> None:

@@ -69,20 +69,26 @@ from ._pytree import pytree_dataclass
 from .earth import WGS84, Earth
 
 __all__ = [
+    "SOURCES",
     "VERTICAL",
+    "DriftTable",
     "INSErrors",
+    "ModelComparison",
     "Modes",
     "NavErrors",
     "Trajectory",
     "align",
     "compare_models",
     "dcm",
+    "drift_table",
     "euler_errors",
+    "growth",
     "heading_sensitivity",
     "latitude_sensitivity",
     "modes",
     "propagate",
     "sensitivity",
+    "to_ins_errors",
 ]
 
 VERTICAL = ("none", "free", "baro")
@@ -889,3 +895,121 @@ def compare_models(
         bad = np.flatnonzero(np.abs(x3[:, 0] - x1) > fraction * np.where(scale > 0, scale, np.inf))
         div[s] = float(tt[bad[0]]) if bad.size else math.inf
     return ModelComparison(tt, names, out_single, out_full, div, fraction)
+
+
+# --- growth class and the table behind `inspro drift --model local-level` --------------------
+
+
+def growth(errors: INSErrors, latitude, *, vertical: str = "none", earth: Earth = WGS84):
+    """Growth class of the horizontal position error caused by ``errors`` (stationary, level,
+    heading north), derived algebraically from the system matrix (see :mod:`inspro._growth`).
+
+    Example:
+        >>> import numpy as np
+        >>> from inspro import local_level, units
+        >>> e_east = local_level.INSErrors(gyro_bias=np.array([0.0, 1e-7, 0.0]))
+        >>> local_level.growth(e_east, 45 * units.DEG).label      # linear in the single channel
+        'bounded'
+    """
+    from . import _growth
+
+    args = _prepare(errors, 1.0, latitude, vertical, (0.0, 0.0, 0.0), earth, 100.0)
+    errs, _tp, env, _eo, earth64, tau, _static = args
+    m = np.asarray(_augmented(env, earth64, vertical, tau)[0])
+    z0 = np.asarray(_initial(errs, {k: v[0] for k, v in env.items()}, earth64, vertical, ()))[0]
+    results = []
+    for axis in (0, 1):
+        c = np.zeros(m.shape[0])
+        c[axis] = 1.0
+        results.append(_growth.classify(m, c, z0))
+    return _growth.Growth(
+        degree=max(r.degree for r in results), exponential=any(r.exponential for r in results)
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class DriftTable:
+    """Per-source 3D errors at the marks (single-channel sources mapped by :func:`to_ins_errors`).
+
+    Attributes:
+        sources, values: as :class:`inspro.schuler.DriftTable`.
+        growth: horizontal growth class per source (3D model).
+        marks: [s]. position: (S, M, 3) NED [m]; horizontal: (S, M) [m];
+        max_horizontal: (S,) over the grid [m]; total_position (M, 3), total_horizontal (M,),
+        total_max_horizontal: all sources together [m]. vertical: the channel option.
+    """
+
+    sources: tuple
+    values: tuple
+    growth: tuple
+    marks: np.ndarray
+    position: np.ndarray
+    horizontal: np.ndarray
+    max_horizontal: np.ndarray
+    total_position: np.ndarray
+    total_horizontal: np.ndarray
+    total_max_horizontal: float
+    latitude: float
+    duration: float
+    step: float
+    vertical: str
+    earth: Earth
+
+
+def drift_table(
+    errors: schuler.ChannelErrors,
+    duration: float,
+    latitude,
+    *,
+    step: float = 10.0,
+    marks=None,
+    vertical: str = "none",
+    earth: Earth = WGS84,
+) -> DriftTable:
+    """The 3D counterpart of :func:`inspro.schuler.drift_table` (same sources, full model)."""
+    t = schuler.time_grid(duration, step)
+    marks = schuler.default_marks(duration) if marks is None else np.asarray(marks, dtype=float)
+    _checks.check_time_grid(marks, "marks")
+    _checks.check_finite_leaves(errors, "errors")
+    names = tuple(s for s in schuler.SOURCES if float(np.asarray(getattr(errors, s))) != 0.0)
+    rows = schuler.ChannelErrors(
+        **{
+            s: np.array(
+                [float(np.asarray(getattr(errors, s))) if a == s else 0.0 for a in names]
+                + [float(np.asarray(getattr(errors, s)))]
+            )
+            for s in schuler.SOURCES
+        }
+    )
+    e3 = to_ins_errors(rows)
+    at = propagate(e3, marks, latitude, vertical=vertical, earth=earth)
+    grid = propagate(e3, t, latitude, vertical=vertical, earth=earth)
+    pos = np.asarray(at.position)
+    hor = np.asarray(at.horizontal)
+    gmax = np.max(np.asarray(grid.horizontal), axis=1)
+    kinds = tuple(
+        growth(
+            to_ins_errors(schuler.ChannelErrors(**{s: float(np.asarray(getattr(errors, s)))})),
+            latitude,
+            vertical=vertical,
+            earth=earth,
+        )
+        for s in names
+    )
+    return DriftTable(
+        sources=names,
+        values=tuple(float(np.asarray(getattr(errors, s))) for s in names),
+        growth=kinds,
+        marks=marks,
+        position=pos[:-1],
+        horizontal=hor[:-1],
+        max_horizontal=gmax[:-1],
+        total_position=pos[-1],
+        total_horizontal=hor[-1],
+        total_max_horizontal=float(gmax[-1]),
+        latitude=float(latitude),
+        duration=float(duration),
+        step=float(step),
+        vertical=vertical,
+        earth=earth,
+    )

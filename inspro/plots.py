@@ -165,3 +165,70 @@ def budget_allocation(
     if title:
         fig.suptitle(title)
     return fig
+
+
+def ned_errors(
+    t,
+    states: dict,
+    *,
+    earth: Earth = WGS84,
+    length_unit: str = "nmi",
+    title: str | None = None,
+) -> Figure:
+    """North, east and horizontal position error vs time for each entry of ``states``
+    (``{label: inspro.local_level.NavErrors}`` with fields of shape (T, 3); a ``"total"``
+    entry is drawn in black). Dotted: multiples of the Schuler period."""
+    if length_unit not in _LENGTH_UNITS:
+        raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
+    scale = _LENGTH_UNITS[length_unit]
+    th = np.asarray(t) / units.HOUR
+    fig = Figure(figsize=(8.5, 8.0), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    for name, st in states.items():
+        pos = np.asarray(st.position) / scale
+        hor = np.asarray(st.horizontal) / scale
+        style = {"color": "k", "lw": 1.6} if name == "total" else {"lw": 1.1}
+        axes[0].plot(th, pos[:, 0], label=name, **style)
+        axes[1].plot(th, pos[:, 1], **style)
+        axes[2].plot(th, hor, **style)
+    for ax, lab in zip(axes, ("north", "east", "horizontal"), strict=True):
+        ax.set_ylabel(f"{lab} error [{length_unit}]")
+        ax.axhline(0.0, color="0.3", lw=0.5)
+        _mark_schuler(ax, th[-1], earth)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, loc="upper left")
+    axes[-1].set_xlabel("time [h]")
+    axes[-1].set_xlim(th[0], th[-1])
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def model_comparison(comparison, *, length_unit: str = "nmi") -> Figure:
+    """Single-channel vs 3D north error per source (:func:`inspro.compare_models`), with the
+    time at which they part by the comparison's fraction marked."""
+    scale = _LENGTH_UNITS[length_unit]
+    th = np.asarray(comparison.t) / units.HOUR
+    n = len(comparison.sources)
+    fig = Figure(figsize=(8.5, 2.4 * n + 0.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0])
+    for ax, s in zip(axes, comparison.sources, strict=True):
+        ax.plot(th, comparison.single[s] / scale, label="single channel", lw=1.4)
+        ax.plot(th, comparison.full[s][:, 0] / scale, label="3D north", lw=1.2)
+        ax.plot(th, comparison.full[s][:, 1] / scale, label="3D east", lw=0.9, ls="--")
+        td = comparison.divergence_time[s]
+        if np.isfinite(td):
+            ax.axvline(td / units.HOUR, color="tab:red", lw=0.8)
+            ax.text(
+                td / units.HOUR,
+                ax.get_ylim()[1],
+                f" {100 * comparison.fraction:g} % apart",
+                color="tab:red",
+                fontsize=8,
+                va="top",
+            )
+        ax.set_ylabel(f"{s} [{length_unit}]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, loc="upper left")
+    axes[-1].set_xlabel("time [h]")
+    return fig

@@ -208,3 +208,35 @@ def test_budget_bad_study_files(capsys, tmp_path, text, message):
     code, out, err = run(capsys, "budget", str(study))
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and message in err
+
+
+def test_drift_local_level_prints_ned_and_matches_the_api(capsys, tmp_path):
+    code, out, err = run(
+        capsys,
+        "drift",
+        *SMALL,
+        "--model",
+        "local-level",
+        "--json",
+        "--plot",
+        str(tmp_path / "d3.png"),
+    )
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["model"] == "local-level" and data["vertical"] == "none"
+    gyro = next(s for s in data["sources"] if s["name"] == "eps_g")
+    assert gyro["growth"] == "bounded"  # linear in the single channel, bounded in 3D
+    from inspro import local_level
+
+    marks = np.array(data["marks_s"])
+    e = local_level.to_ins_errors(schuler.ChannelErrors(eps_g=0.01 * units.DEG_PER_HOUR))
+    ref = local_level.propagate(e, marks, math.radians(45.0)).position
+    assert np.allclose(gyro["position_ned_m"], ref, rtol=1e-9, atol=1e-9)
+    assert (tmp_path / "d3.png").read_bytes()[:4] == b"\x89PNG"
+    code, out, _ = run(capsys, "drift", *SMALL, "--model", "local-level")
+    assert "N 3 h" in out and "E 3 h" in out and "D 3 h" in out
+
+
+def test_vertical_needs_the_local_level_model(capsys):
+    code, _, err = run(capsys, "drift", *SMALL, "--vertical", "baro")
+    assert code == 2 and "--vertical: applies to --model local-level only" in err

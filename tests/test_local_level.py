@@ -33,9 +33,8 @@ def rel_err(a, b):
 # --- independent reference: RK4 of the psi-angle equations in NumPy --------------------------
 
 
-def rk4_reference(
-    errors: INSErrors, t_end, dt, lat, vel=np.zeros(3), heading=0.0, vertical_free=True
-):
+def rk4_reference(errors: INSErrors, t_end, dt, lat, vel=None, heading=0.0, vertical_free=True):
+    vel = np.zeros(3) if vel is None else vel
     r = R
     omega = OMEGA * np.array([math.cos(lat), 0.0, -math.sin(lat)])
     rho = np.array([vel[1] / r, -vel[0] / r, -vel[1] * math.tan(lat) / r])
@@ -63,7 +62,7 @@ def rk4_reference(
     x = np.concatenate(
         [np.asarray(errors.position0), np.asarray(errors.velocity0), np.asarray(errors.attitude0)]
     )
-    n = int(round(t_end / dt))
+    n = round(t_end / dt)
     out = [x[:3].copy()]
     for _ in range(n):
         k1 = rhs(x)
