@@ -28,8 +28,10 @@ The single-channel model of :mod:`inspro.schuler` is the north channel of this o
 the Earth-rate cross-coupling: psi = phi_E, eps_a = nabla_N, eps_g = -eps_E, psi_z = phi_D,
 eps_gz = -eps_D (tested).
 
-Vertical channel: ``"none"`` drops dr_D and dv_D (7 states; a height aid holds them at
-zero); ``"free"`` keeps the unstable pair +-sqrt(2 g / R); ``"baro"`` closes a third-order
+Vertical channel: ``"none"`` drops dr_D and dv_D (7 states; a height aid holds the
+true-frame vertical position and velocity errors at zero, which on a moving vehicle leaves
+a computer-frame dv_D = (dr_N v_N + dr_E v_E) / r coupling back into the horizontal
+channels, kept); ``"free"`` keeps the unstable pair +-sqrt(2 g / R); ``"baro"`` closes a third-order
 baro-inertial loop on the altitude difference e = dr_D + b (b the barometer's altitude error,
 up-positive, an input)::
 
@@ -228,6 +230,14 @@ def _system(lat, alt, vel, force, euler, earth: Earth, vertical: str, tau):
         gm = gm.at[2, 6].set(-k1)  # e = dr_D + b: the baro error enters like dr_D
         gm = gm.at[5, 6].set(-k2)
         gm = gm.at[9, 6].set(k3)
+    if vertical == "none":
+        # An altitude aid holds the *true-frame* vertical errors at zero. In the psi form the
+        # computer-frame vertical velocity error is then not zero but (delta theta x v)_D =
+        # (dr_N v_N + dr_E v_E) / r, and it feeds the horizontal channels through the
+        # Coriolis / transport terms -(2 Omega + rho) x dv. (Zero when stationary.)
+        w = 2.0 * omega + rho
+        f = f.at[3, 0:2].add(-w[1] * vel[0:2] / r)
+        f = f.at[4, 0:2].add(w[0] * vel[0:2] / r)
     idx = jnp.array(_STATES[vertical])
     return f[jnp.ix_(idx, idx)], gm[idx, :]
 
@@ -495,11 +505,14 @@ def _core(errors, tparams, env_steps, env_out, earth, tau, static: _Static):
     d = _scales(earth, vertical)[:n]
     out = jnp.moveaxis(out / d, 0, 1)  # (b, T, n) SI
     full = jnp.zeros((*out.shape[:-1], 10), DTYPE).at[..., jnp.array(_STATES[vertical])].set(out)
-    dr, dv, psi = full[..., 0:3], full[..., 3:6], full[..., 6:9]
     lat_o = env_out["lat"] if not static.constant else env_out["lat"][:1]
     alt_o = env_out["alt"] if not static.constant else env_out["alt"][:1]
     vel_o = env_out["vel"] if not static.constant else env_out["vel"][:1]
     r_o = earth.radius + alt_o
+    if vertical == "none":  # the held true-frame vertical velocity error, in the psi form
+        held = (full[..., 0] * vel_o[..., 0] + full[..., 1] * vel_o[..., 1]) / r_o
+        full = full.at[..., 5].set(held)
+    dr, dv, psi = full[..., 0:3], full[..., 3:6], full[..., 6:9]
     dth = _delta_theta(dr, lat_o, r_o)
     phi = psi + dth
     dv_n = dv - jnp.cross(dth, vel_o)

@@ -45,7 +45,10 @@ def rk4_reference(errors: INSErrors, t_end, dt, lat, vel=None, heading=0.0, vert
     nab = c @ np.asarray(errors.accel_bias)
 
     def rhs(x):
-        dr, dv, psi = x[0:3], x[3:6], x[6:9]
+        dr, dv, psi = x[0:3], x[3:6].copy(), x[6:9]
+        if not vertical_free:  # altitude aided: true-frame dr_D = dv_D = 0
+            dr = np.array([dr[0], dr[1], 0.0])
+            dv[2] = (dr[0] * vel[0] + dr[1] * vel[1]) / r
         ddr = -np.cross(rho, dr) + dv
         ddv = (
             -np.cross(2 * omega + rho, dv)
@@ -137,19 +140,27 @@ def test_vertical_channel_modes():
 def test_moving_vehicle_shifts_the_schuler_pair():
     v_e = 250.0
     m = local_level.modes(LAT, velocity=(0.0, v_e, 0.0))
-    # z = dr_N + i dr_E: (s + i(2 W_D + rho_D))(s + i rho_D) + w0^2 = 0, W_D = -Omega sin L,
-    # rho_D = -v_E tan L / R  ->  |omega| = sqrt(w0^2 + W_D^2) +- |W_D + rho_D|
+    # Horizontal block written out by hand: r' = -rho_D k x r + v,
+    # v' = -(2 W_D + rho_D) k x v - w0^2 r + (altitude-aided term) (2 W_N + rho_N) v_E / R dr_E e_E
     wd, rd = -OMEGA * math.sin(LAT), -v_e * math.tan(LAT) / R
-    ws = math.sqrt(W0**2 + wd**2)
-    pair = sorted([2 * math.pi / (ws + abs(wd + rd)), 2 * math.pi / (ws - abs(wd + rd))])
-    earth_mode = (
-        2
-        * math.pi
-        / np.linalg.norm(
-            OMEGA * np.array([math.cos(LAT), 0, -math.sin(LAT)]) + np.array([v_e / R, 0, rd])
-        )
-    )
+    wn, rn = OMEGA * math.cos(LAT), v_e / R
+    a = np.zeros((4, 4))  # (dr_N, dr_E, dv_N, dv_E)
+    a[0, 1], a[1, 0] = rd, -rd
+    a[0, 2] = a[1, 3] = 1.0
+    a[2, 3], a[3, 2] = 2 * wd + rd, -(2 * wd + rd)
+    a[2, 0] = a[3, 1] = -(W0**2)
+    a[3, 1] += (2 * wn + rn) * v_e / R
+    lam = np.linalg.eigvals(a)
+    pair = np.sort(2 * math.pi / np.abs(lam[lam.imag > 0].imag))
+    w_in = OMEGA * np.array([math.cos(LAT), 0, -math.sin(LAT)]) + np.array([rn, 0, rd])
+    earth_mode = 2 * math.pi / np.linalg.norm(w_in)
     assert np.allclose(m.periods, sorted([*pair, earth_mode]), rtol=1e-9)
+    # the isotropic estimate: |omega| = sqrt(w0^2 + W_D^2) +- |W_D + rho_D| (Foucault rate
+    # plus the transport rate's vertical part), good to the v^2 / (g R) anisotropy
+    ws = math.sqrt(W0**2 + wd**2)
+    approx = sorted([2 * math.pi / (ws + abs(wd + rd)), 2 * math.pi / (ws - abs(wd + rd))])
+    assert np.allclose(pair, approx, rtol=3e-3)
+    assert np.allclose(m.schuler_periods, approx, rtol=1e-12)
     still = local_level.modes(LAT)
     assert m.periods[1] - m.periods[0] > still.periods[1] - still.periods[0]  # wider split
 
@@ -434,3 +445,32 @@ def test_baro_loop_bounds_the_vertical_error():
 def test_bad_inputs(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+@pytest.mark.parametrize(
+    ("speed", "track_deg"),
+    [(0.0, 0.0), (250.0, 90.0), (200.0, 30.0)],
+    ids=["stationary", "east-250", "north-east-200"],
+)
+def test_matches_a_nonlinear_strapdown_ins(speed, track_deg):
+    """The linear model against a nonlinear mechanisation with biased sensors (2 h). Before
+    the altitude-aided coupling dv_D = (dr . v) / r was kept, the moving cases were off by
+    0.6 % (250 m/s) and 1.6 % (500 m/s); the linearisation error is ~1e-4."""
+    from nonlinear_ins import mechanize
+
+    eps = np.array([0.01, 0.005, -0.008]) * DEG_H
+    nab = np.array([30.0, -20.0, 10.0]) * units.MICRO_G
+    trk = math.radians(track_deg)
+    vel = np.array([speed * math.cos(trk), speed * math.sin(trk), 0.0])
+    t, x = mechanize(LAT, vel, trk, eps, nab, 2 * units.HOUR, 2.0)
+    where = (
+        Trajectory.constant_velocity(LAT, speed=speed, track=trk, duration=2 * units.HOUR)
+        if speed
+        else LAT
+    )
+    lin = np.asarray(
+        local_level.propagate(
+            INSErrors(gyro_bias=eps, accel_bias=nab), t[::30], where, attitude=(0, 0, trk)
+        ).position
+    )
+    assert rel_err(lin[:, :2], x[::30]) < 1e-3
