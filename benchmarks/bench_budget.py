@@ -18,8 +18,9 @@ import time
 
 import jax
 import numpy as np
+from _budget3d import budgets_3d, sources_3d
 
-from inspro import budget, schuler
+from inspro import budget, catalog, schuler, units
 
 
 def main() -> None:
@@ -80,5 +81,73 @@ def main() -> None:
     )
 
 
+def bench_3d() -> None:
+    print("\n3D model, 12 sources (gyro/accel biases per body axis, initial attitude/velocity")
+    print("per NED axis), 8 h at 45 deg N, 500 constraint times, 1 nmi/h at 95 % (DRMS rule)")
+    t0 = time.perf_counter()
+    times, sens = sources_3d(8 * units.HOUR, 45 * units.DEG, 500)
+    t_sens = time.perf_counter() - t0
+    req = budget.Requirement(
+        profile=tuple(zip(times, np.maximum(times, 3600.0) * units.NMI_PER_HOUR, strict=False)),
+        statistic="95%",
+    )
+    t0 = time.perf_counter()
+    allocator = budget.Allocator.from_sensitivities(times, sens, req, budgets_3d())
+    result = allocator.solve()
+    t_first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    allocator.pareto(np.geomspace(0.5, 4.0, 50))
+    t_pareto = time.perf_counter() - t0
+    # catalog MILP: 6 slots (one gyro and one accelerometer per body axis) x 5 grades
+    cat = catalog.load()
+    slots = {f"gyro_{a}": (f"gyro_{a}",) for a in "xyz"} | {
+        f"accel_{a}": (f"accel_{a}",) for a in "xyz"
+    }
+
+    def spec(grade, source):
+        return cat.spec(grade, "eps_g" if source.startswith("gyro") else "eps_a")
+
+    def cost_of(grade, slot):
+        return cat.cost(grade, "gyro" if slot.startswith("gyro") else "accelerometer") / 3
+
+    fixed = {f"att0_{a}": 5 * units.ARCSEC for a in "NE"} | {"att0_D": 2 * units.ARCMIN}
+    fixed |= {f"vel0_{a}": 0.02 for a in "NED"}
+    place = {k: budget.SourceBudget(reference=1.0, cost=1.0) for k in slots} | {
+        k: budget.SourceBudget(fixed=v) for k, v in fixed.items()
+    }
+    alloc_cat = budget.Allocator.from_sensitivities(times, sens, req, place)
+    t0 = time.perf_counter()
+    milp = budget.catalog_milp(alloc_cat, list(cat.grades), slots, spec, cost_of, fixed)
+    t_milp = time.perf_counter() - t0
+    # baseline: grid search over all 5^6 grade combinations with the forward model
+    grades = list(cat.grades)
+    t0 = time.perf_counter()
+    k = budget.STATISTICS[req.statistic]
+    bound = np.asarray(req.bound_at(times))
+    fixed_var = sum((sens[s] * v) ** 2 for s, v in fixed.items())
+    best = np.inf
+    combos = list(__import__("itertools").product(grades, repeat=6))
+    sample = combos[:: max(1, len(combos) // 500)]
+    for combo in sample:
+        var = fixed_var + sum(
+            (sens[s] * spec(g, s)) ** 2 for (s,), g in zip(slots.values(), combo, strict=True)
+        )
+        if np.all(k * np.sqrt(var) <= bound):
+            best = min(best, sum(cost_of(g, sl) for sl, g in zip(slots, combo, strict=True)))
+    t_grid = (time.perf_counter() - t0) * len(combos) / len(sample)
+    print(f"   sensitivities (jacfwd through the 3D propagator, incl. compile): {t_sens:.2f} s")
+    print(
+        f"   continuous, 12 sources x 500 times, first solve (canonicalise + solve): {t_first:.2f} s (target <= 1 s); feasible {result.feasible}, cost {result.cost:,.0f}"
+    )
+    print(f"   Pareto front, 50 points: {t_pareto:.2f} s (target <= 10 s)")
+    print(
+        f"   catalog MILP, 6 slots x 5 grades: {t_milp * 1e3:.0f} ms (target <= 2 s); {milp.grades if milp.feasible else milp.diagnosis}"
+    )
+    print(
+        f"   baseline grid search over 5^6 = {len(combos)} combinations with the forward model (vectorised rows, extrapolated from {len(sample)}): {t_grid:.2f} s ({t_grid / t_milp:.0f}x the MILP)"
+    )
+
+
 if __name__ == "__main__":
     main()
+    bench_3d()

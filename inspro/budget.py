@@ -65,6 +65,7 @@ __all__ = [
     "SourceBudget",
     "allocate",
     "allocate_catalog",
+    "catalog_milp",
 ]
 
 #: Gaussian factor k of each statistic for a 1-D zero-mean normal error (None: worst case).
@@ -349,8 +350,13 @@ class Allocation:
     best_achievable: np.ndarray | None = None
 
 
+_GUESS_UNITS = {"gyro": "deg/h", "accel": "ug", "att0": "arcsec", "vel0": "m/s"}
+
+
 def _display(source: str, value: float) -> str:
-    unit = schuler.DISPLAY_UNITS[source]
+    unit = schuler.DISPLAY_UNITS.get(source) or _GUESS_UNITS.get(source.split("_")[0])
+    if unit is None:
+        return f"{value:.4g} (SI)"
     return f"{units.to(value, unit):.4g} {unit}"
 
 
@@ -392,24 +398,70 @@ class Allocator:
 
     def __init__(self, mission: Mission, requirement: Requirement, sources: dict):
         _check_sources(mission, sources)
-        self.mission, self.requirement, self.sources = mission, requirement, dict(sources)
-        self.free = tuple(s for s in mission.sources if s in sources and sources[s].fixed is None)
-        self.fixed = tuple(
-            s for s in mission.sources if s in sources and sources[s].fixed is not None
-        )
-        self.assumed_zero = tuple(s for s in mission.sources if s not in sources)
-        self.k = requirement.k
-        self.statistical = self.k is not None
         t, s_budget = _sensitivity_rows(
             mission,
             requirement,
             jnp.asarray(mission.latitude, DTYPE),
             jnp.asarray(mission.duration, DTYPE),
         )
-        self.times = np.asarray(t)
         budget_names = _alignment_map(mission.alignment, 0.0, mission.earth)[1]
-        self.sens = {s: np.asarray(s_budget[:, budget_names.index(s)]) for s in mission.sources}
+        sens = {s: np.asarray(s_budget[:, budget_names.index(s)]) for s in mission.sources}
+        self.mission = mission
         self._budget_names = budget_names
+        self._setup(np.asarray(t), sens, requirement, sources)
+
+    @classmethod
+    def from_sensitivities(
+        cls, times, sensitivities: dict, requirement: Requirement, sources: dict
+    ) -> Allocator:
+        """An allocator on sensitivities computed elsewhere (e.g. the 3D model).
+
+        Args:
+            times: (T,) constraint times [s].
+            sensitivities: ``{source: (T,) |d error / d source|}``; for a horizontal 3D
+                error pass hypot(S_N, S_E): the statistical rule then bounds the radial RMS
+                error (DRMS) and the worst-case rule remains a valid (triangle) bound.
+            requirement, sources: as for the mission-based constructor (source names are
+                the keys of ``sensitivities``).
+
+        :meth:`cost_derivative` needs a :class:`Mission` and is not available here.
+        """
+        times = np.asarray(times, dtype=float)
+        if times.ndim != 1 or times.size < 1 or np.any(np.diff(times) <= 0):
+            raise ValueError("times must be a strictly increasing 1-d array [s]")
+        for name, v in sensitivities.items():
+            if np.shape(v) != times.shape:
+                raise ValueError(
+                    f"sensitivities[{name!r}] has shape {np.shape(v)}, expected {times.shape}"
+                )
+        for name in sources:
+            if name not in sensitivities:
+                raise ValueError(
+                    f"unknown source {name!r}; expected one of {', '.join(sensitivities)}"
+                )
+        if all(sb.fixed is not None for sb in sources.values()):
+            raise ValueError("every source is fixed: there is nothing to allocate")
+        self = cls.__new__(cls)
+        self.mission = None
+        self._budget_names = tuple(sensitivities)
+        self._setup(
+            times,
+            {k: np.asarray(v, dtype=float) for k, v in sensitivities.items()},
+            requirement,
+            sources,
+        )
+        return self
+
+    def _setup(self, times, sens, requirement, sources):
+        names = tuple(sens)
+        self.requirement, self.sources = requirement, dict(sources)
+        self.free = tuple(s for s in names if s in sources and sources[s].fixed is None)
+        self.fixed = tuple(s for s in names if s in sources and sources[s].fixed is not None)
+        self.assumed_zero = tuple(s for s in names if s not in sources)
+        self.k = requirement.k
+        self.statistical = self.k is not None
+        self.times = times
+        self.sens = sens
         n, T = len(self.free), len(self.times)
         # normalised variables: u = s / s_ref (worst case) or (s / s_ref)^2 (statistical)
         self._ref = np.array([sources[s].reference for s in self.free])
@@ -592,6 +644,10 @@ class Allocator:
         """
         if not allocation.feasible:
             raise ValueError("the allocation is infeasible: no derivative of its cost")
+        if self.mission is None:
+            raise ValueError(
+                "cost_derivative needs a Mission (this allocator was built from sensitivities)"
+            )
         specs, lam, bound = self._last
         s_free = np.array([specs[s] for s in self.free])
         s_fixed = np.array([specs[s] for s in self.fixed])
@@ -709,8 +765,24 @@ def allocate_catalog(
     for s in slotted:  # placeholder cost models: only the sensitivities are used
         budget[s] = SourceBudget(reference=1.0, cost=1.0)
     alloc = Allocator(mission, requirement, budget)
+    return catalog_milp(alloc, list(catalog.grades), slots, catalog.spec, catalog.cost, fixed)
+
+
+def catalog_milp(
+    alloc: Allocator, names: list, slots: dict, spec, cost_of, fixed: dict
+) -> CatalogAllocation:
+    """The catalog MILP on an allocator's sensitivities (any model).
+
+    Args:
+        alloc: an :class:`Allocator` (mission-based or :meth:`Allocator.from_sensitivities`);
+            only its times, sensitivities and requirement are used.
+        names: grade names; slots: ``{slot: (source, ...)}``.
+        spec: ``spec(grade, source) -> SI value``; cost_of: ``cost_of(grade, slot) -> cost``.
+        fixed: ``{source: SI spec}`` of the sources outside the slots.
+    """
+    requirement = alloc.requirement
+    slotted = [s for srcs in slots.values() for s in srcs]
     bound = np.asarray(requirement.bound_at(alloc.times), dtype=float)
-    names = list(catalog.grades)
     n_slot, n_grade = len(slots), len(names)
     z = cp.Variable((n_slot, n_grade), boolean=True)
     stat = alloc.statistical
@@ -719,7 +791,7 @@ def allocate_catalog(
         for g, grade in enumerate(names):
             w = np.zeros(len(alloc.times))
             for s in srcs:
-                v = catalog.spec(grade, s)
+                v = spec(grade, s)
                 w = w + ((alloc.sens[s] * v) ** 2 if stat else np.abs(alloc.sens[s]) * v)
             terms.append((j, g, w))
     if stat:
@@ -732,7 +804,7 @@ def allocate_catalog(
     for j, g, w in terms:
         weights[:, j * n_grade + g] = w
     scale = np.where(np.abs(cap) > 0, np.abs(cap), 1.0)
-    cost = np.array([[catalog.cost(grade, slot) for grade in names] for slot in slots])
+    cost = np.array([[cost_of(grade, slot) for grade in names] for slot in slots])
     prob = cp.Problem(
         cp.Minimize(cp.sum(cp.multiply(cost, z))),
         [cp.sum(z, axis=1) == 1, (weights / scale[:, None]) @ cp.vec(z, order="C") <= cap / scale],
@@ -740,7 +812,7 @@ def allocate_catalog(
     with _quiet_stdout():
         prob.solve(solver=cp.HIGHS, output_flag=False)
     if prob.status not in ("optimal", "optimal_inaccurate"):
-        best = {s: min(catalog.spec(gr, s) for gr in names) for s in slotted} | fixed
+        best = {s: min(spec(gr, s) for gr in names) for s in slotted} | fixed
         err, contrib = alloc._achieved(best)
         i = int(np.argmax(err / bound))
         order = sorted(contrib, key=lambda s: -contrib[s][i])
@@ -758,9 +830,9 @@ def allocate_catalog(
         )
     choice = np.asarray(z.value).argmax(axis=1)
     grades = {slot: names[choice[j]] for j, slot in enumerate(slots)}
-    specs = {s: catalog.spec(grades[slot], s) for slot, srcs in slots.items() for s in srcs} | fixed
+    specs = {s: spec(grades[slot], s) for slot, srcs in slots.items() for s in srcs} | fixed
     err, _ = alloc._achieved(specs)
-    total = float(sum(catalog.cost(grades[slot], slot) for slot in slots))
+    total = float(sum(cost_of(grades[slot], slot) for slot in slots))
     return CatalogAllocation(
         True, grades, total, specs, alloc.times, bound, err, float(np.min(bound - err))
     )

@@ -256,3 +256,46 @@ def test_catalog_file_errors(tmp_path):
         match=r"grades.a.gyro_bias: '1 ug' has dimension acceleration, expected angular rate",
     ):
         catalog.load(p)
+
+
+def test_3d_sensitivities_allocation_rechecked_by_the_3d_forward_model():
+    """Allocator.from_sensitivities on hypot(S_N, S_E) of the 3D model: the DRMS error with
+    the allocated specs, recomputed by local_level.propagate, meets the bound."""
+    from inspro import local_level
+
+    lat, duration = 45 * units.DEG, 4 * units.HOUR
+    t = np.linspace(duration / 40, duration, 40)
+    sens = local_level.sensitivity(t, lat)
+    names = {
+        "gyro_x": ("gyro_bias", 0),
+        "gyro_y": ("gyro_bias", 1),
+        "accel_x": ("accel_bias", 0),
+        "accel_y": ("accel_bias", 1),
+    }
+    rows = {
+        n: np.hypot(np.asarray(getattr(sens, f))[:, 0, j], np.asarray(getattr(sens, f))[:, 1, j])
+        for n, (f, j) in names.items()
+    }
+    src = {
+        n: SourceBudget(0.01 * DEG_H, 2e4)
+        if n.startswith("gyro")
+        else SourceBudget(50 * units.MICRO_G, 5e3)
+        for n in names
+    }
+    req = Requirement(bound=2 * units.NMI, statistic="1-sigma")
+    alloc = budget.Allocator.from_sensitivities(t, rows, req, src).solve()
+    assert alloc.feasible
+    var = np.zeros(t.size)
+    for n, (f, j) in names.items():
+        vec = np.zeros(3)
+        vec[j] = alloc.specs[n]
+        pos = np.asarray(local_level.propagate(local_level.INSErrors(**{f: vec}), t, lat).position)
+        var += pos[:, 0] ** 2 + pos[:, 1] ** 2
+    assert np.all(np.sqrt(var) <= alloc.bound * (1 + 1e-6))
+    assert np.max(np.sqrt(var) / alloc.bound) > 1 - 1e-4  # tight somewhere
+    with pytest.raises(ValueError, match=r"cost_derivative needs a Mission"):
+        budget.Allocator.from_sensitivities(t, rows, req, src).cost_derivative(alloc)
+    with pytest.raises(ValueError, match=r"sensitivities\['gyro_x'\] has shape"):
+        budget.Allocator.from_sensitivities(
+            t, {"gyro_x": rows["gyro_x"][:3]}, req, {"gyro_x": src["gyro_x"]}
+        )
