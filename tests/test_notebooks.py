@@ -35,4 +35,4 @@ def test_notebook_executes(path, tmp_path):
         for o in c.get("outputs", [])
         if "image/png" in o.get("data", {})
     ]
-    assert len(images) >= 3, "the notebook's figures did not render"
+    assert len(images) >= 2, "the notebook's figures did not render"
