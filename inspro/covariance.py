@@ -1,0 +1,560 @@
+r"""Linear covariance analysis (LinCov) with exact discretisation, and the error budget.
+
+The navigation error states are augmented with the sensor-error states of an
+:class:`inspro.sensors.IMUSpec` (random constants, Gauss-Markov and random-walk states), so
+the whole system is linear, z' = F z + w with white noise of density Q_c. Over a step dt the
+transition and the process noise are exact (Van Loan 1978):
+
+    expm([[-F, Q_c], [0, F^T]] dt) = [[., Phi^-1 Q_d], [0, Phi^T]]
+    P_{k+1} = Phi P_k Phi^T + Q_d
+
+Independent sources (turn-on biases, bias instability, random walks, scale factors,
+misalignments, initial errors) are propagated separately with the same F: their covariances
+add, which is the **error budget** (:attr:`Covariance.contributions`).
+
+On a uniform grid with constant dynamics the recursion is blocked like the state
+propagation: with Phi^m and S_m = sum_{i<m} Phi^i Q_d Phi^iT precomputed for m < B, the
+output block at the B times of a block is one batched product, and ``lax.scan`` carries the
+full covariance from block to block.
+
+Horizontal radial statistics use the 2-D distribution of the correlated north/east error
+(not a 1-D k-factor): P(|e| <= r) = 1 / (2 pi s1 s2) int_0^{2 pi} (1 - exp(-r^2 q / 2)) / q
+dtheta, q = cos^2(theta) / s1^2 + sin^2(theta) / s2^2 with s1, s2 the principal sigmas;
+CEP50 and R95 solve it for 0.5 and 0.95.
+
+References: C. F. Van Loan, "Computing integrals involving the matrix exponential", IEEE
+Trans. AC-23(3), 1978; P. S. Maybeck, *Stochastic Models, Estimation and Control*, vol. 1,
+Academic Press 1979, ch. 4; Titterton & Weston (2004) ch. 12.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import lax
+from jax.scipy.linalg import expm
+
+from . import _checks, _propagation, local_level, schuler
+from ._config import DTYPE, ensure_x64
+from .earth import WGS84, Earth
+from .sensors import IMUSpec
+
+__all__ = ["Covariance", "InitialUncertainty", "covariance", "radial_quantile"]
+
+# Per-triad processes and the group name they carry in the budget.
+_PROCESSES = (
+    "bias",
+    "instability",
+    "random_walk",
+    "rate_random_walk",
+    "scale_factor",
+    "misalignment",
+)
+_LABELS = {
+    "bias": "turn-on bias",
+    "instability": "bias instability",
+    "random_walk": "random walk",
+    "rate_random_walk": "rate random walk",
+    "scale_factor": "scale factor",
+    "misalignment": "misalignment",
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class InitialUncertainty:
+    """1-sigma initial errors (SI): NED attitude [rad], velocity [m/s], position [m]
+    (scalars or (3,) arrays). The single channel uses attitude[1] (tilt), attitude[2]
+    (azimuth) and velocity[0]."""
+
+    attitude: object = 0.0
+    velocity: object = 0.0
+    position: object = 0.0
+
+    def axes(self, name):
+        return np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (3,)).copy()
+
+
+@dataclasses.dataclass(frozen=True)
+class Covariance:
+    """Result of :func:`covariance` (SI).
+
+    Attributes:
+        t: (T,) times [s].
+        outputs: names of the output states (rows of ``P``).
+        P: (T, n, n) total covariance of the output states.
+        contributions: ``{group: (T, n, n)}`` per independent source group; they add to P.
+        position_sigma: (T, 3) 1-sigma NED position error (single channel: north only, the
+            other two zero).
+        drms: (T,) sqrt(var N + var E).
+        cep50, r95: (T,) horizontal radius containing 50 % / 95 % (2-D correlated normal;
+            1-D |x| quantiles for the single channel).
+        model: ``"single-channel"`` or ``"local-level"``.
+    """
+
+    t: np.ndarray
+    outputs: tuple
+    P: np.ndarray
+    contributions: dict
+    position_sigma: np.ndarray
+    drms: np.ndarray
+    cep50: np.ndarray
+    r95: np.ndarray
+    model: str
+
+    def budget_table(self, time: float | None = None) -> list[tuple[str, float, float]]:
+        """[(group, horizontal sigma contribution [m], share of variance)] at ``time``
+        (default: the last), largest first."""
+        k = -1 if time is None else int(np.argmin(np.abs(self.t - time)))
+        idx = self._horizontal_idx()
+        total = sum(float(self.P[k, i, i]) for i in idx)
+        rows = []
+        for g, c in self.contributions.items():
+            var = sum(float(c[k, i, i]) for i in idx)
+            rows.append((g, math.sqrt(max(var, 0.0)), var / total if total > 0 else 0.0))
+        return sorted(rows, key=lambda r: -r[1])
+
+    def _horizontal_idx(self):
+        return (0,) if self.model == "single-channel" else (0, 1)
+
+
+# --- system assembly ------------------------------------------------------------------------
+
+
+def _single_channel_system(imu: IMUSpec, init: InitialUncertainty, latitude, earth: Earth):
+    """(F, groups) in SI for the single channel + sensor states; groups: {name: (P0, Qc)}."""
+    a, b = (np.asarray(m) for m in schuler.system_matrices(latitude, earth))
+    # body axes with the vehicle level and heading north: accel x -> north channel,
+    # gyro y (east) -> level gyro, gyro z (down) -> azimuth gyro
+    inputs = [("accel", 0, 0), ("gyro", 1, 1), ("gyro", 2, 2)]  # (triad, axis, column of B)
+    blocks, groups = [], {}
+    n_nav = 4
+    states = []  # (process, triad, axis, column)
+    for proc in ("bias", "instability", "rate_random_walk"):
+        for triad, axis, col in inputs:
+            sigma = getattr(imu, triad).axes(proc)[axis]
+            if sigma > 0:
+                states.append((proc, triad, axis, col))
+    n = n_nav + len(states)
+    f = np.zeros((n, n))
+    f[:n_nav, :n_nav] = a
+    for i, (proc, triad, axis, col) in enumerate(states):
+        j = n_nav + i
+        f[:n_nav, j] = b[:, col]
+        if proc == "instability":
+            f[j, j] = -1.0 / getattr(imu, triad).axes("correlation_time")[axis]
+    for i, (proc, triad, axis, _col) in enumerate(states):
+        j = n_nav + i
+        spec = getattr(imu, triad)
+        sigma = spec.axes(proc)[axis]
+        p0, qc = np.zeros((n, n)), np.zeros((n, n))
+        if proc == "bias":
+            p0[j, j] = sigma**2
+        elif proc == "instability":
+            p0[j, j] = sigma**2
+            qc[j, j] = 2 * sigma**2 / spec.axes("correlation_time")[axis]
+        else:
+            qc[j, j] = sigma**2
+        name = f"{triad} {_LABELS[proc]}"
+        blocks.append((name, p0, qc))
+    for triad, axis, col in inputs:
+        nrw = getattr(imu, triad).axes("random_walk")[axis]
+        if nrw > 0:
+            qc = np.zeros((n, n))
+            bcol = b[:, col]
+            qc[:n_nav, :n_nav] = np.outer(bcol, bcol) * nrw**2
+            blocks.append((f"{triad} {_LABELS['random_walk']}", np.zeros((n, n)), qc))
+    for name, idx, sig in (
+        ("initial attitude", 2, init.axes("attitude")[1]),
+        ("initial attitude", 3, init.axes("attitude")[2]),
+        ("initial velocity", 1, init.axes("velocity")[0]),
+    ):
+        if sig > 0:
+            p0 = np.zeros((n, n))
+            p0[idx, idx] = sig**2
+            blocks.append((name, p0, np.zeros((n, n))))
+    for name, p0, qc in blocks:
+        if name in groups:
+            groups[name] = (groups[name][0] + p0, groups[name][1] + qc)
+        else:
+            groups[name] = (p0, qc)
+    scale = np.concatenate(
+        [
+            [1 / earth.radius, 1 / (earth.radius * earth.schuler_frequency), 1.0, 1.0],
+            [1 / earth.gravity if s[1] == "accel" else 1 / earth.schuler_frequency for s in states],
+        ]
+    )
+    return f, groups, scale, n_nav, ("position", "velocity", "tilt", "azimuth")
+
+
+def _skew(w):
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def _local_level_system(
+    imu: IMUSpec, init: InitialUncertainty, latitude, attitude, vertical, tau, earth: Earth
+):
+    env = local_level._stationary_env(latitude, attitude)
+    env["force"] = jnp.asarray([[0.0, 0.0, -float(earth.gravity)]], DTYPE)
+    e64 = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), earth)
+    fn, gm = (
+        np.asarray(m)
+        for m in local_level._system(
+            env["lat"][0],
+            env["alt"][0],
+            env["vel"][0],
+            env["force"][0],
+            env["euler"][0],
+            e64,
+            vertical,
+            jnp.asarray(tau, DTYPE),
+        )
+    )
+    n_nav = fn.shape[0]
+    c = np.asarray(local_level.dcm(jnp.asarray(attitude, DTYPE)))
+    lat = float(latitude)
+    w_b = c.T @ (earth.rate * np.array([math.cos(lat), 0.0, -math.sin(lat)]))
+    f_b = c.T @ np.array([0.0, 0.0, -earth.gravity])
+    g_gyro, g_acc = gm[:, 0:3], gm[:, 3:6]  # nav <- body error
+    states = []  # (process, triad, axis)
+    for proc in ("bias", "instability", "rate_random_walk", "scale_factor", "misalignment"):
+        for triad in ("gyro", "accel"):
+            for axis in range(3):
+                if getattr(imu, triad).axes(proc)[axis] > 0:
+                    states.append((proc, triad, axis))
+    n = n_nav + len(states)
+    f = np.zeros((n, n))
+    f[:n_nav, :n_nav] = fn
+    for i, (proc, triad, axis) in enumerate(states):
+        j = n_nav + i
+        g = g_gyro if triad == "gyro" else g_acc
+        drive = w_b if triad == "gyro" else f_b
+        if proc in ("bias", "instability", "rate_random_walk"):
+            h = np.eye(3)[:, axis]
+        elif proc == "scale_factor":
+            h = np.eye(3)[:, axis] * drive[axis]
+        else:  # misalignment: error = [drive x] theta
+            h = _skew(drive)[:, axis]
+        f[:n_nav, j] = g @ h
+        if proc == "instability":
+            f[j, j] = -1.0 / getattr(imu, triad).axes("correlation_time")[axis]
+    groups = {}
+
+    def add(name, p0, qc):
+        if name in groups:
+            groups[name] = (groups[name][0] + p0, groups[name][1] + qc)
+        else:
+            groups[name] = (p0, qc)
+
+    for i, (proc, triad, axis) in enumerate(states):
+        j = n_nav + i
+        spec = getattr(imu, triad)
+        sigma = spec.axes(proc)[axis]
+        p0, qc = np.zeros((n, n)), np.zeros((n, n))
+        if proc == "instability":
+            p0[j, j] = sigma**2
+            qc[j, j] = 2 * sigma**2 / spec.axes("correlation_time")[axis]
+        elif proc == "rate_random_walk":
+            qc[j, j] = sigma**2
+        else:
+            p0[j, j] = sigma**2
+        add(f"{triad} {_LABELS[proc]}", p0, qc)
+    for triad, g in (("gyro", g_gyro), ("accel", g_acc)):
+        nrw = getattr(imu, triad).axes("random_walk")
+        if np.any(nrw > 0):
+            qc = np.zeros((n, n))
+            qc[:n_nav, :n_nav] = g @ np.diag(nrw**2) @ g.T
+            add(f"{triad} {_LABELS['random_walk']}", np.zeros((n, n)), qc)
+    nav_idx = local_level._STATES[vertical]
+    for name, base, sig in (
+        ("initial position", 0, init.axes("position")),
+        ("initial velocity", 3, init.axes("velocity")),
+        ("initial attitude", 6, init.axes("attitude")),
+    ):
+        p0 = np.zeros((n, n))
+        for k in range(3):
+            if sig[k] > 0 and base + k in nav_idx:
+                i = nav_idx.index(base + k)
+                p0[i, i] = sig[k] ** 2
+        if np.any(p0):
+            add(name, p0, np.zeros((n, n)))
+    d = np.asarray(local_level._scales(e64, vertical))[:n_nav]
+    # scaled sensor states: gyro rates / w0 and accelerations / g are tilt-like radians
+    sens_scale = [
+        1.0
+        if p in ("scale_factor", "misalignment")
+        else (1 / earth.schuler_frequency if tr == "gyro" else 1 / earth.gravity)
+        for (p, tr, _a) in states
+    ]
+    scale = np.concatenate([d, np.asarray(sens_scale, dtype=float)])
+    names = [
+        (
+            "position_N",
+            "position_E",
+            "position_D",
+            "velocity_N",
+            "velocity_E",
+            "velocity_D",
+            "psi_N",
+            "psi_E",
+            "psi_D",
+            "baro_accel",
+        )[i]
+        for i in nav_idx
+    ]
+    return f, groups, scale, n_nav, tuple(names)
+
+
+# --- propagation ----------------------------------------------------------------------------
+
+
+def _van_loan(f, qc, dt):
+    n = f.shape[0]
+    m = jnp.zeros((2 * n, 2 * n), DTYPE)
+    m = m.at[:n, :n].set(-f).at[:n, n:].set(qc).at[n:, n:].set(f.T)
+    e = expm(m * dt)
+    phi = e[n:, n:].T
+    return phi, phi @ e[:n, n:]
+
+
+def _cov_uniform(f, p0s, qcs, t0, dt, grid, n_out):
+    """Blocked recursion for every group at once: p0s, qcs (G, N, N). Returns (T, G, o, o)."""
+
+    def per_group(p0, qc):
+        phi0, q0 = _van_loan(f, qc, t0)
+        start = phi0 @ p0 @ phi0.T + q0
+        phi, qd = _van_loan(f, qc, dt)
+        pw = _propagation.powers(phi, grid.block)  # (B, N, N)
+
+        def acc(s, p):
+            return s + p @ qd @ p.T, s
+
+        s_end, s_m = lax.scan(acc, jnp.zeros_like(qd), pw)  # S_m, m < B; S_B
+        phi_b = pw[-1] @ phi
+        rows = pw[:, :n_out, :]
+        s_out = s_m[:, :n_out, :n_out]
+        n_blocks = -(-grid.n // grid.block)
+
+        def step(p, _):
+            out = (rows @ p) @ jnp.swapaxes(rows, 1, 2) + s_out
+            return phi_b @ p @ phi_b.T + s_end, out
+
+        _, out = lax.scan(step, start, None, length=n_blocks)
+        return out.reshape((n_blocks * grid.block, n_out, n_out))[: grid.n]
+
+    return jnp.moveaxis(jax.vmap(per_group)(p0s, qcs), 0, 1)
+
+
+def _cov_intervals(f, p0s, qcs, t, n_out):
+    dts = _propagation.interval_lengths(t)
+
+    def per_group(p0, qc):
+        phis, qds = jax.vmap(lambda d: _van_loan(f, qc, d))(dts)
+
+        def step(p, pq):
+            phi, qd = pq
+            p = phi @ p @ phi.T + qd
+            return p, p[:n_out, :n_out]
+
+        _, out = lax.scan(step, p0, (phis, qds))
+        return out
+
+    return jnp.moveaxis(jax.vmap(per_group)(p0s, qcs), 0, 1)
+
+
+def _cov_core(f, p0s, qcs, tparams, grid, n_out):
+    if grid.uniform:
+        return _cov_uniform(f, p0s, qcs, tparams[0], tparams[1], grid, n_out)
+    return _cov_intervals(f, p0s, qcs, tparams[0], n_out)
+
+
+_cov_jit = jax.jit(_cov_core, static_argnames=("grid", "n_out"))
+
+
+def _responses(f, z0, tparams, grid, n_out):
+    """Deterministic responses of the output rows to initial states z0 (r, N): (T, r, o)."""
+    if grid.uniform:
+        return _propagation.scan_uniform(f, z0, tparams[0], tparams[1], grid, n_out)
+    return _propagation.scan_intervals(f, z0, _propagation.interval_lengths(tparams[0]), n_out)
+
+
+_resp_jit = jax.jit(_responses, static_argnames=("grid", "n_out"))
+
+
+# --- radial statistics ----------------------------------------------------------------------
+
+
+def radial_quantile(cov2, p: float, n_theta: int = 16, iters: int = 12):
+    """Radius r with P(|e| <= r) = p for a zero-mean 2-D normal of covariance ``cov2``
+    (..., 2, 2) [m^2] (the CEP for p = 0.5). Pure JAX (jit-compiled, vectorised).
+
+    The cdf above is integrated over a quarter turn (it is symmetric) by the midpoint rule,
+    spectrally accurate for a smooth periodic integrand, and solved by Newton's method from
+    the circular-error guess (its derivative is r mean(exp(-r^2 q / 2)) / (s1 s2))."""
+    if not 0 < p < 1:
+        raise ValueError(f"p={p!r} must be in (0, 1)")
+    return _radial_jit(jnp.asarray(cov2, DTYPE), float(p), n_theta, iters)
+
+
+def _radial_quantile(cov2, p: float, n_theta: int, iters: int):
+    lam = jnp.linalg.eigvalsh(cov2)  # ascending variances
+    v2 = jnp.maximum(lam[..., 0], 1e-300)
+    v1 = jnp.maximum(lam[..., 1], 1e-300)
+    theta = (jnp.arange(n_theta) + 0.5) * (0.5 * jnp.pi / n_theta)
+    q = jnp.cos(theta) ** 2 / v1[..., None] + jnp.sin(theta) ** 2 / v2[..., None]
+    norm = jnp.sqrt(v1 * v2)
+    r = jnp.sqrt(-2.0 * math.log1p(-p) * 0.5 * (v1 + v2))
+    for _ in range(iters):
+        e = jnp.exp(-(r[..., None] ** 2) * q / 2)
+        cdf = jnp.mean(-jnp.expm1(-(r[..., None] ** 2) * q / 2) / q, axis=-1) / norm
+        pdf = r * jnp.mean(e, axis=-1) / norm
+        r = jnp.clip(r - (cdf - p) / jnp.maximum(pdf, 1e-300), 0.05 * r, 4.0 * r)
+    return r
+
+
+_radial_jit = jax.jit(_radial_quantile, static_argnums=(1, 2, 3))
+
+
+def _ppf_abs_normal(p: float) -> float:
+    """k with P(|x| <= k sigma) = p (1-D)."""
+    from math import erf
+
+    lo, hi = 0.0, 10.0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if erf(mid / math.sqrt(2)) < p:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+# --- public entry point ---------------------------------------------------------------------
+
+
+def covariance(
+    imu: IMUSpec,
+    t,
+    latitude,
+    *,
+    model: str = "local-level",
+    initial: InitialUncertainty | None = None,
+    attitude=(0.0, 0.0, 0.0),
+    vertical: str = "none",
+    baro_time_constant: float = 100.0,
+    earth: Earth = WGS84,
+) -> Covariance:
+    """Covariance of the navigation errors, and each independent source's contribution.
+
+    Args:
+        imu: the stochastic sensor model (:class:`inspro.sensors.IMUSpec`).
+        t: output times [s] (strictly increasing; exact at any step).
+        latitude: [rad] (stationary vehicle).
+        model: ``"single-channel"`` (north channel, level, heading north: accel x, gyro y as
+            the level gyro, gyro z as the azimuth gyro) or ``"local-level"`` (3D).
+        initial: initial 1-sigma errors.
+        attitude: (roll, pitch, heading) [rad] of the stationary vehicle (3D).
+        vertical: vertical channel of the 3D model.
+
+    Returns:
+        :class:`Covariance`.
+
+    Example:
+        >>> import numpy as np
+        >>> from inspro import covariance, sensors, units
+        >>> imu = sensors.IMUSpec.from_datasheet(gyro_bias="0.01 deg/h", accel_bias="50 ug")
+        >>> c = covariance.covariance(imu, np.arange(0, 4 * 3600 + 1, 60.0), 45 * units.DEG)
+        >>> c.P.shape, round(float(c.drms[-1]) / units.NMI, 2)
+        ((241, 7, 7), 2.95)
+    """
+    ensure_x64()
+    if not isinstance(imu, IMUSpec):
+        raise ValueError(f"imu must be an inspro.sensors.IMUSpec, got {type(imu).__name__}")
+    if model not in ("single-channel", "local-level"):
+        raise ValueError(f"model={model!r}; expected 'single-channel' or 'local-level'")
+    if vertical not in local_level.VERTICAL:
+        raise ValueError(
+            f"vertical={vertical!r}; expected one of {', '.join(local_level.VERTICAL)}"
+        )
+    _checks.check_latitude(latitude)
+    _checks.check_earth(earth)
+    t_np = _checks.check_time_grid(t)
+    if t_np is None:
+        raise ValueError("t must be concrete (covariance is not traced over the time grid)")
+    init = initial or InitialUncertainty()
+    if model == "single-channel":
+        f, groups, scale, n_nav, outputs = _single_channel_system(imu, init, float(latitude), earth)
+    else:
+        f, groups, scale, n_nav, outputs = _local_level_system(
+            imu, init, float(latitude), attitude, vertical, baro_time_constant, earth
+        )
+    if not groups:
+        raise ValueError("the IMU spec and initial uncertainty are all zero: nothing to propagate")
+    names = tuple(groups)
+    d = np.asarray(scale, dtype=float)
+    fs = d[:, None] * f / d[None, :]
+    p0s = np.stack([d[:, None] * groups[g][0] * d[None, :] for g in names])
+    qcs = np.stack([d[:, None] * groups[g][1] * d[None, :] for g in names])
+    grid, tparams = _propagation.grid_for(t_np, np.shape(t))
+    # Random-constant groups (no process noise) need no covariance recursion: with P0 =
+    # L L^T (diagonal here), P(t) = (R(t) L)(R(t) L)^T where R(t) are the output rows of the
+    # transition, i.e. the deterministic responses to the columns of L (exact, cheap).
+    const = [i for i, g in enumerate(names) if not np.any(qcs[i])]
+    noisy = [i for i in range(len(names)) if i not in const]
+    t_len = 1 if grid.scalar else grid.n
+    out = np.zeros((t_len, len(names), n_nav, n_nav))
+    if const:
+        cols, owner = [], []
+        for i in const:
+            diag = np.diag(p0s[i])
+            for j in np.flatnonzero(diag > 0):
+                col = np.zeros(len(d))
+                col[j] = math.sqrt(diag[j])
+                cols.append(col)
+                owner.append(i)
+        y = np.asarray(
+            _resp_jit(jnp.asarray(fs), jnp.asarray(np.array(cols)), tparams, grid=grid, n_out=n_nav)
+        )
+        for r, i in enumerate(owner):
+            out[:, i] += y[:, r, :, None] * y[:, r, None, :]
+    if noisy:
+        res = _cov_jit(
+            jnp.asarray(fs),
+            jnp.asarray(p0s[noisy]),
+            jnp.asarray(qcs[noisy]),
+            tparams,
+            grid=grid,
+            n_out=n_nav,
+        )
+        out[:, noisy] = np.asarray(res).reshape((t_len, len(noisy), n_nav, n_nav))
+    dn = d[:n_nav]
+    out = out / (dn[:, None] * dn[None, :])  # (T, G, n, n) SI
+    contributions = {g: out[:, i] for i, g in enumerate(names)}
+    total = out.sum(axis=1)
+    tt = np.atleast_1d(t_np)
+    if model == "single-channel":
+        var_n = total[:, 0, 0]
+        pos_sigma = np.stack([np.sqrt(var_n), np.zeros_like(var_n), np.zeros_like(var_n)], -1)
+        drms = np.sqrt(var_n)
+        cep50 = _ppf_abs_normal(0.5) * drms
+        r95 = _ppf_abs_normal(0.95) * drms
+    else:
+        idx = [outputs.index(n) for n in ("position_N", "position_E")]
+        pos_var = np.stack(
+            [total[:, i, i] for i in idx]
+            + [
+                total[:, outputs.index("position_D"), outputs.index("position_D")]
+                if "position_D" in outputs
+                else np.zeros(len(tt))
+            ],
+            -1,
+        )
+        pos_sigma = np.sqrt(np.maximum(pos_var, 0.0))
+        drms = np.sqrt(pos_var[:, 0] + pos_var[:, 1])
+        cov2 = total[:, idx][:, :, idx]
+        cep50 = np.asarray(radial_quantile(cov2, 0.5))
+        r95 = np.asarray(radial_quantile(cov2, 0.95))
+    return Covariance(tt, outputs, total, contributions, pos_sigma, drms, cep50, r95, model)

@@ -1,0 +1,182 @@
+"""Stochastic sensor-error models from datasheets, and their Allan deviation.
+
+Each sensor triad (gyros or accelerometers) is described by independent, zero-mean processes
+per axis (SI units; one value for all three axes, or a (3,) array):
+
+============================ =========================== ===================== ==================
+process                      model                       gyro unit             accel unit
+============================ =========================== ===================== ==================
+``bias``                     random constant, sigma      rad/s                 m/s^2
+``instability``              1st-order Gauss-Markov      rad/s                 m/s^2
+``correlation_time``         its time constant tau       s                     s
+``random_walk``              white noise density N       rad/s^0.5 (ARW)       m/s^1.5 (VRW)
+``rate_random_walk``         integrated white noise K    rad/s^1.5             m/s^2.5
+``scale_factor``             random constant, sigma      1 (ppm = 1e-6)        1
+``misalignment``             random constant, sigma      rad                   rad
+============================ =========================== ===================== ==================
+
+Gauss-Markov: b' = -b / tau + w, E[w w] = 2 sigma^2 / tau (stationary variance sigma^2).
+Datasheet conversions (IEEE Std 952-1997, Annex C; El-Sheimy, Hou & Niu, IEEE TIM 57(1),
+2008): ARW [deg/sqrt(h)] = Allan deviation at tau = 1 s [deg/h] / 60; bias instability =
+Allan floor / 0.664 (for the flicker floor read-out, sigma_A = 0.664 B); RRW from the +1/2
+slope: K = sigma_A(tau) sqrt(3 / tau).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from . import units
+
+__all__ = ["IMUSpec", "SensorSpec", "allan_deviation", "from_allan"]
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorSpec:
+    """Stochastic errors of one sensor triad (SI; scalars apply to all three axes).
+
+    Attributes:
+        bias: turn-on bias sigma (random constant) [rad/s | m/s^2].
+        instability: in-run bias instability, Gauss-Markov sigma [rad/s | m/s^2].
+        correlation_time: its correlation time tau [s] (needed when instability > 0).
+        random_walk: angle / velocity random walk N [rad/s^0.5 | m/s^1.5].
+        rate_random_walk: K [rad/s^1.5 | m/s^2.5].
+        scale_factor: sigma, dimensionless (1e-6 = 1 ppm).
+        misalignment: sigma [rad].
+    """
+
+    bias: float = 0.0
+    instability: float = 0.0
+    correlation_time: float = 3600.0
+    random_walk: float = 0.0
+    rate_random_walk: float = 0.0
+    scale_factor: float = 0.0
+    misalignment: float = 0.0
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            v = np.asarray(getattr(self, f.name), dtype=float)
+            if v.shape not in ((), (3,)):
+                raise ValueError(f"{f.name} must be a scalar or a (3,) array, got shape {v.shape}")
+            if not np.all(np.isfinite(v)) or np.any(v < 0):
+                raise ValueError(
+                    f"{f.name}={getattr(self, f.name)!r} must be finite and >= 0 (a sigma)"
+                )
+        if np.any(np.asarray(self.correlation_time) <= 0):
+            raise ValueError(f"correlation_time={self.correlation_time!r} s must be > 0")
+
+    def axes(self, name: str) -> np.ndarray:
+        """The (3,) per-axis values of a field."""
+        return np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (3,)).copy()
+
+
+@dataclasses.dataclass(frozen=True)
+class IMUSpec:
+    """Gyro and accelerometer triads.
+
+    Example:
+        >>> from inspro.sensors import IMUSpec
+        >>> imu = IMUSpec.from_datasheet(gyro_bias="0.01 deg/h", arw="0.002 deg/sqrt(h)",
+        ...                              accel_bias="25 ug", vrw="0.005 m/s/sqrt(h)")
+        >>> round(imu.gyro.random_walk * 1e6, 3)      # rad/s^0.5
+        0.582
+    """
+
+    gyro: SensorSpec = dataclasses.field(default_factory=SensorSpec)
+    accel: SensorSpec = dataclasses.field(default_factory=SensorSpec)
+
+    @classmethod
+    def from_datasheet(
+        cls,
+        *,
+        gyro_bias: str = "0 deg/h",
+        gyro_instability: str = "0 deg/h",
+        gyro_correlation_time: str = "1 h",
+        arw: str = "0 deg/sqrt(h)",
+        gyro_rrw: str = "0 deg/h/sqrt(h)",
+        gyro_scale_factor: str = "0 ppm",
+        gyro_misalignment: str = "0 arcsec",
+        accel_bias: str = "0 ug",
+        accel_instability: str = "0 ug",
+        accel_correlation_time: str = "1 h",
+        vrw: str = "0 m/s/sqrt(h)",
+        accel_rrw: str = "0 ug/sqrt(h)",
+        accel_scale_factor: str = "0 ppm",
+        accel_misalignment: str = "0 arcsec",
+    ) -> IMUSpec:
+        """Build a spec from datasheet strings (any unit of the right dimension; e.g. noise
+        densities ``"0.1 deg/h/sqrt(Hz)"`` or ``"25 ug/sqrt(Hz)"`` are accepted too)."""
+        p = units.parse
+        return cls(
+            gyro=SensorSpec(
+                bias=p(gyro_bias, "angular rate"),
+                instability=p(gyro_instability, "angular rate"),
+                correlation_time=p(gyro_correlation_time, "time"),
+                random_walk=p(arw, "angle random walk"),
+                rate_random_walk=p(gyro_rrw, "rate random walk"),
+                scale_factor=p(gyro_scale_factor, "dimensionless"),
+                misalignment=p(gyro_misalignment, "angle"),
+            ),
+            accel=SensorSpec(
+                bias=p(accel_bias, "acceleration"),
+                instability=p(accel_instability, "acceleration"),
+                correlation_time=p(accel_correlation_time, "time"),
+                random_walk=p(vrw, "velocity random walk"),
+                rate_random_walk=p(accel_rrw, "acceleration random walk"),
+                scale_factor=p(accel_scale_factor, "dimensionless"),
+                misalignment=p(accel_misalignment, "angle"),
+            ),
+        )
+
+
+def from_allan(
+    *,
+    sigma_at_1s: float = 0.0,
+    floor: float = 0.0,
+    floor_tau: float = 3600.0,
+    rrw_sigma: float = 0.0,
+    rrw_tau: float = 3.0,
+    bias: float = 0.0,
+) -> SensorSpec:
+    """A :class:`SensorSpec` from Allan-deviation read-outs (all in SI rate units, e.g. rad/s).
+
+    Args:
+        sigma_at_1s: Allan deviation on the -1/2 slope at tau = 1 s: N = sigma_A(1 s) x sqrt(1 s).
+        floor: the flat minimum (bias instability read-out): instability = floor / 0.664,
+            modelled as Gauss-Markov with correlation time ``floor_tau`` (the tau of the floor).
+        rrw_sigma, rrw_tau: a point on the +1/2 slope: K = sigma_A(tau) sqrt(3 / tau).
+        bias: turn-on bias sigma.
+    """
+    return SensorSpec(
+        bias=bias,
+        instability=floor / 0.664,
+        correlation_time=floor_tau,
+        random_walk=sigma_at_1s,
+        rate_random_walk=rrw_sigma * math.sqrt(3.0 / rrw_tau) if rrw_sigma else 0.0,
+    )
+
+
+def allan_deviation(spec: SensorSpec, tau, axis: int = 0) -> np.ndarray:
+    """Theoretical Allan deviation [rate unit] of a spec at averaging times ``tau`` [s].
+
+    sigma_A^2 = N^2 / tau + K^2 tau / 3 + GM(tau), with the exponentially correlated
+    (Gauss-Markov) term, q_c = 2 sigma^2 / T the driving-noise density and x = tau / T,
+    GM = (q_c T^2 / tau) [1 - (3 - 4 e^{-x} + e^{-2x}) / (2 x)] (IEEE Std 952-1997, C.1.6;
+    it tends to K^2 tau / 3 with K^2 = q_c for tau << T and to white noise 2 sigma^2 T / tau
+    for tau >> T). A random constant bias has no Allan variance.
+    """
+    tau = np.asarray(tau, dtype=float)
+    n, k = spec.axes("random_walk")[axis], spec.axes("rate_random_walk")[axis]
+    s, tc = spec.axes("instability")[axis], spec.axes("correlation_time")[axis]
+    x = tau / tc
+    qc = 2 * s**2 / tc
+    small = x < 1e-3
+    xs = np.where(small, 1.0, x)
+    bracket = np.where(
+        small, x**2 / 3 - x**3 / 4, 1 - (3 - 4 * np.exp(-xs) + np.exp(-2 * xs)) / (2 * xs)
+    )
+    gm = qc * tc**2 / tau * bracket
+    return np.sqrt(n**2 / tau + k**2 * tau / 3 + gm)
