@@ -311,22 +311,30 @@ def _local_level_system(
 # --- propagation ----------------------------------------------------------------------------
 
 
-def _van_loan(f, qc, dt):
+def _van_loan(f, qc, dt, doublings: int = 0):
+    """(Phi, Q_d) over dt. The Van Loan block holds exp(-F h): for a fast mode (a short
+    Gauss-Markov time) it overflows the cancellation, so it is evaluated on h = dt / 2^k
+    with ||F|| h <= 1/2 and doubled back: Q_2h = Phi_h Q_h Phi_h^T + Q_h, Phi_2h = Phi_h^2."""
     n = f.shape[0]
+    h = dt / (2.0**doublings)
     m = jnp.zeros((2 * n, 2 * n), DTYPE)
     m = m.at[:n, :n].set(-f).at[:n, n:].set(qc).at[n:, n:].set(f.T)
-    e = expm(m * dt)
+    e = expm(m * h)
     phi = e[n:, n:].T
-    return phi, phi @ e[:n, n:]
+    q = phi @ e[:n, n:]
+    for _ in range(doublings):
+        q = phi @ q @ phi.T + q
+        phi = phi @ phi
+    return phi, 0.5 * (q + q.T)
 
 
-def _cov_uniform(f, p0s, qcs, t0, dt, grid, n_out):
+def _cov_uniform(f, p0s, qcs, t0, dt, grid, n_out, k0, k1):
     """Blocked recursion for every group at once: p0s, qcs (G, N, N). Returns (T, G, o, o)."""
 
     def per_group(p0, qc):
-        phi0, q0 = _van_loan(f, qc, t0)
+        phi0, q0 = _van_loan(f, qc, t0, k0)
         start = phi0 @ p0 @ phi0.T + q0
-        phi, qd = _van_loan(f, qc, dt)
+        phi, qd = _van_loan(f, qc, dt, k1)
         pw = _propagation.powers(phi, grid.block)  # (B, N, N)
 
         def acc(s, p):
@@ -348,11 +356,11 @@ def _cov_uniform(f, p0s, qcs, t0, dt, grid, n_out):
     return jnp.moveaxis(jax.vmap(per_group)(p0s, qcs), 0, 1)
 
 
-def _cov_intervals(f, p0s, qcs, t, n_out):
+def _cov_intervals(f, p0s, qcs, t, n_out, k1):
     dts = _propagation.interval_lengths(t)
 
     def per_group(p0, qc):
-        phis, qds = jax.vmap(lambda d: _van_loan(f, qc, d))(dts)
+        phis, qds = jax.vmap(lambda d: _van_loan(f, qc, d, k1))(dts)
 
         def step(p, pq):
             phi, qd = pq
@@ -365,13 +373,18 @@ def _cov_intervals(f, p0s, qcs, t, n_out):
     return jnp.moveaxis(jax.vmap(per_group)(p0s, qcs), 0, 1)
 
 
-def _cov_core(f, p0s, qcs, tparams, grid, n_out):
+def _cov_core(f, p0s, qcs, tparams, grid, n_out, k0, k1):
     if grid.uniform:
-        return _cov_uniform(f, p0s, qcs, tparams[0], tparams[1], grid, n_out)
-    return _cov_intervals(f, p0s, qcs, tparams[0], n_out)
+        return _cov_uniform(f, p0s, qcs, tparams[0], tparams[1], grid, n_out, k0, k1)
+    return _cov_intervals(f, p0s, qcs, tparams[0], n_out, k1)
 
 
-_cov_jit = jax.jit(_cov_core, static_argnames=("grid", "n_out"))
+_cov_jit = jax.jit(_cov_core, static_argnames=("grid", "n_out", "k0", "k1"))
+
+
+def _doublings(norm_f: float, dt: float) -> int:
+    x = norm_f * max(dt, 0.0)
+    return 0 if x <= 0.5 else math.ceil(math.log2(x / 0.5))
 
 
 def _responses(f, z0, tparams, grid, n_out):
@@ -403,7 +416,7 @@ def _radial_quantile(cov2, p: float, n_theta: int, iters: int):
     lam = jnp.linalg.eigvalsh(cov2)  # ascending variances
     v2 = jnp.maximum(lam[..., 0], 1e-300)
     v1 = jnp.maximum(lam[..., 1], 1e-300)
-    theta = (jnp.arange(n_theta) + 0.5) * (0.5 * jnp.pi / n_theta)
+    theta = (jnp.arange(n_theta, dtype=DTYPE) + 0.5) * (0.5 * jnp.pi / n_theta)
     q = jnp.cos(theta) ** 2 / v1[..., None] + jnp.sin(theta) ** 2 / v2[..., None]
     norm = jnp.sqrt(v1 * v2)
     r = jnp.sqrt(-2.0 * math.log1p(-p) * 0.5 * (v1 + v2))
@@ -521,6 +534,11 @@ def covariance(
         for r, i in enumerate(owner):
             out[:, i] += y[:, r, :, None] * y[:, r, None, :]
     if noisy:
+        norm_f = float(np.linalg.norm(fs, 1))
+        steps = np.diff(np.concatenate([[0.0], np.atleast_1d(t_np)]))
+        k0 = _doublings(norm_f, float(np.atleast_1d(t_np)[0]))
+        k1 = _doublings(norm_f, float(steps[1:].max()) if steps.size > 1 else float(steps[0]))
+        k1 = max(k1, k0) if not grid.uniform else k1
         res = _cov_jit(
             jnp.asarray(fs),
             jnp.asarray(p0s[noisy]),
@@ -528,6 +546,8 @@ def covariance(
             tparams,
             grid=grid,
             n_out=n_nav,
+            k0=k0,
+            k1=k1,
         )
         out[:, noisy] = np.asarray(res).reshape((t_len, len(noisy), n_nav, n_nav))
     dn = d[:n_nav]
@@ -536,7 +556,7 @@ def covariance(
     total = out.sum(axis=1)
     tt = np.atleast_1d(t_np)
     if model == "single-channel":
-        var_n = total[:, 0, 0]
+        var_n = np.maximum(total[:, 0, 0], 0.0)  # round-off can leave -1e-30 at t = 0
         pos_sigma = np.stack([np.sqrt(var_n), np.zeros_like(var_n), np.zeros_like(var_n)], -1)
         drms = np.sqrt(var_n)
         cep50 = _ppf_abs_normal(0.5) * drms
@@ -553,7 +573,7 @@ def covariance(
             -1,
         )
         pos_sigma = np.sqrt(np.maximum(pos_var, 0.0))
-        drms = np.sqrt(pos_var[:, 0] + pos_var[:, 1])
+        drms = np.sqrt(np.maximum(pos_var[:, 0] + pos_var[:, 1], 0.0))
         cov2 = total[:, idx][:, :, idx]
         cep50 = np.asarray(radial_quantile(cov2, 0.5))
         r95 = np.asarray(radial_quantile(cov2, 0.95))
