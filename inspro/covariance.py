@@ -329,7 +329,7 @@ def _van_loan(f, qc, dt, doublings: int = 0):
 
 
 def _cov_uniform(f, p0s, qcs, t0, dt, grid, n_out, k0, k1):
-    """Blocked recursion for every group at once: p0s, qcs (G, N, N). Returns (T, G, o, o)."""
+    """Blocked recursion for one group: p0s, qcs (N, N). Returns (T, o, o)."""
 
     def per_group(p0, qc):
         phi0, q0 = _van_loan(f, qc, t0, k0)
@@ -353,7 +353,7 @@ def _cov_uniform(f, p0s, qcs, t0, dt, grid, n_out, k0, k1):
         _, out = lax.scan(step, start, None, length=n_blocks)
         return out.reshape((n_blocks * grid.block, n_out, n_out))[: grid.n]
 
-    return jnp.moveaxis(jax.vmap(per_group)(p0s, qcs), 0, 1)
+    return per_group(p0s, qcs)
 
 
 def _cov_intervals(f, p0s, qcs, t, n_out, k1):
@@ -370,10 +370,13 @@ def _cov_intervals(f, p0s, qcs, t, n_out, k1):
         _, out = lax.scan(step, p0, (phis, qds))
         return out
 
-    return jnp.moveaxis(jax.vmap(per_group)(p0s, qcs), 0, 1)
+    return per_group(p0s, qcs)
 
 
 def _cov_core(f, p0s, qcs, tparams, grid, n_out, k0, k1):
+    """One source group (p0, qc of shape (N, N)) -> (T, o, o). Groups are looped over in
+    Python, not vmapped: a vmap of this scan over groups hung intermittently in XLA's CPU
+    runtime (jax 0.10.2), so each group is its own call of the one compiled function."""
     if grid.uniform:
         return _cov_uniform(f, p0s, qcs, tparams[0], tparams[1], grid, n_out, k0, k1)
     return _cov_intervals(f, p0s, qcs, tparams[0], n_out, k1)
@@ -414,8 +417,9 @@ def radial_quantile(cov2, p: float, n_theta: int = 16, iters: int = 12):
 
 def _radial_quantile(cov2, p: float, n_theta: int, iters: int):
     lam = jnp.linalg.eigvalsh(cov2)  # ascending variances
-    v2 = jnp.maximum(lam[..., 0], 1e-300)
-    v1 = jnp.maximum(lam[..., 1], 1e-300)
+    zero = lam[..., 1] <= 1e-200  # no error at all (e.g. t = 0)
+    v1 = jnp.where(zero, 1.0, lam[..., 1])
+    v2 = jnp.maximum(lam[..., 0], 1e-12 * v1)  # a degenerate (1-D) error stays finite
     theta = (jnp.arange(n_theta, dtype=DTYPE) + 0.5) * (0.5 * jnp.pi / n_theta)
     q = jnp.cos(theta) ** 2 / v1[..., None] + jnp.sin(theta) ** 2 / v2[..., None]
     norm = jnp.sqrt(v1 * v2)
@@ -425,7 +429,7 @@ def _radial_quantile(cov2, p: float, n_theta: int, iters: int):
         cdf = jnp.mean(-jnp.expm1(-(r[..., None] ** 2) * q / 2) / q, axis=-1) / norm
         pdf = r * jnp.mean(e, axis=-1) / norm
         r = jnp.clip(r - (cdf - p) / jnp.maximum(pdf, 1e-300), 0.05 * r, 4.0 * r)
-    return r
+    return jnp.where(zero, 0.0, r)
 
 
 _radial_jit = jax.jit(_radial_quantile, static_argnums=(1, 2, 3))
@@ -539,17 +543,18 @@ def covariance(
         k0 = _doublings(norm_f, float(np.atleast_1d(t_np)[0]))
         k1 = _doublings(norm_f, float(steps[1:].max()) if steps.size > 1 else float(steps[0]))
         k1 = max(k1, k0) if not grid.uniform else k1
-        res = _cov_jit(
-            jnp.asarray(fs),
-            jnp.asarray(p0s[noisy]),
-            jnp.asarray(qcs[noisy]),
-            tparams,
-            grid=grid,
-            n_out=n_nav,
-            k0=k0,
-            k1=k1,
-        )
-        out[:, noisy] = np.asarray(res).reshape((t_len, len(noisy), n_nav, n_nav))
+        for i in noisy:
+            res = _cov_jit(
+                jnp.asarray(fs),
+                jnp.asarray(p0s[i]),
+                jnp.asarray(qcs[i]),
+                tparams,
+                grid=grid,
+                n_out=n_nav,
+                k0=k0,
+                k1=k1,
+            )
+            out[:, i] = np.asarray(res).reshape((t_len, n_nav, n_nav))
     dn = d[:n_nav]
     out = out / (dn[:, None] * dn[None, :])  # (T, G, n, n) SI
     contributions = {g: out[:, i] for i, g in enumerate(names)}

@@ -232,3 +232,37 @@ def model_comparison(comparison, *, length_unit: str = "nmi") -> Figure:
     axes[0].legend(fontsize=8, loc="upper left")
     axes[-1].set_xlabel("time [h]")
     return fig
+
+
+def error_budget(cov, *, length_unit: str = "nmi", title: str | None = None) -> Figure:
+    """Stacked contributions of each independent source to the horizontal error variance
+    over time (they add), with the DRMS, CEP50 and R95 of the 2-D distribution on top.
+
+    Args:
+        cov: an :class:`inspro.covariance.Covariance`.
+    """
+    if length_unit not in _LENGTH_UNITS:
+        raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
+    scale = _LENGTH_UNITS[length_unit]
+    th = np.asarray(cov.t) / units.HOUR
+    idx = cov._horizontal_idx()
+    fig = Figure(figsize=(8.5, 7.0), layout="constrained")
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    names = sorted(
+        cov.contributions, key=lambda g: -sum(float(cov.contributions[g][-1, i, i]) for i in idx)
+    )
+    var = [sum(np.asarray(cov.contributions[g])[:, i, i] for i in idx) / scale**2 for g in names]
+    ax1.stackplot(th, var, labels=names, alpha=0.85)
+    ax1.set_ylabel(f"horizontal variance [{length_unit}^2]")
+    ax1.legend(fontsize=8, loc="upper left")
+    ax1.grid(alpha=0.3)
+    ax2.plot(th, cov.drms / scale, color="k", label="DRMS (1-sigma radial)")
+    ax2.plot(th, cov.cep50 / scale, label="CEP50")
+    ax2.plot(th, cov.r95 / scale, label="R95")
+    ax2.set_ylabel(f"horizontal error [{length_unit}]")
+    ax2.set_xlabel("time [h]")
+    ax2.grid(alpha=0.3)
+    ax2.legend(fontsize=8, loc="upper left")
+    if title:
+        fig.suptitle(title)
+    return fig

@@ -31,7 +31,7 @@ import numpy as np
 
 from . import units
 
-__all__ = ["IMUSpec", "SensorSpec", "allan_deviation", "from_allan"]
+__all__ = ["IMUSpec", "SensorSpec", "allan_deviation", "from_allan", "from_grade", "load_imu"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -180,3 +180,69 @@ def allan_deviation(spec: SensorSpec, tau, axis: int = 0) -> np.ndarray:
     )
     gm = qc * tc**2 / tau * bracket
     return np.sqrt(n**2 / tau + k**2 * tau / 3 + gm)
+
+
+_TRIAD_FIELDS = {
+    "bias": ("angular rate", "acceleration"),
+    "instability": ("angular rate", "acceleration"),
+    "correlation_time": ("time", "time"),
+    "random_walk": ("angle random walk", "velocity random walk"),
+    "rate_random_walk": ("rate random walk", "acceleration random walk"),
+    "scale_factor": ("dimensionless", "dimensionless"),
+    "misalignment": ("angle", "angle"),
+}
+
+
+def load_imu(path) -> IMUSpec:
+    """Read an IMU spec TOML file: tables ``[gyro]`` and ``[accel]`` with the fields of
+    :class:`SensorSpec` as datasheet strings (``bias = "0.01 deg/h"``, ``random_walk =
+    "0.002 deg/sqrt(h)"``, ...); a field may be a list of three strings (per axis)."""
+    import tomllib
+    from pathlib import Path
+
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"IMU file {str(path)!r} does not exist")
+    try:
+        raw = tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"{path}: not valid TOML: {err}") from None
+    unknown = set(raw) - {"gyro", "accel", "meta"}
+    if unknown:
+        raise ValueError(f"{path}: unknown tables {sorted(unknown)}; expected [gyro] and [accel]")
+    triads = {}
+    for k, triad in enumerate(("gyro", "accel")):
+        body = raw.get(triad, {})
+        kw = {}
+        for name, value in body.items():
+            if name not in _TRIAD_FIELDS:
+                raise ValueError(
+                    f"{path}: unknown field {triad}.{name}; expected one of {', '.join(_TRIAD_FIELDS)}"
+                )
+            dim = _TRIAD_FIELDS[name][k]
+            try:
+                if isinstance(value, list):
+                    if len(value) != 3:
+                        raise ValueError("a per-axis list needs three values")
+                    kw[name] = np.array([units.parse(str(v), dim) for v in value])
+                else:
+                    kw[name] = units.parse(str(value), dim)
+            except ValueError as err:
+                raise ValueError(f"{path}: {triad}.{name}: {err}") from None
+        triads[triad] = SensorSpec(**kw)
+    return IMUSpec(**triads)
+
+
+def from_grade(grade: str, catalog=None) -> IMUSpec:
+    """The bias and random-walk values of a catalog grade (``"tactical"``, ``"navigation"``,
+    ...) as an IMU spec (turn-on biases as random constants)."""
+    from . import catalog as catalog_module
+
+    cat = catalog or catalog_module.load()
+    if grade not in cat.grades:
+        raise ValueError(f"unknown grade {grade!r}; the catalog has {', '.join(cat.grades)}")
+    g = cat.grades[grade]
+    return IMUSpec(
+        gyro=SensorSpec(bias=g["gyro_bias"], random_walk=g.get("arw", 0.0)),
+        accel=SensorSpec(bias=g["accel_bias"], random_walk=g.get("vrw", 0.0)),
+    )

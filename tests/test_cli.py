@@ -240,3 +240,77 @@ def test_drift_local_level_prints_ned_and_matches_the_api(capsys, tmp_path):
 def test_vertical_needs_the_local_level_model(capsys):
     code, _, err = run(capsys, "drift", *SMALL, "--vertical", "baro")
     assert code == 2 and "--vertical: applies to --model local-level only" in err
+
+
+# --- inspro covariance / montecarlo ----------------------------------------------------------
+
+IMU_FILE = EXAMPLES / "imu-navigation.toml"
+
+
+def test_covariance_json_matches_the_api(capsys, tmp_path):
+    from inspro import covariance, sensors
+
+    code, out, err = run(
+        capsys,
+        "covariance",
+        "--imu",
+        str(IMU_FILE),
+        "--duration",
+        "2 h",
+        "--json",
+        "--plot",
+        str(tmp_path / "c.png"),
+    )
+    assert code == 0, err
+    data = json.loads(out)
+    t = np.array(data["times_s"])
+    ref = covariance.covariance(sensors.load_imu(IMU_FILE), t, math.radians(45.0))
+    assert np.allclose(data["drms_m"], ref.drms, rtol=1e-9)
+    assert np.allclose(data["cep50_m"], ref.cep50, rtol=1e-9)
+    assert data["budget_at_end"][0]["source"] == ref.budget_table()[0][0]
+    assert (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
+    code, out, _ = run(capsys, "covariance", "--grade", "tactical", "--duration", "1 h")
+    assert code == 0 and "error budget at 1 h" in out and "CEP50" in out
+
+
+def test_montecarlo_prints_mc_beside_covariance(capsys):
+    code, out, err = run(
+        capsys,
+        "montecarlo",
+        "--grade",
+        "navigation",
+        "--arw",
+        "0 deg/sqrt(h)",
+        "--vrw",
+        "0 m/s/sqrt(h)",
+        "--duration",
+        "1 h",
+        "--samples",
+        "4000",
+        "--json",
+    )
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["path"] == "linear" and data["samples"] == 4000
+    assert np.allclose(data["drms_m"][1:], data["covariance_drms_m"][1:], rtol=0.1)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (
+            ["covariance", "--arw", "1 deg"],
+            "--arw: '1 deg' has dimension angle, expected angle random walk",
+        ),
+        (["covariance", "--imu", "nope.toml"], "--imu: IMU file 'nope.toml' does not exist"),
+        (["covariance", "--grade", "military"], "--grade: unknown grade 'military'"),
+        (["montecarlo", "--samples", "1"], "--samples: 1 must be between 2 and 1e8"),
+        (
+            ["covariance", "--imu", str(IMU_FILE), "--grade", "navigation"],
+            "--imu and --grade: give one of them",
+        ),
+    ],
+)
+def test_stochastic_bad_inputs(capsys, argv, message):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == "" and err.count("\n") == 1 and message in err
