@@ -36,7 +36,11 @@ format: $(VENV)/.installed-test
 	$(BIN)/ruff check --fix inspro tests benchmarks
 
 bench: $(VENV)/.installed-test
+	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
 	$(BIN)/python benchmarks/bench_schuler.py
+	$(BIN)/python benchmarks/bench_local_level.py
+	cd benchmarks && ../$(BIN)/python bench_budget.py
+	$(BIN)/python benchmarks/bench_stochastic.py
 
 clean:
 	rm -rf $(VENV) demo-drift.png demo-budget.png .pytest_cache

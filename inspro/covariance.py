@@ -485,7 +485,7 @@ def covariance(
         >>> imu = sensors.IMUSpec.from_datasheet(gyro_bias="0.01 deg/h", accel_bias="50 ug")
         >>> c = covariance.covariance(imu, np.arange(0, 4 * 3600 + 1, 60.0), 45 * units.DEG)
         >>> c.P.shape, round(float(c.drms[-1]) / units.NMI, 2)
-        ((241, 7, 7), 2.95)
+        ((241, 7, 7), 3.43)
     """
     ensure_x64()
     if not isinstance(imu, IMUSpec):

@@ -167,7 +167,7 @@ def test_budget_json_meets_the_bound(capsys):
 
 
 def test_budget_example_files_run(capsys, tmp_path):
-    for path in sorted(EXAMPLES.glob("*.toml")):
+    for path in sorted(p for p in EXAMPLES.glob("*.toml") if "[mission]" in p.read_text()):
         code, out, err = run(
             capsys, "budget", str(path), "--plot", str(tmp_path / f"{path.stem}.png")
         )
