@@ -66,6 +66,7 @@ __all__ = [
     "allocate",
     "allocate_catalog",
     "catalog_milp",
+    "covariance_sensitivities",
 ]
 
 #: Gaussian factor k of each statistic for a 1-D zero-mean normal error (None: worst case).
@@ -992,3 +993,47 @@ def load_study(path=None) -> Study:
             )
         slots = {s: cat.slots[s][0] for s in names}
     return Study(mission, requirement, sources, cat, slots)
+
+
+# --- noise terms from the covariance analysis -------------------------------------------------
+
+#: Covariance source groups with a single spec each, and the SensorSpec field that scales them.
+NOISE_GROUPS = {
+    "gyro random walk": ("gyro", "random_walk"),
+    "accel random walk": ("accel", "random_walk"),
+    "gyro rate random walk": ("gyro", "rate_random_walk"),
+    "accel rate random walk": ("accel", "rate_random_walk"),
+    "gyro bias instability": ("gyro", "instability"),
+    "accel bias instability": ("accel", "instability"),
+    "gyro turn-on bias": ("gyro", "bias"),
+    "accel turn-on bias": ("accel", "bias"),
+}
+
+
+def covariance_sensitivities(cov, imu) -> dict:
+    """Rows for :meth:`Allocator.from_sensitivities` from a covariance analysis, so the
+    statistical rule budgets noise terms too: each group's horizontal variance is
+    proportional to its spec squared (the models are linear in the noise amplitudes), so
+    S_g(t) = sqrt(var_g(t)) / spec_g is exact. Gauss-Markov rows hold for the analysed
+    correlation time. Groups whose spec is zero, or that mix axes with different specs, are
+    left out.
+
+    Args:
+        cov: an :class:`inspro.covariance.Covariance` of the mission (3D horizontal, or the
+            single channel's north error).
+        imu: the :class:`inspro.sensors.IMUSpec` it was computed with.
+
+    Returns:
+        ``{group: (T,) array}`` in metres per unit of the group's spec (SI).
+    """
+    idx = cov._horizontal_idx()
+    out = {}
+    for group, (triad, field) in NOISE_GROUPS.items():
+        if group not in cov.contributions:
+            continue
+        spec = getattr(imu, triad).axes(field)
+        if not np.all(spec == spec[0]) or spec[0] <= 0:
+            continue
+        var = sum(np.asarray(cov.contributions[group])[:, i, i] for i in idx)
+        out[group] = np.sqrt(np.maximum(var, 0.0)) / spec[0]
+    return out

@@ -299,3 +299,48 @@ def test_3d_sensitivities_allocation_rechecked_by_the_3d_forward_model():
         budget.Allocator.from_sensitivities(
             t, {"gyro_x": rows["gyro_x"][:3]}, req, {"gyro_x": src["gyro_x"]}
         )
+
+
+def test_noise_terms_from_the_covariance_enter_the_statistical_budget():
+    """Budget ARW and bias instability with the covariance's exact variance rows; the
+    allocated IMU, re-analysed by the covariance, meets the 1-sigma DRMS bound."""
+    import dataclasses
+
+    from inspro import covariance
+    from inspro.sensors import IMUSpec
+
+    lat = 45 * units.DEG
+    t = np.arange(1800.0, 4 * units.HOUR + 1, 600.0)
+    ref = IMUSpec.from_datasheet(
+        gyro_bias="0.01 deg/h",
+        arw="0.002 deg/sqrt(h)",
+        gyro_instability="0.005 deg/h",
+        accel_bias="50 ug",
+    )
+    cov = covariance.covariance(ref, t, lat)
+    rows = budget.covariance_sensitivities(cov, ref)
+    assert set(rows) == {
+        "gyro turn-on bias",
+        "gyro random walk",
+        "gyro bias instability",
+        "accel turn-on bias",
+    }
+    src = {
+        "gyro turn-on bias": SourceBudget(0.01 * DEG_H, 3e4),
+        "gyro random walk": SourceBudget(0.002 * units.DEG_PER_SQRT_HOUR, 1e4),
+        "gyro bias instability": SourceBudget(0.005 * DEG_H, 1e4),
+        "accel turn-on bias": SourceBudget(50 * units.MICRO_G, 5e3),
+    }
+    req = Requirement(bound=1.5 * units.NMI, statistic="1-sigma")
+    alloc = budget.Allocator.from_sensitivities(t, rows, req, src).solve()
+    assert alloc.feasible
+    g = dataclasses.replace(
+        ref.gyro,
+        bias=alloc.specs["gyro turn-on bias"],
+        random_walk=alloc.specs["gyro random walk"],
+        instability=alloc.specs["gyro bias instability"],
+    )
+    a = dataclasses.replace(ref.accel, bias=alloc.specs["accel turn-on bias"])
+    check = covariance.covariance(IMUSpec(gyro=g, accel=a), t, lat)
+    assert np.all(check.drms <= alloc.bound * (1 + 1e-6))
+    assert np.max(check.drms / alloc.bound) > 1 - 1e-4
