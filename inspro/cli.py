@@ -921,6 +921,38 @@ def _run_montecarlo(args) -> int:
     return 0
 
 
+def _report_parser(sub) -> None:
+    p = sub.add_parser(
+        "report",
+        help="a self-contained HTML report of a budget study (mission, assumptions, allocation, plots)",
+        description="Write one HTML file with the study, the assumptions, the allocation and the figures.",
+    )
+    p.add_argument(
+        "study", nargs="?", default=None, help="study TOML file [default: the built-in study]"
+    )
+    p.add_argument("-o", "--output", required=True, metavar="FILE.html", help="the report to write")
+    p.add_argument("--json", action="store_true", help="print {report, study} as JSON")
+    p.set_defaults(run=_run_report)
+
+
+def _run_report(args) -> int:
+    from . import budget, report
+    from ._io import check_output_path
+
+    try:
+        out = check_output_path(args.output, (".html", ".htm"), "--output")
+        study = budget.load_study(args.study)
+    except ValueError as err:
+        raise _UsageError(str(err)) from None
+    name = args.study or "built-in study"
+    report.write_report(study, name, out)
+    if args.json:
+        print(json.dumps({"report": str(out), "study": name}))
+    else:
+        print(f"report written to {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="inspro",
@@ -936,6 +968,7 @@ def build_parser() -> argparse.ArgumentParser:
         "error budget of a stochastic IMU spec by linear covariance (DRMS, CEP50, R95)",
         _run_covariance,
     )
+    _report_parser(sub)
     mc = _stochastic_parser(
         sub,
         "montecarlo",

@@ -314,3 +314,23 @@ def test_montecarlo_prints_mc_beside_covariance(capsys):
 def test_stochastic_bad_inputs(capsys, argv, message):
     code, out, err = run(capsys, *argv)
     assert code == 2 and out == "" and err.count("\n") == 1 and message in err
+
+
+def test_report_is_one_self_contained_file(capsys, tmp_path):
+    target = tmp_path / "cruise.html"
+    code, _out, err = run(capsys, "report", str(EXAMPLES / "cruise-4h.toml"), "-o", str(target))
+    assert code == 0, err
+    text = target.read_text()
+    for needle in (
+        "Mission and requirement",
+        "Assumptions",
+        "Allocation",
+        "Catalog",
+        "Schuler period",
+        "Total cost",
+    ):
+        assert needle in text, needle
+    assert text.count("data:image/png;base64,") == 2 and 'src="http' not in text
+    assert [p.name for p in tmp_path.iterdir()] == ["cruise.html"]
+    code, _, err = run(capsys, "report", "-o", str(tmp_path / "x.pdf"))
+    assert code == 2 and "expected a file ending in .html" in err

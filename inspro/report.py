@@ -1,0 +1,152 @@
+"""A self-contained HTML report of a budget study: mission, assumptions, allocation, plots.
+
+One file (figures embedded as PNG data URIs), written whole or not at all, that a user can
+send to a colleague::
+
+    inspro report examples/cruise-4h.toml -o cruise.html
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime
+import html
+import io
+import math
+
+import numpy as np
+
+from . import __version__, budget, plots, schuler, units
+from ._io import write_atomic
+
+__all__ = ["build_report", "write_report"]
+
+
+def _png(fig) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _table(head, rows) -> str:
+    th = "".join(f"<th>{html.escape(str(h))}</th>" for h in head)
+    body = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>" for r in rows
+    )
+    return f"<table><thead><tr>{th}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def build_report(study: budget.Study, name: str) -> str:
+    """The report's HTML text for a :class:`inspro.budget.Study`."""
+    m, r = study.mission, study.requirement
+    allocator = budget.Allocator(m, r, study.sources)
+    alloc = allocator.solve()
+    pareto = allocator.pareto(np.geomspace(0.5, 4.0, 25))
+    earth = m.earth
+    parts = [
+        f"<h1>inspro budget report: {html.escape(name)}</h1>",
+        f"<p>inspro {__version__}, {datetime.date.today().isoformat()}</p>",
+        "<h2>Mission and requirement</h2>",
+        _table(
+            ["item", "value"],
+            [
+                ["duration", f"{m.duration / units.HOUR:.4g} h"],
+                ["latitude", f"{math.degrees(m.latitude):.4g} deg"],
+                ["model", m.model],
+                ["alignment", m.alignment],
+                ["constraint times", f"{m.points}"],
+                ["requirement", r.describe()],
+            ],
+        ),
+        "<h2>Assumptions</h2>",
+        "<ul>"
+        f"<li>Earth: sphere, R = {earth.radius:.10g} m, g = {earth.gravity:.8g} m/s^2, "
+        f"Omega = {earth.rate:.8g} rad/s (Schuler period {earth.schuler_period / 60:.2f} min).</li>"
+        "<li>Single-channel Schuler model: x' = v, v' = g psi + eps_a, psi' = -v/R + Omega cos(lat) "
+        "psi_z + eps_g, psi_z' = eps_gz; errors computed minus true; it ignores the Earth-rate "
+        "coupling of the two horizontal channels (good to ~percent for 1-2 h).</li>"
+        "<li>Statistical rule: independent zero-mean sources, k^2 sum S_i^2 s_i^2 <= b^2 "
+        "(1-D error; 95 % means P(|x| <= b) = 0.95); worst case: sum |S_i| s_i <= b.</li>"
+        "<li>Costs are the study's inputs (indicative placeholders in the built-in catalog).</li>"
+        "</ul>",
+        "<h2>Allocation</h2>",
+    ]
+    if alloc.feasible:
+        i = int(np.argmin(alloc.bound - alloc.achieved))
+        rows = []
+        for s in alloc.specs:
+            rows.append(
+                [
+                    s,
+                    schuler.SOURCE_INFO.get(s, ("", ""))[0],
+                    alloc.specs_display[s] + (" (fixed)" if s in alloc.fixed else ""),
+                    "-" if s in alloc.fixed else f"{alloc.cost_by_source[s]:,.0f}",
+                    f"{alloc.contributions[s][i] / units.NMI:.4g}",
+                ]
+            )
+        parts.append(
+            _table(
+                [
+                    "source",
+                    "meaning",
+                    "spec",
+                    "cost",
+                    f"error at {alloc.times[i] / 3600:.3g} h [nmi]",
+                ],
+                rows,
+            )
+        )
+        parts.append(
+            f"<p>Total cost <b>{alloc.cost:,.0f}</b>; active constraints at "
+            + ", ".join(f"{t / 3600:.3g} h" for t in alloc.critical_times)
+            + f"; shadow price {alloc.shadow_price * units.NMI:,.0f} per nmi of uniform relaxation.</p>"
+        )
+        d = allocator.cost_derivative(alloc)
+        parts.append(
+            f"<p>d cost / d latitude: {d['latitude'] * units.DEG:,.1f} per deg; "
+            f"d cost / d duration: {d['duration'] * units.HOUR:,.1f} per h.</p>"
+        )
+    else:
+        parts.append(f"<p><b>{html.escape(alloc.diagnosis)}</b></p>")
+    if study.catalog is not None:
+        fixed = {s: sb.fixed for s, sb in study.sources.items() if sb.fixed is not None}
+        cat = budget.allocate_catalog(m, r, study.catalog, study.slots, fixed)
+        parts.append("<h2>Catalog (one grade per sensor slot)</h2>")
+        if cat.feasible:
+            parts.append(
+                _table(["slot", "grade"], list(cat.grades.items()))
+                + f"<p>Cost {cat.cost:,.0f}; margin {cat.margin / units.NMI:.3g} nmi.</p>"
+            )
+        else:
+            parts.append(f"<p>{html.escape(cat.diagnosis)}</p>")
+    fig = plots.budget_allocation(alloc, pareto, title=r.describe())
+    parts.append(f'<h2>Figures</h2><img alt="allocation and Pareto front" src="{_png(fig)}">')
+    if alloc.feasible:
+        t = schuler.time_grid(m.duration, max(m.duration / 1000, 1.0))
+        errors = schuler.ChannelErrors(**{s: v for s, v in alloc.specs.items()})
+        states = schuler.contributions(errors, t, m.latitude, m.earth)
+        states["total"] = schuler.propagate(errors, t, m.latitude, m.earth)
+        fig2 = plots.channel_responses(
+            t,
+            states,
+            earth=m.earth,
+            title="Responses at the allocated specs (1-sigma each, same sign)",
+        )
+        parts.append(f'<img alt="responses" src="{_png(fig2)}">')
+    style = (
+        "body{font-family:sans-serif;max-width:960px;margin:2em auto;color:#222}"
+        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:4px 8px;text-align:left}"
+        "th{background:#eee}img{max-width:100%}"
+    )
+    return f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(name)}</title><style>{style}</style></head><body>{''.join(parts)}</body></html>"
+
+
+def write_report(study: budget.Study, name: str, path) -> None:
+    """Build the report and write it atomically to ``path``."""
+    text = build_report(study, name)
+
+    def write(tmp):
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+
+    write_atomic(path, write)
