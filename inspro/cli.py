@@ -258,11 +258,9 @@ def _drift_text(table, length_unit: str) -> str:
     return "\n".join(lines)
 
 
-def _drift_json(table) -> dict:
-    from . import schuler
-
+def _drift_header(table) -> dict:
+    """JSON keys shared by both drift models."""
     return {
-        "model": "single-channel",
         "latitude_deg": math.degrees(table.latitude),
         "duration_s": table.duration,
         "step_s": table.step,
@@ -271,17 +269,33 @@ def _drift_json(table) -> dict:
             "gravity_m_s2": float(table.earth.gravity),
             "rate_rad_s": float(table.earth.rate),
         },
+    }
+
+
+def _drift_source(table, i: int, s: str) -> dict:
+    from . import schuler
+
+    return {
+        "name": s,
+        "description": schuler.SOURCE_INFO[s][0],
+        "value_si": table.values[i],
+        "unit_si": schuler.SOURCE_INFO[s][1],
+        "growth": table.growth[i].label,
+        "secular_degree": table.growth[i].degree,
+    }
+
+
+def _drift_json(table) -> dict:
+
+    return {
+        "model": "single-channel",
+        **_drift_header(table),
         "schuler_period_s": float(table.earth.schuler_period),
         "marks_s": [float(m) for m in table.marks],
         "sources": [
             {
-                "name": s,
-                "description": schuler.SOURCE_INFO[s][0],
-                "value_si": table.values[i],
-                "unit_si": schuler.SOURCE_INFO[s][1],
-                "growth": table.growth[i].label,
+                **_drift_source(table, i, s),
                 "kind": table.growth[i].kind,
-                "secular_degree": table.growth[i].degree,
                 "position_m": [float(v) for v in table.position[i]],
                 "max_abs_position_m": float(table.max_abs[i]),
             }
@@ -423,28 +437,15 @@ def _drift3d_text(table, length_unit: str) -> str:
 
 
 def _drift3d_json(table) -> dict:
-    from . import schuler
 
     return {
         "model": "local-level",
         "vertical": table.vertical,
-        "latitude_deg": math.degrees(table.latitude),
-        "duration_s": table.duration,
-        "step_s": table.step,
-        "earth": {
-            "radius_m": float(table.earth.radius),
-            "gravity_m_s2": float(table.earth.gravity),
-            "rate_rad_s": float(table.earth.rate),
-        },
+        **_drift_header(table),
         "marks_s": [float(m) for m in table.marks],
         "sources": [
             {
-                "name": s,
-                "description": schuler.SOURCE_INFO[s][0],
-                "value_si": table.values[i],
-                "unit_si": schuler.SOURCE_INFO[s][1],
-                "growth": table.growth[i].label,
-                "secular_degree": table.growth[i].degree,
+                **_drift_source(table, i, s),
                 "horizontal_m": [float(v) for v in table.horizontal[i]],
                 "position_ned_m": [[float(x) for x in row] for row in table.position[i]],
                 "max_horizontal_m": float(table.max_horizontal[i]),
