@@ -25,3 +25,22 @@ def test_readme_documents_every_json_key(capsys):
     section = README.split("`--json` keys:")[1].split("## ")[0]
     missing = [k for k in sorted(keys) if f"`{k}`" not in section]
     assert not missing, missing
+
+
+def test_api_reference_is_current_and_complete():
+    from pathlib import Path
+
+    from inspro import _apidoc
+
+    committed = (Path(__file__).parent.parent / "docs" / "api.md").read_text()
+    assert committed == _apidoc.generate(), (
+        "docs/api.md is stale: run python -m inspro._apidoc > docs/api.md"
+    )
+    import importlib
+
+    for name in _apidoc.MODULES:
+        mod = importlib.import_module(name)
+        for public in getattr(mod, "__all__", ()):
+            obj = getattr(mod, public)
+            if callable(obj) and not isinstance(obj, type(mod)):
+                assert (obj.__doc__ or "").strip(), f"{name}.{public} has no docstring"
