@@ -23,6 +23,17 @@ def _mark_schuler(ax, t_end_h: float, earth: Earth) -> None:
         ax.axvline(k * period_h, color="0.6", lw=0.8, ls=":", zorder=0)
 
 
+def _time_axis(t):
+    """(values, unit) for a time axis: minutes under 2 h, seconds under 10 min, else hours."""
+    t = np.asarray(t, dtype=float)
+    span = float(t[-1] - t[0]) if t.size else 0.0
+    if span < 600:
+        return t, "s"
+    if span < 2 * units.HOUR:
+        return t / 60.0, "min"
+    return t / units.HOUR, "h"
+
+
 def _label(source: str) -> str:
     return f"{source} ({schuler.SOURCE_INFO[source][0]})"
 
@@ -244,7 +255,7 @@ def error_budget(cov, *, length_unit: str = "nmi", title: str | None = None) -> 
     if length_unit not in _LENGTH_UNITS:
         raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
     scale = _LENGTH_UNITS[length_unit]
-    th = np.asarray(cov.t) / units.HOUR
+    th, tunit = _time_axis(cov.t)
     idx = cov._horizontal_idx()
     fig = Figure(figsize=(8.5, 7.0), layout="constrained")
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
@@ -260,7 +271,7 @@ def error_budget(cov, *, length_unit: str = "nmi", title: str | None = None) -> 
     ax2.plot(th, cov.cep50 / scale, label="CEP50")
     ax2.plot(th, cov.r95 / scale, label="R95")
     ax2.set_ylabel(f"horizontal error [{length_unit}]")
-    ax2.set_xlabel("time [h]")
+    ax2.set_xlabel(f"time [{tunit}]")
     ax2.grid(alpha=0.3)
     ax2.legend(fontsize=8, loc="upper left")
     if title:
