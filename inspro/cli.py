@@ -54,6 +54,19 @@ def _value(args, flag: str, expected: str, default_unit: str | None = None) -> f
         raise _UsageError(f"{flag}: {err}") from None
 
 
+def _emit(args, plot, make_json, make_text) -> None:
+    """Print the command's result: JSON (with the plot's path) or the text and a plot line."""
+    if args.json:
+        out = make_json()
+        if plot is not None:
+            out["plot"] = str(plot)
+        print(json.dumps(out, indent=2))
+    else:
+        print(make_text())
+        if plot is not None:
+            print(f"\nplot written to {plot}")
+
+
 def _plot_path(args):
     """The --plot target, checked before any work is done (None when not asked for)."""
     if args.plot is None:
@@ -243,16 +256,7 @@ def _drift_text(table, length_unit: str) -> str:
         + [f"{table.total_max_abs / scale:.4g}"]
     )
     rows.append(["RSS of the sources", "", ""] + [f"{v / scale:.4g}" for v in table.rss] + [""])
-    widths = [max(len(r[k]) for r in [heads, *rows]) for k in range(len(heads))]
-
-    def line(cells):
-        left = [c.ljust(w) for c, w in zip(cells[:3], widths[:3], strict=True)]
-        right = [c.rjust(w) for c, w in zip(cells[3:], widths[3:], strict=True)]
-        return "  ".join(left + right).rstrip()
-
-    lines.append(line(heads))
-    lines.append("  ".join("-" * w for w in widths))
-    lines.extend(line(r) for r in rows)
+    lines += _table(heads, rows, 3)
     if not table.sources:
         lines.append("(every source is zero)")
     return "\n".join(lines)
@@ -334,15 +338,7 @@ def _run_drift(args) -> int:
             title=f"Single-channel Schuler errors, latitude {math.degrees(latitude):.3g} deg",
         )
         save_figure(fig, plot, dpi=120)
-    if args.json:
-        out = _drift_json(table)
-        if plot is not None:
-            out["plot"] = str(plot)
-        print(json.dumps(out, indent=2))
-    else:
-        print(_drift_text(table, args.unit))
-        if plot is not None:
-            print(f"\nplot written to {plot}")
+    _emit(args, plot, lambda: _drift_json(table), lambda: _drift_text(table, args.unit))
     return 0
 
 
@@ -375,15 +371,7 @@ def _run_drift_3d(args, errors, latitude, duration, step, marks, earth, plot) ->
             f"vertical {args.vertical}",
         )
         save_figure(fig, plot, dpi=120)
-    if args.json:
-        out = _drift3d_json(table)
-        if plot is not None:
-            out["plot"] = str(plot)
-        print(json.dumps(out, indent=2))
-    else:
-        print(_drift3d_text(table, args.unit))
-        if plot is not None:
-            print(f"\nplot written to {plot}")
+    _emit(args, plot, lambda: _drift3d_json(table), lambda: _drift3d_text(table, args.unit))
     return 0
 
 
@@ -522,15 +510,12 @@ def _run_budget(args) -> int:
         )
         save_figure(fig, plot, dpi=120)
     name = args.study or "built-in study"
-    if args.json:
-        out = _budget_json(name, study, alloc, derivative, cat, pareto)
-        if plot is not None:
-            out["plot"] = str(plot)
-        print(json.dumps(out, indent=2))
-    else:
-        print(_budget_text(name, study, alloc, derivative, cat))
-        if plot is not None:
-            print(f"\nplot written to {plot}")
+    _emit(
+        args,
+        plot,
+        lambda: _budget_json(name, study, alloc, derivative, cat, pareto),
+        lambda: _budget_text(name, study, alloc, derivative, cat),
+    )
     return 0 if alloc.feasible else 1
 
 
