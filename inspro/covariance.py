@@ -373,13 +373,16 @@ def _cov_intervals(f, p0s, qcs, t, n_out, k1):
     return per_group(p0s, qcs)
 
 
-def _cov_core(f, p0s, qcs, tparams, grid, n_out, k0, k1):
-    """One source group (p0, qc of shape (N, N)) -> (T, o, o). Groups are looped over in
-    Python, not vmapped: a vmap of this scan over groups hung intermittently in XLA's CPU
-    runtime (jax 0.10.2), so each group is its own call of the one compiled function."""
+def _cov_core(f, p0s, qcs, tparams, inv_d, grid, n_out, k0, k1):
+    """One source group (p0, qc of shape (N, N)) -> (T, o, o), unscaled by inv_d (o,) to SI.
+    Groups are looped over in Python, not vmapped: a vmap of this scan over groups hung
+    intermittently in XLA's CPU runtime (jax 0.10.2), so each group is its own call of the
+    one compiled function."""
     if grid.uniform:
-        return _cov_uniform(f, p0s, qcs, tparams[0], tparams[1], grid, n_out, k0, k1)
-    return _cov_intervals(f, p0s, qcs, tparams[0], n_out, k1)
+        out = _cov_uniform(f, p0s, qcs, tparams[0], tparams[1], grid, n_out, k0, k1)
+    else:
+        out = _cov_intervals(f, p0s, qcs, tparams[0], n_out, k1)
+    return out * inv_d[:, None] * inv_d[None, :]
 
 
 _cov_jit = jax.jit(_cov_core, static_argnames=("grid", "n_out", "k0", "k1"))
@@ -400,34 +403,59 @@ def _responses(f, z0, tparams, grid, n_out):
 _resp_jit = jax.jit(_responses, static_argnames=("grid", "n_out"))
 
 
+def _outer(y, inv_d, spans):
+    """Covariance (G, T, o, o) [SI] of random-constant groups from the responses y (T, r, o)
+    to their one-sigma columns; group g owns the columns spans[g] = (start, stop). Summed
+    column by column (a few fused products; a one-hot einsum was 5x slower on a CPU)."""
+    ys = y * inv_d
+    out = []
+    for a, b in spans:
+        acc = ys[:, a, :, None] * ys[:, a, None, :]
+        for r in range(a + 1, b):
+            acc = acc + ys[:, r, :, None] * ys[:, r, None, :]
+        out.append(acc)
+    return jnp.stack(out)
+
+
+_outer_jit = jax.jit(_outer, static_argnames=("spans",))
+
+
 # --- radial statistics ----------------------------------------------------------------------
 
 
-def radial_quantile(cov2, p: float, n_theta: int = 16, iters: int = 12):
+def radial_quantile(cov2, p: float, n_theta: int = 32, iters: int = 12):
     """Radius r with P(|e| <= r) = p for a zero-mean 2-D normal of covariance ``cov2``
     (..., 2, 2) [m^2] (the CEP for p = 0.5). Pure JAX (jit-compiled, vectorised).
 
-    The cdf above is integrated over a quarter turn (it is symmetric) by the midpoint rule,
-    spectrally accurate for a smooth periodic integrand, and solved by Newton's method from
-    the circular-error guess (its derivative is r mean(exp(-r^2 q / 2)) / (s1 s2))."""
+    With principal variances v1 >= v2 and the eccentric angle phi (tan(theta) = (s2 / s1)
+    tan(phi)) the cdf of the radial error is the average over a turn
+
+        P(|e| <= r) = mean_phi [1 - exp(-r^2 / (2 v(phi)))],  v(phi) = v1 cos^2 + v2 sin^2,
+
+    whose integrand stays smooth however elongated the ellipse (down to a 1-D error,
+    v2 = 0, where it gives erf(r / (s1 sqrt 2))). It is integrated over a quarter turn by the
+    midpoint rule and solved by Newton's method from the circular-error guess (the pdf is
+    mean_phi [r / v exp(-r^2 / (2 v))])."""
     if not 0 < p < 1:
         raise ValueError(f"p={p!r} must be in (0, 1)")
     return _radial_jit(jnp.asarray(cov2, DTYPE), float(p), n_theta, iters)
 
 
 def _radial_quantile(cov2, p: float, n_theta: int, iters: int):
-    lam = jnp.linalg.eigvalsh(cov2)  # ascending variances
-    zero = lam[..., 1] <= 1e-200  # no error at all (e.g. t = 0)
-    v1 = jnp.where(zero, 1.0, lam[..., 1])
-    v2 = jnp.maximum(lam[..., 0], 1e-12 * v1)  # a degenerate (1-D) error stays finite
-    theta = (jnp.arange(n_theta, dtype=DTYPE) + 0.5) * (0.5 * jnp.pi / n_theta)
-    q = jnp.cos(theta) ** 2 / v1[..., None] + jnp.sin(theta) ** 2 / v2[..., None]
-    norm = jnp.sqrt(v1 * v2)
+    # principal variances of the symmetric 2 x 2 (closed form; a batched eigvalsh is slow)
+    a, b, c = cov2[..., 0, 0], 0.5 * (cov2[..., 0, 1] + cov2[..., 1, 0]), cov2[..., 1, 1]
+    mid, rad = 0.5 * (a + c), jnp.sqrt(0.25 * (a - c) ** 2 + b**2)
+    big = mid + rad
+    zero = big <= 1e-200  # no error at all (e.g. t = 0)
+    v1 = jnp.where(zero, 1.0, big)
+    v2 = jnp.clip(jnp.where(zero, 0.0, (a * c - b**2) / v1), 0.0, v1)  # det / v1
+    phi = (jnp.arange(n_theta, dtype=DTYPE) + 0.5) * (0.5 * jnp.pi / n_theta)
+    v = v1[..., None] * jnp.cos(phi) ** 2 + v2[..., None] * jnp.sin(phi) ** 2
     r = jnp.sqrt(-2.0 * math.log1p(-p) * 0.5 * (v1 + v2))
     for _ in range(iters):
-        e = jnp.exp(-(r[..., None] ** 2) * q / 2)
-        cdf = jnp.mean(-jnp.expm1(-(r[..., None] ** 2) * q / 2) / q, axis=-1) / norm
-        pdf = r * jnp.mean(e, axis=-1) / norm
+        x = r[..., None] ** 2 / (2 * v)
+        cdf = -jnp.mean(jnp.expm1(-x), axis=-1)
+        pdf = jnp.mean(r[..., None] / v * jnp.exp(-x), axis=-1)
         r = jnp.clip(r - (cdf - p) / jnp.maximum(pdf, 1e-300), 0.05 * r, 4.0 * r)
     return jnp.where(zero, 0.0, r)
 
@@ -522,21 +550,21 @@ def covariance(
     const = [i for i, g in enumerate(names) if not np.any(qcs[i])]
     noisy = [i for i in range(len(names)) if i not in const]
     t_len = 1 if grid.scalar else grid.n
-    out = np.zeros((t_len, len(names), n_nav, n_nav))
+    inv_d = jnp.asarray(1.0 / d[:n_nav], DTYPE)
+    pending = []  # dispatched (asynchronously) first, collected after
     if const:
-        cols, owner = [], []
+        cols, spans = [], []
         for i in const:
             diag = np.diag(p0s[i])
+            start = len(cols)
             for j in np.flatnonzero(diag > 0):
                 col = np.zeros(len(d))
                 col[j] = math.sqrt(diag[j])
                 cols.append(col)
-                owner.append(i)
-        y = np.asarray(
-            _resp_jit(jnp.asarray(fs), jnp.asarray(np.array(cols)), tparams, grid=grid, n_out=n_nav)
-        )
-        for r, i in enumerate(owner):
-            out[:, i] += y[:, r, :, None] * y[:, r, None, :]
+            spans.append((start, len(cols)))
+        y = _resp_jit(jnp.asarray(fs), jnp.asarray(np.array(cols)), tparams, grid=grid, n_out=n_nav)
+        pc = _outer_jit(y, inv_d, spans=tuple(spans))
+        pending += [(i, pc[k]) for k, i in enumerate(const)]
     if noisy:
         norm_f = float(np.linalg.norm(fs, 1))
         steps = np.diff(np.concatenate([[0.0], np.atleast_1d(t_np)]))
@@ -549,16 +577,15 @@ def covariance(
                 jnp.asarray(p0s[i]),
                 jnp.asarray(qcs[i]),
                 tparams,
+                inv_d,
                 grid=grid,
                 n_out=n_nav,
                 k0=k0,
                 k1=k1,
             )
-            out[:, i] = np.asarray(res).reshape((t_len, n_nav, n_nav))
-    dn = d[:n_nav]
-    out = out / (dn[:, None] * dn[None, :])  # (T, G, n, n) SI
-    contributions = {g: out[:, i] for i, g in enumerate(names)}
-    total = out.sum(axis=1)
+            pending.append((i, res.reshape((t_len, n_nav, n_nav))))
+    contributions = {names[i]: np.asarray(p) for i, p in sorted(pending, key=lambda x: x[0])}
+    total = sum(contributions.values())  # (T, n, n) SI
     tt = np.atleast_1d(t_np)
     if model == "single-channel":
         var_n = np.maximum(total[:, 0, 0], 0.0)  # round-off can leave -1e-30 at t = 0

@@ -37,7 +37,7 @@ from jax import lax
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
-from . import _propagation, covariance
+from . import _propagation, _rng, covariance
 from ._config import DTYPE, ensure_x64
 from .earth import WGS84, Earth
 from .sensors import IMUSpec
@@ -45,6 +45,9 @@ from .sensors import IMUSpec
 __all__ = ["MonteCarlo", "monte_carlo"]
 
 _BINS = 1024
+_BLOCK = 32  # steps per block matrix in the noise simulation
+_SEGMENTS = 8
+_PIECE = 512  # samples per matrix product in the linear path  # calls per chunk in the noise simulation (progress, bounded output)
 _SPAN = 6.0  # histogram range in units of the predicted DRMS
 
 
@@ -87,64 +90,129 @@ def _draws(key, shape, sampler):
     return jnp.asarray(sampler(key, shape), DTYPE)
 
 
-def _hist_update(counts, radial, r_max):
-    """counts (T, B) += histogram of radial (c, T) on [0, r_max(t)]."""
-    idx = jnp.clip(jnp.floor(radial / r_max[None, :] * _BINS), 0, _BINS - 1).astype(jnp.int32)
-    flat = idx + (jnp.arange(radial.shape[1], dtype=jnp.int32) * _BINS)[None, :]
-    return counts.at[flat.reshape(-1)].add(1.0, mode="drop")
+def _noise(key, shape, generator):
+    if generator == "splitmix":
+        return _rng.normal(key, shape)
+    return jax.random.normal(key, shape, DTYPE)
 
 
-def _linear_chunk(key, y, r_max, n_chunk, sampler, sharding, horiz: int):
-    u = _draws(key, (n_chunk, y.shape[1]), sampler)
+def _histogram(e, r_max, counts=None):
+    """Counts (T, B) (int32) of the radial error of e (c, horiz, T) on [0, r_max(t)], added
+    to ``counts`` (in place inside a scan)."""
+    radial = jnp.sqrt(jnp.sum(e**2, axis=1))  # (c, T)
+    n_t = radial.shape[1]
+    idx = jnp.clip(jnp.floor(radial * (_BINS / r_max)[None, :]), 0, _BINS - 1).astype(jnp.int32)
+    flat = idx + (jnp.arange(n_t, dtype=jnp.int32) * _BINS)[None, :]
+    if counts is None:
+        counts = jnp.zeros((n_t, _BINS), jnp.int32)
+    counts = counts.reshape(-1).at[flat.reshape(-1)].add(1, mode="drop")
+    return counts.reshape(n_t, _BINS)
+
+
+def _radial_stats(e, r_max):
+    """e (c, horiz, T) errors of a chunk at T times, r_max (T,) histogram ranges: the sums
+    (T, horiz) of e and e^2 and the radial-error histogram counts (T, B) (int32)."""
+    return jnp.sum(e, axis=0).T, jnp.sum(e**2, axis=0).T, _histogram(e, r_max)
+
+
+def _linear_chunk(key, y, r_max, n_chunk, sampler, sharding):
+    """y (r, horiz, T): responses to each source at one sigma. A chunk is scanned in pieces
+    of ``_PIECE`` samples (one matrix product each) so the working set stays in cache and the
+    histogram is accumulated in place."""
+    u = _draws(key, (n_chunk, y.shape[0]), sampler)
     if sharding is not None:
         u = lax.with_sharding_constraint(u, sharding)
-    e = jnp.einsum("cr,tro->cto", u, y[:, :, :horiz])  # (c, T, horiz)
-    radial = jnp.sqrt(jnp.sum(e**2, axis=-1))
-    counts = _hist_update(jnp.zeros((y.shape[0] * _BINS,), DTYPE), radial, r_max)
-    return jnp.sum(e, axis=0), jnp.sum(e**2, axis=0), counts.reshape(y.shape[0], _BINS)
+    piece = math.gcd(n_chunk, _PIECE)
+    n_t = y.shape[2]
+
+    def body(counts, u_p):
+        e = jnp.einsum("cr,rot->cot", u_p, y)  # (piece, horiz, T)
+        return _histogram(e, r_max, counts), None
+
+    counts, _ = lax.scan(
+        body,
+        jnp.zeros((n_t, _BINS), jnp.int32),
+        u.reshape(n_chunk // piece, piece, y.shape[0]),
+    )
+    # the moments need no per-sample errors: sum_c e = (sum_c u) y, sum_c e^2 = y^T (U^T U) y
+    s1 = jnp.einsum("r,rot->to", jnp.sum(u, axis=0), y)
+    s2 = jnp.einsum("rot,rs,sot->to", y, u.T @ u, y)
+    return s1, s2, counts
 
 
-_linear_jit = jax.jit(_linear_chunk, static_argnames=("n_chunk", "sampler", "sharding", "horiz"))
+_linear_jit = jax.jit(_linear_chunk, static_argnames=("n_chunk", "sampler", "sharding"))
 
 
-def _sim_chunk(
-    key, phi, lq, s0, r_max, t0_phi, t0_l, n_chunk, n_steps, sampler, sharding, horiz: int
-):
+def _sim_start(key, s0, phi0, l0, r_max0, n_chunk, horiz, sampler, generator, sharding):
+    """States at the first output time: initial draws z0 = S0 u, then over [0, t0]."""
     k0, k1 = jax.random.split(key)
-    n = phi.shape[0]
-    z = _draws(k0, (n_chunk, n), sampler) @ s0.T
+    z = _draws(k0, (n_chunk, s0.shape[1]), sampler) @ s0.T
     if sharding is not None:
         z = lax.with_sharding_constraint(z, sharding)
-    # from t = 0 to the first output time
-    z = z @ t0_phi.T + _draws(jax.random.fold_in(k1, 0), (n_chunk, n), "normal") @ t0_l.T
-
-    def stats(z, rmax):
-        e = z[:, :horiz]
-        radial = jnp.sqrt(jnp.sum(e**2, axis=-1))
-        idx = jnp.clip(jnp.floor(radial / rmax * _BINS), 0, _BINS - 1).astype(jnp.int32)
-        counts = jnp.zeros((_BINS,), DTYPE).at[idx].add(1.0)
-        return jnp.sum(e, axis=0), jnp.sum(e**2, axis=0), counts
-
-    first = stats(z, r_max[0])
-
-    def step(z, inp):
-        k, rmax = inp
-        w = _draws(jax.random.fold_in(k1, k), (n_chunk, n), "normal")
-        z = z @ phi.T + w @ lq.T
-        return z, stats(z, rmax)
-
-    _, rest = lax.scan(step, z, (jnp.arange(1, n_steps), r_max[1:]))
-    return tuple(jnp.concatenate([f[None], r], axis=0) for f, r in zip(first, rest, strict=True))
+    z = z @ phi0.T + _noise(k1, (n_chunk, l0.shape[1]), generator) @ l0.T
+    return z, _radial_stats(z[:, :horiz, None], r_max0)
 
 
-_sim_jit = jax.jit(
-    _sim_chunk, static_argnames=("n_chunk", "n_steps", "sampler", "sharding", "horiz")
+def _sim_segment(z, key, first_block, mat, r_max, horiz, n_noise, generator, sharding):
+    """Advance the states z (c, N) over the blocks of one segment. Each block of K steps is
+    one matrix product [z, w_0 .. w_(K-1)] @ mat (see :func:`_block_matrix`); r_max (S, K)
+    gives the histogram range at each output time of the segment's S blocks."""
+    n_blocks, k_steps = r_max.shape
+    n_chunk = z.shape[0]
+
+    def block(z, inp):
+        b, rmax = inp
+        w = _noise(jax.random.fold_in(key, b), (n_chunk, k_steps * n_noise), generator)
+        if sharding is not None:
+            w = lax.with_sharding_constraint(w, sharding)
+        out = jnp.concatenate([z, w], axis=1) @ mat
+        e = out[:, : horiz * k_steps].reshape(n_chunk, horiz, k_steps)
+        return out[:, horiz * k_steps :], _radial_stats(e, rmax)
+
+    z, (s1, s2, counts) = lax.scan(block, z, (first_block + jnp.arange(n_blocks), r_max))
+    return z, s1.reshape(-1, horiz), s2.reshape(-1, horiz), counts.reshape(-1, _BINS)
+
+
+_start_jit = jax.jit(
+    _sim_start, static_argnames=("n_chunk", "horiz", "sampler", "generator", "sharding")
 )
+_segment_jit = jax.jit(_sim_segment, static_argnames=("horiz", "n_noise", "generator", "sharding"))
 
 
-def _sqrt_psd(m):
+def _block_matrix(phi, lq, horiz: int, k: int):
+    """The exact K-step map of z_{j+1} = Phi z_j + L w_j as one matrix (NumPy, float64).
+
+    Rows: the state z (N) then the K noise vectors w_0 .. w_(K-1) (m each); columns: the
+    horizontal output o at step j+1 (index o K + j, for j < K), then the state after K steps:
+        e_o(j + 1) = [Phi^(j+1) z]_o + sum_(i <= j) [Phi^(j-i) L w_i]_o,
+        z_K = Phi^K z + sum_i Phi^(K-1-i) L w_i.
+    One product per block replaces K small sequential ones (BLAS-3 instead of BLAS-2)."""
+    n, m = lq.shape
+    pw = [np.eye(n)]
+    for _ in range(k):
+        pw.append(phi @ pw[-1])
+    mat = np.zeros((n + k * m, horiz * k + n))
+    for j in range(k):
+        for o in range(horiz):
+            mat[:n, o * k + j] = pw[j + 1][o, :]
+            for i in range(j + 1):
+                mat[n + i * m : n + (i + 1) * m, o * k + j] = (pw[j - i] @ lq)[o, :]
+    mat[:n, horiz * k :] = pw[k].T
+    for i in range(k):
+        mat[n + i * m : n + (i + 1) * m, horiz * k :] = (pw[k - 1 - i] @ lq).T
+    return mat
+
+
+def _sqrt_psd(m, rank_tol: float | None = None):
+    """A factor L with L L^T = m (symmetric PSD). With ``rank_tol``, only the eigen-directions
+    above rank_tol x the largest eigenvalue are kept (the numerical rank: a process noise Q_d
+    has rank < N because the random-constant states receive none)."""
     w, v = np.linalg.eigh(0.5 * (m + m.T))
-    return v * np.sqrt(np.clip(w, 0.0, None))[None, :]
+    w = np.clip(w, 0.0, None)
+    if rank_tol is not None:
+        keep = w > rank_tol * max(float(w.max()), 1e-300)
+        v, w = v[:, keep], w[keep]
+    return v * np.sqrt(w)[None, :]
 
 
 def _quantiles_from_hist(counts, r_max, qs, n):
@@ -177,6 +245,7 @@ def monte_carlo(
     vertical: str = "none",
     progress: bool | None = None,
     devices=None,
+    generator: str = "splitmix",
     earth: Earth = WGS84,
 ) -> MonteCarlo:
     """Sample the sensor errors, propagate them, and return streaming statistics.
@@ -192,6 +261,14 @@ def monte_carlo(
         quantiles: radial-error probabilities to report (0.5 and 0.95 always included).
         progress: show a progress bar on stderr (default: when the run takes over ~3 s).
         devices: devices to shard the samples over (default: all of ``jax.devices()``).
+        generator: the unit normals that drive the noise processes: ``"splitmix"`` (default:
+            a counter-based generator ~5x faster on a CPU, float32-accurate variates with
+            tails to 5.4 sigma; see ``inspro._rng``) or ``"threefry"``
+            (``jax.random.normal`` in float64). The propagation is float64 either way.
+
+    The noise simulation is exact in distribution: Phi and Q_d from Van Loan, Q_d = L L^T on
+    its numerical rank (the random-constant states get no noise), and the K = 32 steps of a
+    block applied as one exact matrix product (:func:`_block_matrix`).
 
     Example:
         >>> import jax, numpy as np
@@ -207,6 +284,8 @@ def monte_carlo(
         raise ValueError(f"n_samples={n_samples!r} must be an integer >= 2")
     if not (sampler in ("normal", "uniform") or callable(sampler)):
         raise ValueError(f"sampler={sampler!r}; expected 'normal', 'uniform' or a callable")
+    if generator not in ("splitmix", "threefry"):
+        raise ValueError(f"generator={generator!r}; expected 'splitmix' or 'threefry'")
     qs = tuple(sorted({0.5, 0.95, *(float(q) for q in quantiles)}))
     if any(not 0 < q < 1 for q in qs):
         raise ValueError(f"quantiles={quantiles!r} must lie in (0, 1)")
@@ -223,13 +302,13 @@ def monte_carlo(
     t_np = np.atleast_1d(np.asarray(t, dtype=float))
     n_t = t_np.size
     horiz = 1 if model == "single-channel" else 2
-    r_max = jnp.asarray(np.maximum(_SPAN * cov.drms, 1e-9), DTYPE)
+    r_max_np = np.maximum(_SPAN * cov.drms, 1e-9)
     if model == "single-channel":
-        f, groups, scale, n_nav, _ = covariance._single_channel_system(
+        f, groups, scale, _, _ = covariance._single_channel_system(
             imu, initial or covariance.InitialUncertainty(), float(latitude), earth
         )
     else:
-        f, groups, scale, n_nav, _ = covariance._local_level_system(
+        f, groups, scale, _, _ = covariance._local_level_system(
             imu,
             initial or covariance.InitialUncertainty(),
             float(latitude),
@@ -245,88 +324,104 @@ def monte_carlo(
     devs = list(jax.devices() if devices is None else devices)
     mesh = Mesh(np.array(devs), ("samples",)) if len(devs) > 1 else None
     sharding = NamedSharding(mesh, P("samples", None)) if mesh is not None else None
-    per_sample = n_t * (horiz * 3 + 2) * 8
-    if chunk is None:
-        chunk = max(1, min(n_samples, int(256e6 // per_sample)))
-    if not (isinstance(chunk, int) and chunk >= 1):
+    if chunk is not None and not (isinstance(chunk, int) and chunk >= 1):
         raise ValueError(f"chunk={chunk!r} must be a positive integer")
+    if chunk is None:
+        if noisy:  # per sample: a block's noise and outputs, ~6 kB
+            chunk = min(n_samples, 16384)
+        else:  # per sample: its draws (the errors are formed piece by piece)
+            chunk = min(n_samples, 65536)
     if mesh is not None:
         chunk = max(len(devs), chunk - chunk % len(devs))
     n_chunks = -(-n_samples // chunk)
     total = n_chunks * chunk
     s1 = np.zeros((n_t, horiz))
     s2 = np.zeros((n_t, horiz))
-    counts = np.zeros((n_t, _BINS))
+    counts = np.zeros((n_t, _BINS), np.int64)
     fs = d[:, None] * f / d[None, :]
+    dh = d[:horiz]  # output rows are position N (E), metres x scale
     if not noisy:
         cols = [
             np.sqrt(np.diag(p0)[j]) * np.eye(len(d))[j] for j in np.flatnonzero(np.diag(p0) > 0)
         ]
         z0 = jnp.asarray(np.array(cols) * d[None, :], DTYPE)
         grid, tparams = _propagation.grid_for(np.asarray(t, dtype=float), np.shape(t))
-        y = covariance._resp_jit(jnp.asarray(fs), z0, tparams, grid=grid, n_out=n_nav)
-        y = jnp.reshape(y, (n_t, len(cols), n_nav)) / jnp.asarray(d[:n_nav], DTYPE)[None, None, :]
+        y = covariance._resp_jit(jnp.asarray(fs), z0, tparams, grid=grid, n_out=horiz)
+        y = np.reshape(np.asarray(y), (n_t, len(cols), horiz)) / dh[None, None, :]
+        y = jnp.asarray(np.ascontiguousarray(np.transpose(y, (1, 2, 0))), DTYPE)  # (r, o, T)
+        r_max = jnp.asarray(r_max_np, DTYPE)
         path = "linear"
+        calls = [(i, None) for i in range(n_chunks)]
 
-        def run(k):
-            return _linear_jit(
-                k, y, r_max, n_chunk=chunk, sampler=sampler, sharding=sharding, horiz=horiz
-            )
+        def run(i, _seg, state):
+            a, b, c = _linear_jit(
+                jax.random.fold_in(key, i), y, r_max, n_chunk=chunk, sampler=sampler,
+                sharding=sharding,
+            )  # fmt: skip
+            return state, slice(0, n_t), a, b, c
     else:
         grid, tparams = _propagation.grid_for(np.asarray(t, dtype=float), np.shape(t))
         if not grid.uniform and n_t > 1:
             raise ValueError("with noise processes the Monte Carlo needs a uniform time grid t")
         dt = float(tparams[1]) if grid.uniform else float(t_np[0])
         norm_f = float(np.linalg.norm(fs, 1))
-        phi, qd = covariance._van_loan(
-            jnp.asarray(fs),
-            jnp.asarray(d[:, None] * qc * d[None, :]),
-            dt,
-            covariance._doublings(norm_f, dt),
-        )
+        qcs = jnp.asarray(d[:, None] * qc * d[None, :])
+        phi, qd = covariance._van_loan(jnp.asarray(fs), qcs, dt, covariance._doublings(norm_f, dt))
         phi0, qd0 = covariance._van_loan(
-            jnp.asarray(fs),
-            jnp.asarray(d[:, None] * qc * d[None, :]),
-            t_np[0],
-            covariance._doublings(norm_f, t_np[0]),
+            jnp.asarray(fs), qcs, t_np[0], covariance._doublings(norm_f, t_np[0])
         )
-        lq, l0 = _sqrt_psd(np.asarray(qd)), _sqrt_psd(np.asarray(qd0))
+        rank_tol = len(d) * np.finfo(float).eps
+        lq = _sqrt_psd(np.asarray(qd), rank_tol)
+        l0 = _sqrt_psd(np.asarray(qd0), rank_tol)
+        if l0.shape[1] == 0:  # t0 = 0
+            l0 = np.zeros((len(d), 1))
         s0 = _sqrt_psd(d[:, None] * p0 * d[None, :])
-        unscale = jnp.asarray(d[:horiz], DTYPE)
+        mat = jnp.asarray(_block_matrix(np.asarray(phi), lq, horiz, _BLOCK), DTYPE)
+        # output times after t0, in blocks of K steps and segments of S blocks (padded)
+        n_blocks = -(-(n_t - 1) // _BLOCK)
+        per_seg = max(1, -(-n_blocks // _SEGMENTS))
+        n_seg = -(-n_blocks // per_seg)
+        pad = np.full(n_seg * per_seg * _BLOCK, r_max_np[-1])
+        pad[: n_t - 1] = r_max_np[1:]
+        # the simulation runs in scaled units (position x d): scale the histogram range too
+        r_seg = jnp.asarray(pad.reshape(n_seg, per_seg, _BLOCK) * dh[0], DTYPE)
         path = "simulation"
+        calls = [(i, g) for i in range(n_chunks) for g in range(-1, n_seg if n_t > 1 else 0)]
 
-        def run(k):
-            a, b, c = _sim_jit(
-                k,
-                phi,
-                jnp.asarray(lq),
-                jnp.asarray(s0),
-                r_max * unscale[0],
-                phi0,
-                jnp.asarray(l0),
-                n_chunk=chunk,
-                n_steps=n_t,
-                sampler=sampler,
-                sharding=sharding,
-                horiz=horiz,
-            )
-            return a / unscale, b / unscale**2, c
+        def run(i, seg, state):
+            kc = jax.random.fold_in(key, i)
+            if seg < 0:
+                z, (a, b, c) = _start_jit(
+                    kc, jnp.asarray(s0), phi0, jnp.asarray(l0),
+                    jnp.asarray(r_max_np[:1] * dh[0], DTYPE), n_chunk=chunk, horiz=horiz,
+                    sampler=sampler, generator=generator, sharding=sharding,
+                )  # fmt: skip
+                return z, slice(0, 1), a, b, c
+            z, a, b, c = _segment_jit(
+                state, jax.random.fold_in(kc, 1), seg * per_seg, mat, r_seg[seg],
+                horiz=horiz, n_noise=lq.shape[1], generator=generator, sharding=sharding,
+            )  # fmt: skip
+            lo = 1 + seg * per_seg * _BLOCK
+            hi = min(n_t, lo + per_seg * _BLOCK)
+            return z, slice(lo, hi), a[: hi - lo], b[: hi - lo], c[: hi - lo]
 
     started = time.perf_counter()
     bar = None
-    for i in range(n_chunks):
-        a, b, c = run(jax.random.fold_in(key, i))
-        s1 += np.asarray(a)
-        s2 += np.asarray(b)
-        counts += np.asarray(c)
+    state = None
+    scale2 = dh if noisy else np.ones(horiz)
+    for n_done, (i, seg) in enumerate(calls, start=1):
+        state, rows, a, b, c = run(i, seg, state)
+        s1[rows] += np.asarray(a) / scale2
+        s2[rows] += np.asarray(b) / scale2**2
+        counts[rows] += np.asarray(c)
         elapsed = time.perf_counter() - started
-        if bar is None and i == 0 and n_chunks > 1:
-            show = progress if progress is not None else elapsed * n_chunks > 3.0
+        if bar is None and n_done == min(2, len(calls)) and len(calls) > n_done:
+            show = progress if progress is not None else elapsed / n_done * len(calls) > 3.0
             if show:
                 from tqdm import tqdm
 
-                bar = tqdm(total=n_chunks, desc="monte carlo", unit="chunk", file=sys.stderr)
-                bar.update(1)
+                bar = tqdm(total=len(calls), desc="monte carlo", unit="call", file=sys.stderr)
+                bar.update(n_done)
         elif bar is not None:
             bar.update(1)
     if bar is not None:
@@ -342,7 +437,7 @@ def monte_carlo(
         mean=mean,
         rms=rms,
         drms=np.sqrt(np.sum(rms**2, axis=-1)),
-        quantiles=_quantiles_from_hist(counts, np.asarray(r_max), qs, total),
+        quantiles=_quantiles_from_hist(counts, r_max_np, qs, total),
         path=path,
         devices=len(devs),
     )

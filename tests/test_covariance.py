@@ -1,5 +1,6 @@
 """Covariance analysis against analytic stochastic laws, limits and independent paths."""
 
+import itertools
 import math
 
 import numpy as np
@@ -114,6 +115,37 @@ def test_cep_and_r95_from_the_2d_distribution():
     assert c.r95[k] == pytest.approx(np.quantile(r, 0.95), rel=5e-3)
     circ = covariance.radial_quantile(np.eye(2) * 4.0, 0.95)
     assert float(circ) == pytest.approx(2.0 * math.sqrt(-2 * math.log(0.05)), rel=1e-9)
+
+
+@pytest.mark.parametrize("ratio", [0.3, 1e-2, 1e-4, 0.0])
+def test_radial_quantile_of_elongated_errors(ratio):
+    """Down to a 1-D error (one principal sigma ~ 0, e.g. only north sources), against the
+    cdf integrated by adaptive quadrature in the original angle theta (and, at 0, the 1-D
+    normal: P(|x| <= r) = erf(r / (s sqrt 2))). A rotation must not matter."""
+    from scipy import integrate, optimize, special
+
+    s1, s2 = 30.0, 30.0 * ratio
+    rot = np.array([[math.cos(0.4), -math.sin(0.4)], [math.sin(0.4), math.cos(0.4)]])
+    cov2 = rot @ np.diag([s1**2, s2**2]) @ rot.T
+    for p in (0.5, 0.95):
+        if ratio == 0.0:
+            ref = s1 * math.sqrt(2.0) * special.erfinv(p)
+        else:
+
+            def cdf(r):
+                def f(th):
+                    q = math.cos(th) ** 2 / s1**2 + math.sin(th) ** 2 / s2**2
+                    return -math.expm1(-r * r * q / 2) / q
+
+                pts = [0.0, min(1.0, 50 * ratio), math.pi / 2]
+                val = sum(
+                    integrate.quad(f, a, b, limit=400, epsabs=0)[0]
+                    for a, b in itertools.pairwise(pts)
+                )
+                return 4 * val / (2 * math.pi * s1 * s2)
+
+            ref = optimize.brentq(lambda r, p=p: cdf(r) - p, 1e-9 * s1, 10 * s1, xtol=1e-12 * s1)
+        assert float(covariance.radial_quantile(cov2, p)) == pytest.approx(ref, rel=1e-6)
 
 
 def test_initial_uncertainty_and_self_consistency():

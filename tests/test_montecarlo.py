@@ -9,9 +9,9 @@ import textwrap
 import jax
 import numpy as np
 import pytest
-from scipy import stats
+from scipy import special, stats
 
-from inspro import covariance, local_level, montecarlo, units
+from inspro import _rng, covariance, local_level, montecarlo, units
 from inspro.sensors import IMUSpec
 
 LAT = 45 * units.DEG
@@ -59,9 +59,20 @@ def test_linear_path_matches_covariance():
 def test_simulation_path_matches_covariance_3d_and_single_channel():
     t = np.arange(0.0, 2 * units.HOUR + 1, 10.0)
     n = 2000
-    for model in ("local-level", "single-channel"):
+    for model, generator in (
+        ("local-level", "splitmix"),
+        ("single-channel", "splitmix"),
+        ("local-level", "threefry"),
+    ):
         mc = montecarlo.monte_carlo(
-            jax.random.PRNGKey(3), NOISY, t, LAT, n_samples=n, model=model, progress=False
+            jax.random.PRNGKey(3),
+            NOISY,
+            t,
+            LAT,
+            n_samples=n,
+            model=model,
+            generator=generator,
+            progress=False,
         )
         cov = covariance.covariance(NOISY, t, LAT, model=model)
         assert mc.path == "simulation"
@@ -69,7 +80,7 @@ def test_simulation_path_matches_covariance_3d_and_single_channel():
         axes = (0, 1) if model == "local-level" else (0,)
         for i in axes:
             var = mc.rms[idx, i] ** 2 * n / (n - 1)
-            assert chi2_ok(var, cov.P[idx, i, i], n, len(idx) * len(axes)), (model, i)
+            assert chi2_ok(var, cov.P[idx, i, i], n, len(idx) * len(axes)), (model, generator, i)
 
 
 def test_linear_path_is_the_sensitivity_product():
@@ -152,6 +163,7 @@ def test_sharded_run_equals_single_device_run():
         ({"n_samples": 10, "sampler": "cauchy"}, r"sampler='cauchy'"),
         ({"n_samples": 10, "quantiles": (1.5,)}, r"quantiles=\(1.5,\) must lie in \(0, 1\)"),
         ({"n_samples": 10, "chunk": 0}, r"chunk=0 must be a positive integer"),
+        ({"n_samples": 10, "generator": "mt"}, r"generator='mt'; expected 'splitmix'"),
     ],
 )
 def test_bad_inputs(kwargs, match):
@@ -178,3 +190,54 @@ def test_uniform_sampler_same_variance():
     for i in (0, 1):
         rel = mc.rms[1:, i] ** 2 / cov.P[1:, i, i] - 1
         assert np.all(np.abs(rel) < 6 * math.sqrt(2 / n))
+
+
+def test_fast_normals_are_standard_normal():
+    """The counter-based generator: KS against the normal cdf, mean and variance within
+    their sampling bands (FALSE_ALARM), the documented tail bound, and independent streams
+    for different keys and neighbouring counters."""
+    n = 1_000_001  # odd: the last pair is cut
+    x = np.asarray(_rng.normal(jax.random.PRNGKey(11), (n,)))
+    assert x.dtype == np.float64 and x.shape == (n,)
+    assert stats.kstest(x, "norm").pvalue > FALSE_ALARM
+    z = stats.norm.isf(FALSE_ALARM / 2)
+    assert abs(x.mean()) < z / math.sqrt(n)
+    assert abs(x.var() - 1.0) < z * math.sqrt(2.0 / n)
+    assert np.max(np.abs(x)) <= math.sqrt(2.0) * special.erfinv(1 - 2.0**-24) + 1e-6
+    y = np.asarray(_rng.normal(jax.random.PRNGKey(12), (n,)))
+    for a, b in ((x, y), (x[:-1], x[1:]), (x[0:-1:2], x[1::2])):
+        assert abs(np.corrcoef(a, b)[0, 1]) < z / math.sqrt(a.size)
+    # a 2-D request is the same stream, reshaped
+    assert np.array_equal(np.asarray(_rng.normal(jax.random.PRNGKey(11), (3, 5))).ravel(), x[:15])
+
+
+def test_block_matrix_is_k_sequential_steps():
+    """One product with the block matrix equals K steps z <- Phi z + L w (same w)."""
+    rng = np.random.default_rng(3)
+    n, m, k, horiz = 6, 4, 7, 2
+    phi = np.eye(n) + 0.05 * rng.standard_normal((n, n))
+    lq = rng.standard_normal((n, m))
+    z0 = rng.standard_normal((5, n))
+    w = rng.standard_normal((5, k, m))
+    got = np.concatenate([z0, w.reshape(5, k * m)], 1) @ montecarlo._block_matrix(phi, lq, horiz, k)
+    z, outs = z0, []
+    for j in range(k):
+        z = z @ phi.T + w[:, j] @ lq.T
+        outs.append(z[:, :horiz])
+    want_e = np.stack(outs, axis=2)  # (5, horiz, K)
+    assert np.allclose(got[:, : horiz * k].reshape(5, horiz, k), want_e, rtol=0, atol=1e-12)
+    assert np.allclose(got[:, horiz * k :], z, rtol=0, atol=1e-12)
+
+
+def test_noise_factor_on_the_numerical_rank_is_exact():
+    """Q_d = L L^T with L on Q_d's numerical rank (random-constant states get no noise)."""
+    f, groups, scale, _, _ = covariance._local_level_system(
+        NOISY, covariance.InitialUncertainty(), LAT, (0, 0, 0), "baro", 100.0, local_level.WGS84
+    )
+    d = np.asarray(scale)
+    qc = d[:, None] * sum(g[1] for g in groups.values()) * d[None, :]
+    _, qd = covariance._van_loan(jax.numpy.asarray(d[:, None] * f / d[None, :]), qc, 1.0)
+    qd = np.asarray(qd)
+    lq = montecarlo._sqrt_psd(qd, len(d) * np.finfo(float).eps)
+    assert lq.shape[1] < len(d)  # the constant states are not driven
+    assert np.max(np.abs(lq @ lq.T - qd)) < 1e-14 * np.max(np.abs(qd))
