@@ -14,7 +14,10 @@ propagator). Two combination rules make the constraints convex:
   with k the Gaussian factor of the statistic (1-sigma: 1, 95 %: 1.96, CEP50: 0.674).
 
 The single channel carries one horizontal error, so the statistic is that of a 1-D normal
-error (95 % means P(|x| <= b) = 0.95); the 2-D horizontal distribution comes with the 3D model.
+error (95 % means P(|x| <= b) = 0.95). The 3D model (``Mission(model="local-level")``)
+bounds the horizontal radial error: the rows are DRMS sensitivities and k the largest
+quantile / DRMS ratio over all error ellipses (:data:`STATISTICS_RADIAL`: 1.960 for 95 %,
+0.833 for CEP50), so the bound holds at the stated probability whatever the N/E correlation.
 
 Cost per source: a power law c = c_ref (s_ref / s)^p (convex and decreasing in s); the
 program is a DCP problem compiled once with cvxpy Parameters (DPP), so re-solving for another
@@ -56,7 +59,9 @@ from ._config import DTYPE
 from .earth import WGS84, Earth
 
 __all__ = [
+    "SOURCES_3D",
     "STATISTICS",
+    "STATISTICS_RADIAL",
     "Allocation",
     "Allocator",
     "CatalogAllocation",
@@ -77,7 +82,18 @@ STATISTICS = {
     "CEP50": 0.6744897501960817,  # median of |x|
 }
 
+# 3D model: the horizontal error is 2-D and the rule bounds k x DRMS; k is the largest ratio
+# quantile / DRMS over all error ellipses (the 1-D limit for 95 %, the circle for CEP50), so
+# the bound holds at the stated probability whatever the N/E correlation.
+STATISTICS_RADIAL = {
+    "worst-case": None,
+    "1-sigma": 1.0,  # DRMS = sqrt(sigma_N^2 + sigma_E^2)
+    "95%": 1.959963984540054,  # R95 <= 1.960 DRMS (1-D limit; 1.731 for a circle)
+    "CEP50": 0.8325546111576977,  # CEP <= 0.833 DRMS = sqrt(ln 2) (circle; 0.674 in 1-D)
+}
+
 _ALIGNMENTS = ("given", "levelled", "self")
+_MODELS = ("single-channel", "local-level")
 _CLARABEL_TOLERANCES = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}
 
 
@@ -178,7 +194,8 @@ class Mission:
         points: number of constraint times (uniform from the requirement's start to the end).
         alignment: ``"given"``, ``"levelled"`` or ``"self"`` (see the module docstring).
         earth: Earth constants.
-        model: ``"single-channel"`` (the 3D model plugs in here when it lands).
+        model: ``"single-channel"`` or ``"local-level"`` (3D, stationary, level, heading
+            north; same source names: see :data:`SOURCES_3D`).
     """
 
     duration: float
@@ -201,10 +218,8 @@ class Mission:
             raise ValueError(
                 f"alignment={self.alignment!r}; expected one of {', '.join(_ALIGNMENTS)}"
             )
-        if self.model != "single-channel":
-            raise ValueError(
-                f"model={self.model!r}; only 'single-channel' is available in this version"
-            )
+        if self.model not in _MODELS:
+            raise ValueError(f"model={self.model!r}; expected one of {', '.join(_MODELS)}")
         if self.alignment == "self" and abs(math.cos(self.latitude)) < 1e-6:
             raise ValueError("alignment='self' (gyrocompassing) is impossible at the poles")
 
@@ -296,12 +311,73 @@ def _times(mission: Mission, requirement: Requirement, duration):
 def _sensitivity_rows(mission: Mission, requirement: Requirement, latitude, duration):
     """(T,) times and (T, n_budget) position sensitivities, differentiable in both args."""
     t = _times(mission, requirement, duration)
-    grid = schuler._Grid(False, mission.points, 0, False)
     earth = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), mission.earth)
+    if mission.model == "local-level":
+        names = _alignment_map(mission.alignment, 0.0, mission.earth)[1]
+        return t, _rows_jit(t, latitude, earth, mission.alignment, requirement.k is not None, names)
+    grid = schuler._Grid(False, mission.points, 0, False)
     sens = schuler._sensitivity_core((t,), latitude, earth, grid, "position")
     s_model = jnp.stack([getattr(sens, s) for s in schuler.SOURCES], axis=1)  # (T, 6)
     amap, _ = _alignment_map(mission.alignment, latitude, earth)
     return t, s_model @ amap
+
+
+#: 3D meaning of each budget source: the INSErrors field and the axes one spec applies to
+#: (body = NED for the level, north-pointing vehicle). A spec is per axis: "eps_g" is the
+#: sigma (or bound) of each level gyro, "psi0" of each initial tilt.
+SOURCES_3D = {
+    "psi0": ("attitude0", (0, 1)),
+    "eps_a": ("accel_bias", (0, 1)),
+    "eps_g": ("gyro_bias", (0, 1)),
+    "eps_gz": ("gyro_bias", (2,)),
+    "v0": ("velocity0", (0, 1)),
+    "psi_z0": ("attitude0", (2,)),
+}
+_FIELD_OFFSET = {"gyro_bias": 0, "accel_bias": 3, "attitude0": 6, "velocity0": 9}
+
+
+def _rows_local_level(t, latitude, earth, alignment: str, statistical: bool, names: tuple):
+    """(T, n_budget) horizontal sensitivities of the 3D model, one column per budget source.
+
+    Each axis j of a source has the horizontal sensitivity h_j = |d (N, E) / d e_j| (jacfwd
+    through the exact propagator, alignment included: levelling sets the tilts from the
+    accelerometers, gyrocompassing the heading from the east gyro, :func:`local_level.align`).
+    The axes share one spec, so a source's row is sqrt(sum_j h_j^2) (statistical: the DRMS of
+    independent axes) or sum_j h_j (worst case: the triangle inequality)."""
+    from . import local_level
+
+    # the time grid and static flags (the Earth is traced: its gravity enters env below)
+    args = local_level._prepare(
+        local_level._zero_errors(), t, 0.0, "none", (0.0, 0.0, 0.0), WGS84, 100.0
+    )
+    env = local_level._stationary_env(latitude, jnp.zeros(3, DTYPE))
+    env["force"] = jnp.stack([0.0 * earth.gravity, 0.0 * earth.gravity, -earth.gravity])[None]
+    # the error is linear in the sources: propagate the 12 unit errors as one batch
+    eye = jnp.eye(12, dtype=DTYPE)
+    e = local_level.INSErrors(
+        eye[:, 0:3], eye[:, 3:6], eye[:, 6:9], eye[:, 9:12], jnp.zeros((12, 3), DTYPE),
+        jnp.zeros((12,), DTYPE),
+    )  # fmt: skip
+    if alignment in ("levelled", "self"):
+        a = local_level.align(e, latitude, earth=earth).attitude0
+        if alignment == "levelled":  # levelling only: the heading error stays given
+            a = a.at[:, 2].set(eye[:, 8])
+        e = dataclasses.replace(e, attitude0=a)
+    pos = local_level._core(e, args[1], env, env, earth, args[5], args[6]).position
+    jac = jnp.moveaxis(pos[..., :2], 0, -1)  # (T, 2, 12)
+    h2 = jac[:, 0] ** 2 + jac[:, 1] ** 2
+    cols = []
+    for name in names:
+        field, axes = SOURCES_3D[name]
+        sel = h2[:, [_FIELD_OFFSET[field] + a for a in axes]]
+        if statistical:
+            cols.append(jnp.sqrt(jnp.sum(sel, axis=1) + 1e-300))
+        else:
+            cols.append(jnp.sum(jnp.sqrt(sel + 1e-300), axis=1))
+    return jnp.stack(cols, axis=1)
+
+
+_rows_jit = jax.jit(_rows_local_level, static_argnames=("alignment", "statistical", "names"))
 
 
 # --- continuous allocation ------------------------------------------------------------------
@@ -409,11 +485,19 @@ class Allocator:
         sens = {s: np.asarray(s_budget[:, budget_names.index(s)]) for s in mission.sources}
         self.mission = mission
         self._budget_names = budget_names
-        self._setup(np.asarray(t), sens, requirement, sources)
+        self._setup(
+            np.asarray(t), sens, requirement, sources, radial=mission.model == "local-level"
+        )
 
     @classmethod
     def from_sensitivities(
-        cls, times, sensitivities: dict, requirement: Requirement, sources: dict
+        cls,
+        times,
+        sensitivities: dict,
+        requirement: Requirement,
+        sources: dict,
+        *,
+        radial: bool = False,
     ) -> Allocator:
         """An allocator on sensitivities computed elsewhere (e.g. the 3D model).
 
@@ -424,6 +508,9 @@ class Allocator:
                 error (DRMS) and the worst-case rule remains a valid (triangle) bound.
             requirement, sources: as for the mission-based constructor (source names are
                 the keys of ``sensitivities``).
+            radial: the sensitivities are of a 2-D horizontal error (DRMS rows): the
+                statistic's factor is then :data:`STATISTICS_RADIAL`'s (valid for any ellipse)
+                instead of the 1-D one.
 
         :meth:`cost_derivative` needs a :class:`Mission` and is not available here.
         """
@@ -450,16 +537,17 @@ class Allocator:
             {k: np.asarray(v, dtype=float) for k, v in sensitivities.items()},
             requirement,
             sources,
+            radial=radial,
         )
         return self
 
-    def _setup(self, times, sens, requirement, sources):
+    def _setup(self, times, sens, requirement, sources, radial: bool = False):
         names = tuple(sens)
         self.requirement, self.sources = requirement, dict(sources)
         self.free = tuple(s for s in names if s in sources and sources[s].fixed is None)
         self.fixed = tuple(s for s in names if s in sources and sources[s].fixed is not None)
         self.assumed_zero = tuple(s for s in names if s not in sources)
-        self.k = requirement.k
+        self.k = (STATISTICS_RADIAL if radial else STATISTICS)[requirement.statistic]
         self.statistical = self.k is not None
         self.times = times
         self.sens = sens
@@ -943,6 +1031,7 @@ def load_study(path=None) -> Study:
         latitude=_parse(m, "latitude", "angle", "mission", "deg"),
         points=int(m.get("points", 241)),
         alignment=m.get("alignment", "given"),
+        model=m.get("model", "single-channel"),
     )
     kw = {"statistic": r.get("statistic", "95%")}
     if "bound" in r:

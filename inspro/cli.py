@@ -529,14 +529,26 @@ def _money(x: float) -> str:
     return f"{x:,.0f}"
 
 
+def _budget_module():
+    from . import budget
+
+    return budget
+
+
 def _budget_text(name, study, alloc, derivative, cat) -> str:
     m, r = study.mission, study.requirement
     lines = [
         f"inspro budget: {name}: {_fmt_time(m.duration)} at {math.degrees(m.latitude):.4g} deg, "
         f"{m.model}, alignment {m.alignment}",
         f"requirement: {r.describe()} ({m.points} constraint times)",
-        "",
     ]
+    if m.model == "local-level" and r.k is not None:
+        k = _budget_module().STATISTICS_RADIAL[r.statistic]
+        lines.append(
+            f"  3D: horizontal radial error, stationary, level, heading north; the bound holds "
+            f"{k:.4g} x DRMS (valid for any N/E error ellipse)"
+        )
+    lines.append("")
     if not alloc.feasible:
         lines.append(alloc.diagnosis)
         return "\n".join(lines)
@@ -596,6 +608,12 @@ def _budget_text(name, study, alloc, derivative, cat) -> str:
     return "\n".join(lines)
 
 
+def _statistic_k(mission, requirement):
+    """The factor on the RMS (1-D sigma or DRMS) that the statistical rule bounds."""
+    table = _budget_module().STATISTICS_RADIAL if mission.model == "local-level" else None
+    return (table or _budget_module().STATISTICS)[requirement.statistic]
+
+
 def _budget_json(name, study, alloc, derivative, cat, pareto) -> dict:
     m, r = study.mission, study.requirement
     out = {
@@ -607,7 +625,11 @@ def _budget_json(name, study, alloc, derivative, cat, pareto) -> dict:
             "model": m.model,
             "points": m.points,
         },
-        "requirement": {"statistic": r.statistic, "description": r.describe()},
+        "requirement": {
+            "statistic": r.statistic,
+            "description": r.describe(),
+            "k": _statistic_k(m, r),
+        },
         "feasible": alloc.feasible,
         "diagnosis": alloc.diagnosis,
         "cost": alloc.cost if alloc.feasible else None,

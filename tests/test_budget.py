@@ -1,14 +1,16 @@
 """Budget allocation: feasibility re-checked by the forward model, optimality against a
 closed-form Lagrangian and brute force, duals against finite differences."""
 
+import dataclasses
 import itertools
 import math
 
 import numpy as np
 import pytest
 
-from inspro import budget, catalog, schuler, units
+from inspro import budget, catalog, covariance, local_level, schuler, units
 from inspro.budget import Mission, Requirement, SourceBudget
+from inspro.sensors import IMUSpec, SensorSpec
 
 DEG_H = units.DEG_PER_HOUR
 MISSION = Mission(duration=4 * units.HOUR, latitude=45 * units.DEG, points=61)
@@ -344,3 +346,114 @@ def test_noise_terms_from_the_covariance_enter_the_statistical_budget():
     check = covariance.covariance(IMUSpec(gyro=g, accel=a), t, lat)
     assert np.all(check.drms <= alloc.bound * (1 + 1e-6))
     assert np.max(check.drms / alloc.bound) > 1 - 1e-4
+
+
+# --- the 3D model inside the mission --------------------------------------------------------
+
+M3 = Mission(duration=4 * units.HOUR, latitude=45 * units.DEG, points=7, model="local-level")
+# (every 3D test uses 7 constraint times: one compiled sensitivity function serves them all)
+AXES_3D = {  # budget source -> (INSErrors field, axes), restated here from the physics
+    "psi0": ("attitude0", (0, 1)),
+    "eps_a": ("accel_bias", (0, 1)),
+    "eps_g": ("gyro_bias", (0, 1)),
+    "eps_gz": ("gyro_bias", (2,)),
+    "v0": ("velocity0", (0, 1)),
+    "psi_z0": ("attitude0", (2,)),
+}
+
+
+def _unit_errors(field, axis):
+    e = np.zeros(3)
+    e[axis] = 1.0
+    return local_level.INSErrors(**{field: e})
+
+
+@pytest.mark.parametrize("alignment", ["given", "levelled", "self"])
+def test_local_level_mission_rows_from_the_public_propagator(alignment):
+    """The 3D rows against local_level.propagate of unit errors (its own grid path and, for
+    "self", its own alignment option): h = |(N, E)| per axis, RSS (statistical) or sum
+    (worst case) over the axes that share a spec."""
+    m = Mission(
+        duration=2 * units.HOUR, latitude=0.7, points=7, alignment=alignment, model="local-level"
+    )
+    stat = budget.Allocator(
+        m, Requirement(bound=1e4, statistic="1-sigma"), {"eps_gz": sources()["eps_gz"]}
+    )
+    worst = (  # the combination rule does not depend on the alignment: checked once
+        budget.Allocator(
+            m, Requirement(bound=1e4, statistic="worst-case"), {"eps_gz": sources()["eps_gz"]}
+        )
+        if alignment == "given"
+        else None
+    )
+    for name in m.sources:
+        field, axes = AXES_3D[name]
+        h = []
+        for a in axes:
+            e = _unit_errors(field, a)
+            if alignment == "levelled":  # tilts from the accelerometers, heading as given
+                att = np.array(e.attitude0, dtype=float)
+                att[:2] = np.asarray(local_level.align(e, 0.7).attitude0)[:2]
+                e = dataclasses.replace(e, attitude0=att)
+            pos = np.asarray(
+                local_level.propagate(
+                    e, stat.times, 0.7, alignment="self" if alignment == "self" else "given"
+                ).position
+            )
+            h.append(np.hypot(pos[:, 0], pos[:, 1]))
+        h = np.array(h)
+        scale = np.max(h) + 1e-30
+        assert np.max(np.abs(stat.sens[name] - np.sqrt(np.sum(h**2, 0)))) < 1e-9 * scale, name
+        if worst is not None:
+            assert np.max(np.abs(worst.sens[name] - np.sum(h, 0))) < 1e-9 * scale, name
+
+
+def test_local_level_rows_reduce_to_two_single_channels_at_short_times():
+    """Minutes after the start the Earth-rate coupling is negligible and the two horizontal
+    channels are independent Schuler loops: a two-axis source has sqrt(2) x the single
+    channel's |S| (RSS of two equal channels), a one-axis source (vertical gyro, azimuth)
+    the single channel's."""
+    kw = dict(duration=600.0, latitude=45 * units.DEG, points=7)
+    req = Requirement(bound=1e4, statistic="1-sigma")
+    src = {"eps_g": sources()["eps_g"]}
+    a3 = budget.Allocator(Mission(model="local-level", **kw), req, src)
+    a1 = budget.Allocator(Mission(**kw), req, src)
+    for name in a3.sens:
+        ratio = a3.sens[name] / np.abs(a1.sens[name])
+        want = math.sqrt(2.0) if len(AXES_3D[name][1]) == 2 else 1.0
+        assert np.allclose(ratio, want, rtol=2e-3), (name, ratio)
+
+
+def test_local_level_budget_meets_its_statistic_by_covariance():
+    """Allocate at 95 % on the 3D model, then run the linear covariance analysis of an IMU
+    with the allocated specs (an independent path: augmented system, response factors, the
+    2-D radial distribution): k DRMS equals the achieved error and R95 stays under the bound
+    at every constraint time (k = 1.96 is conservative for any ellipse)."""
+    req = Requirement(bound=2 * units.NMI, statistic="95%")
+    alloc = budget.Allocator(M3, req, sources()).solve()
+    assert alloc.feasible
+    s = alloc.specs
+    imu = IMUSpec(
+        gyro=SensorSpec(bias=np.array([s["eps_g"], s["eps_g"], s["eps_gz"]])),
+        accel=SensorSpec(bias=np.array([s["eps_a"], s["eps_a"], 0.0])),
+    )
+    init = covariance.InitialUncertainty(attitude=np.array([s["psi0"], s["psi0"], s["psi_z0"]]))
+    cov = covariance.covariance(imu, alloc.times, M3.latitude, initial=init)
+    k = budget.STATISTICS_RADIAL["95%"]
+    assert np.allclose(k * cov.drms, alloc.achieved, rtol=1e-6)
+    assert np.all(cov.r95 <= alloc.bound * (1 + 1e-6))
+    assert np.max(alloc.achieved / alloc.bound) > 1 - 1e-4  # the bound is active somewhere
+
+
+def test_local_level_cost_derivative_against_finite_differences():
+    m = Mission(duration=2 * units.HOUR, latitude=0.7, points=7, model="local-level")
+    req = Requirement(bound=1.5 * units.NMI, statistic="1-sigma")
+    a = budget.Allocator(m, req, sources())
+    d = a.cost_derivative(a.solve())
+    h = 1e-4
+
+    def cost(lat):
+        mm = Mission(duration=m.duration, latitude=lat, points=m.points, model="local-level")
+        return budget.allocate(mm, req, sources()).cost
+
+    assert d["latitude"] == pytest.approx((cost(0.7 + h) - cost(0.7 - h)) / (2 * h), rel=1e-2)
