@@ -866,6 +866,7 @@ def _run_montecarlo(args) -> int:
             latitude,
             n_samples=args.samples,
             model=args.model,
+            generator=args.generator,
         )
         cov = covariance.covariance(imu, t, latitude, model=args.model)
     except ValueError as err:
@@ -985,6 +986,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     mc.add_argument("--samples", type=int, default=10000, help="number of samples [default 10000]")
     mc.add_argument("--seed", type=int, default=0, help="random seed [default 0]")
+    mc.add_argument(
+        "--generator",
+        choices=("splitmix", "threefry"),
+        default="splitmix",
+        help="normals driving the noise: fast counter-based (default) or jax.random.normal",
+    )
     return parser
 
 

@@ -259,7 +259,8 @@ def monte_carlo(
             unit-variance draws (each source's sigma scales them).
         chunk: samples per chunk (default: about 256 MB of working memory).
         quantiles: radial-error probabilities to report (0.5 and 0.95 always included).
-        progress: show a progress bar on stderr (default: when the run takes over ~3 s).
+        progress: show a progress bar on stderr (default: when, after the first calls
+            (which compile), more than ~3 s remain).
         devices: devices to shard the samples over (default: all of ``jax.devices()``).
         generator: the unit normals that drive the noise processes: ``"splitmix"`` (default:
             a counter-based generator ~5x faster on a CPU, float32-accurate variates with
@@ -405,19 +406,21 @@ def monte_carlo(
             hi = min(n_t, lo + per_seg * _BLOCK)
             return z, slice(lo, hi), a[: hi - lo], b[: hi - lo], c[: hi - lo]
 
-    started = time.perf_counter()
     bar = None
     state = None
     scale2 = dh if noisy else np.ones(horiz)
+    decide_at = min(3, len(calls))  # the first calls compile: judge the pace after them
+    last = time.perf_counter()
     for n_done, (i, seg) in enumerate(calls, start=1):
         state, rows, a, b, c = run(i, seg, state)
         s1[rows] += np.asarray(a) / scale2
         s2[rows] += np.asarray(b) / scale2**2
         counts[rows] += np.asarray(c)
-        elapsed = time.perf_counter() - started
-        if bar is None and n_done == min(2, len(calls)) and len(calls) > n_done:
-            show = progress if progress is not None else elapsed / n_done * len(calls) > 3.0
-            if show:
+        now, pace = time.perf_counter(), time.perf_counter() - last
+        last = now
+        if bar is None and n_done == decide_at and len(calls) > n_done:
+            left = pace * (len(calls) - n_done)  # seconds still to go at this pace
+            if progress if progress is not None else left > 3.0:
                 from tqdm import tqdm
 
                 bar = tqdm(total=len(calls), desc="monte carlo", unit="call", file=sys.stderr)
