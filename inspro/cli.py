@@ -82,11 +82,12 @@ def _plot_path(args):
 def _drift_parser(sub) -> None:
     p = sub.add_parser(
         "drift",
-        help="position error of each error source over a mission (single-channel Schuler model)",
+        help="position error of each error source over a mission (single-channel or 3D model)",
         description=(
             "Free-inertial position error of a local-level platform, per error source and in "
-            "total, from the single-channel Schuler model (exact closed-form-equivalent "
-            "propagation). Values take engineering units, e.g. --gyro-drift '0.01 deg/h'."
+            "total, from the single-channel Schuler model or (--model local-level) the 3D "
+            "psi-angle model, both propagated exactly. Values take engineering units, e.g. "
+            "--gyro-drift '0.01 deg/h'."
         ),
     )
     for flag, _field, expected, default, text in _SOURCE_FLAGS:
