@@ -25,11 +25,13 @@ demo: $(VENV)/.installed
 test: $(VENV)/.installed-test
 	$(BIN)/ruff check inspro tests benchmarks
 	$(BIN)/ruff format --check inspro tests benchmarks
+	$(BIN)/mypy
 	$(BIN)/python -m pytest
 
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check inspro tests benchmarks
 	$(BIN)/ruff format --check inspro tests benchmarks
+	$(BIN)/mypy
 
 format: $(VENV)/.installed-test
 	$(BIN)/ruff format inspro tests benchmarks

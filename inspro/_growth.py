@@ -60,7 +60,7 @@ def classify(m: np.ndarray, c: np.ndarray, z0: np.ndarray, rel_tol: float = 1e-9
     c = np.asarray(c, dtype=float)
     z0 = np.asarray(z0, dtype=float)
     n = m.shape[0]
-    scale = np.linalg.norm(m, 2)
+    scale = float(np.linalg.norm(m, 2))
     if scale == 0.0:
         scale = 1.0
     mn = m / scale  # eigenvalues in units of the largest rate
@@ -88,13 +88,13 @@ def classify(m: np.ndarray, c: np.ndarray, z0: np.ndarray, rel_tol: float = 1e-9
         # Projector-free test: remove every mode but the unstable ones and see what is left.
         q_stable = np.eye(n, dtype=complex)
         for lam_i in lam[lam.real <= 1e-4]:
-            q_stable = q_stable @ (mn - lam_i * np.eye(n)) / max(abs(lam_i), 1.0)
+            q_stable = q_stable @ (mn - lam_i * np.eye(n)) / max(float(abs(lam_i)), 1.0)
         left = abs(c @ (q_stable @ z0))
         exponential = bool(
             left
             > rel_tol
             * np.linalg.norm(c)
             * np.linalg.norm(q_stable, 2)
-            * max(np.linalg.norm(z0), math.ulp(1))
+            * max(float(np.linalg.norm(z0)), math.ulp(1))
         )
     return Growth(degree=degree, exponential=exponential)

@@ -9,17 +9,18 @@ JAX rebuilds these objects with tracers or batched leaves, which the boundary ch
 from __future__ import annotations
 
 import dataclasses
-from typing import TypeVar
+from typing import TypeVar, dataclass_transform
 
 import jax
 
 T = TypeVar("T")
 
 
+@dataclass_transform(frozen_default=True)
 def pytree_dataclass(cls: type[T]) -> type[T]:
     """Make ``cls`` a frozen dataclass whose fields are all pytree leaves."""
     cls = dataclasses.dataclass(frozen=True)(cls)
-    names = tuple(f.name for f in dataclasses.fields(cls))
+    names = tuple(f.name for f in dataclasses.fields(cls))  # type: ignore[arg-type]
 
     def flatten_with_keys(obj):
         return [(jax.tree_util.GetAttrKey(n), getattr(obj, n)) for n in names], None

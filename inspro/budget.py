@@ -179,7 +179,8 @@ class Requirement:
             )
         else:
             what = "piecewise profile " + ", ".join(
-                f"{units.to(b, 'nmi'):.3g} nmi at {units.to(t, 'h'):.3g} h" for t, b in self.profile
+                f"{units.to(b, 'nmi'):.3g} nmi at {units.to(t, 'h'):.3g} h"
+                for t, b in self.profile or ()
             )
         return f"{what}, {self.statistic}"
 
@@ -483,7 +484,7 @@ class Allocator:
         )
         budget_names = _alignment_map(mission.alignment, 0.0, mission.earth)[1]
         sens = {s: np.asarray(s_budget[:, budget_names.index(s)]) for s in mission.sources}
-        self.mission = mission
+        self.mission: Mission | None = mission
         self._budget_names = budget_names
         self._setup(
             np.asarray(t), sens, requirement, sources, radial=mission.model == "local-level"
@@ -827,7 +828,7 @@ def allocate_catalog(
     mission: Mission,
     requirement: Requirement,
     catalog,
-    slots: dict,
+    slots: dict | None,
     fixed: dict | None = None,
 ) -> CatalogAllocation:
     """Cheapest choice of one catalog grade per sensor slot (mixed-integer LP, HiGHS).

@@ -130,7 +130,8 @@ def _single_channel_system(imu: IMUSpec, init: InitialUncertainty, latitude, ear
     # body axes with the vehicle level and heading north: accel x -> north channel,
     # gyro y (east) -> level gyro, gyro z (down) -> azimuth gyro
     inputs = [("accel", 0, 0), ("gyro", 1, 1), ("gyro", 2, 2)]  # (triad, axis, column of B)
-    blocks, groups = [], {}
+    blocks: list = []
+    groups: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     n_nav = 4
     states = []  # (process, triad, axis, column)
     for proc in ("bias", "instability", "rate_random_walk"):
@@ -241,7 +242,7 @@ def _local_level_system(
         f[:n_nav, j] = g @ h
         if proc == "instability":
             f[j, j] = -1.0 / getattr(imu, triad).axes("correlation_time")[axis]
-    groups = {}
+    groups: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
     def add(name, p0, qc):
         if name in groups:
@@ -553,7 +554,8 @@ def covariance(
     inv_d = jnp.asarray(1.0 / d[:n_nav], DTYPE)
     pending = []  # dispatched (asynchronously) first, collected after
     if const:
-        cols, spans = [], []
+        cols: list[np.ndarray] = []
+        spans: list[tuple[int, int]] = []
         for i in const:
             diag = np.diag(p0s[i])
             start = len(cols)
@@ -585,7 +587,7 @@ def covariance(
             )
             pending.append((i, res.reshape((t_len, n_nav, n_nav))))
     contributions = {names[i]: np.asarray(p) for i, p in sorted(pending, key=lambda x: x[0])}
-    total = sum(contributions.values())  # (T, n, n) SI
+    total = np.sum(list(contributions.values()), axis=0)  # (T, n, n) SI
     tt = np.atleast_1d(t_np)
     if model == "single-channel":
         var_n = np.maximum(total[:, 0, 0], 0.0)  # round-off can leave -1e-30 at t = 0

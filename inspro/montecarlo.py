@@ -352,7 +352,7 @@ def monte_carlo(
         y = jnp.asarray(np.ascontiguousarray(np.transpose(y, (1, 2, 0))), DTYPE)  # (r, o, T)
         r_max = jnp.asarray(r_max_np, DTYPE)
         path = "linear"
-        calls = [(i, None) for i in range(n_chunks)]
+        calls: list[tuple[int, int | None]] = [(i, None) for i in range(n_chunks)]
 
         def run(i, _seg, state):
             a, b, c = _linear_jit(

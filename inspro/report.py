@@ -107,7 +107,7 @@ def build_report(study: budget.Study, name: str) -> str:
             f"d cost / d duration: {d['duration'] * units.HOUR:,.1f} per h.</p>"
         )
     else:
-        parts.append(f"<p><b>{html.escape(alloc.diagnosis)}</b></p>")
+        parts.append(f"<p><b>{html.escape(alloc.diagnosis or '')}</b></p>")
     if study.catalog is not None:
         fixed = {s: sb.fixed for s, sb in study.sources.items() if sb.fixed is not None}
         cat = budget.allocate_catalog(m, r, study.catalog, study.slots, fixed)
@@ -118,7 +118,7 @@ def build_report(study: budget.Study, name: str) -> str:
                 + f"<p>Cost {cat.cost:,.0f}; margin {cat.margin / units.NMI:.3g} nmi.</p>"
             )
         else:
-            parts.append(f"<p>{html.escape(cat.diagnosis)}</p>")
+            parts.append(f"<p>{html.escape(cat.diagnosis or '')}</p>")
     fig = plots.budget_allocation(alloc, pareto, title=r.describe())
     parts.append(f'<h2>Figures</h2><img alt="allocation and Pareto front" src="{_png(fig)}">')
     if alloc.feasible:

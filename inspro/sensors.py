@@ -48,13 +48,13 @@ class SensorSpec:
         misalignment: sigma [rad].
     """
 
-    bias: float = 0.0
-    instability: float = 0.0
-    correlation_time: float = 3600.0
-    random_walk: float = 0.0
-    rate_random_walk: float = 0.0
-    scale_factor: float = 0.0
-    misalignment: float = 0.0
+    bias: float | np.ndarray = 0.0
+    instability: float | np.ndarray = 0.0
+    correlation_time: float | np.ndarray = 3600.0
+    random_walk: float | np.ndarray = 0.0
+    rate_random_walk: float | np.ndarray = 0.0
+    scale_factor: float | np.ndarray = 0.0
+    misalignment: float | np.ndarray = 0.0
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -213,7 +213,7 @@ def load_imu(path) -> IMUSpec:
     triads = {}
     for k, triad in enumerate(("gyro", "accel")):
         body = raw.get(triad, {})
-        kw = {}
+        kw: dict[str, float | np.ndarray] = {}
         for name, value in body.items():
             if name not in _TRIAD_FIELDS:
                 raise ValueError(

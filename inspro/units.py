@@ -89,7 +89,9 @@ UG_PER_SQRT_HZ = MICRO_G  #: m/s^(3/2) (accelerometer noise density)
 _Dim = tuple[Fraction, Fraction, Fraction]
 
 
-def _dim(length: float = 0, time: float = 0, angle: float = 0) -> _Dim:
+def _dim(
+    length: float | Fraction = 0, time: float | Fraction = 0, angle: float | Fraction = 0
+) -> _Dim:
     return (Fraction(length), Fraction(time), Fraction(angle))
 
 
