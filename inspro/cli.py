@@ -778,44 +778,8 @@ def _stochastic_inputs(args):
     return _imu_from_args(args), latitude, t, _plot_path(args)
 
 
-def _run_covariance(args) -> int:
-    from . import covariance
-
-    imu, latitude, t, plot = _stochastic_inputs(args)
-    try:
-        cov = covariance.covariance(imu, t, latitude, model=args.model)
-    except ValueError as err:
-        raise _UsageError(str(err)) from None
-    scale = _LENGTH_UNITS[args.unit]
-    if plot is not None:
-        from . import plots
-        from ._io import save_figure
-
-        save_figure(
-            plots.error_budget(
-                cov,
-                length_unit=args.unit,
-                title=f"Error budget, {args.model}, {math.degrees(latitude):.3g} deg",
-            ),
-            plot,
-            dpi=120,
-        )
-    rows = cov.budget_table()
-    if args.json:
-        out = {
-            "model": args.model,
-            "latitude_deg": math.degrees(latitude),
-            "times_s": [float(x) for x in cov.t],
-            "drms_m": [float(x) for x in cov.drms],
-            "cep50_m": [float(x) for x in cov.cep50],
-            "r95_m": [float(x) for x in cov.r95],
-            "position_sigma_m": [[float(v) for v in r] for r in cov.position_sigma],
-            "budget_at_end": [{"source": g, "sigma_m": s, "variance_share": f} for g, s, f in rows],
-        }
-        if plot is not None:
-            out["plot"] = str(plot)
-        print(json.dumps(out, indent=2))
-        return 0
+def _covariance_lines(args, cov, rows, latitude, scale) -> list:
+    """The text output of ``inspro covariance``."""
     lines = [
         f"inspro covariance: {args.model} model, latitude {math.degrees(latitude):.4g} deg, "
         f"{_fmt_time(float(cov.t[-1]))}, exact (Van Loan) discretisation",
@@ -839,9 +803,48 @@ def _run_covariance(args) -> int:
         ],
         1,
     )
-    print("\n".join(lines))
+    return lines
+
+
+def _run_covariance(args) -> int:
+    from . import covariance
+
+    imu, latitude, t, plot = _stochastic_inputs(args)
+    try:
+        cov = covariance.covariance(imu, t, latitude, model=args.model)
+    except ValueError as err:
+        raise _UsageError(str(err)) from None
+    scale = _LENGTH_UNITS[args.unit]
     if plot is not None:
-        print(f"\nplot written to {plot}")
+        from . import plots
+        from ._io import save_figure
+
+        save_figure(
+            plots.error_budget(
+                cov,
+                length_unit=args.unit,
+                title=f"Error budget, {args.model}, {math.degrees(latitude):.3g} deg",
+            ),
+            plot,
+            dpi=120,
+        )
+    rows = cov.budget_table()
+
+    def as_json():
+        return {
+            "model": args.model,
+            "latitude_deg": math.degrees(latitude),
+            "times_s": [float(x) for x in cov.t],
+            "drms_m": [float(x) for x in cov.drms],
+            "cep50_m": [float(x) for x in cov.cep50],
+            "r95_m": [float(x) for x in cov.r95],
+            "position_sigma_m": [[float(v) for v in r] for r in cov.position_sigma],
+            "budget_at_end": [{"source": g, "sigma_m": s, "variance_share": f} for g, s, f in rows],
+        }
+
+    _emit(
+        args, plot, as_json, lambda: "\n".join(_covariance_lines(args, cov, rows, latitude, scale))
+    )
     return 0
 
 
@@ -891,8 +894,9 @@ def _run_montecarlo(args) -> int:
             title=f"Monte Carlo ({mc.n_samples:,} samples) vs covariance",
         )
         save_figure(fig, plot, dpi=120)
-    if args.json:
-        out = {
+
+    def as_json():
+        return {
             "model": args.model,
             "samples": mc.n_samples,
             "path": mc.path,
@@ -905,29 +909,27 @@ def _run_montecarlo(args) -> int:
             "covariance_cep50_m": [float(x) for x in cov.cep50],
             "covariance_r95_m": [float(x) for x in cov.r95],
         }
-        if plot is not None:
-            out["plot"] = str(plot)
-        print(json.dumps(out, indent=2))
-        return 0
-    marks = schuler_marks(float(t[-1]))
-    idx = [int(np.argmin(np.abs(t - m))) for m in marks]
-    lines = [
-        f"inspro montecarlo: {mc.n_samples:,} samples ({mc.path} path, {mc.devices} device(s)), "
-        f"{args.model} model, latitude {math.degrees(latitude):.4g} deg",
-        "",
-    ]
-    rows = []
-    for name, a, b in (
-        ("DRMS", mc.drms, cov.drms),
-        ("CEP50", mc.cep50, cov.cep50),
-        ("R95", mc.r95, cov.r95),
-    ):
-        rows.append([f"{name} Monte Carlo", *[f"{a[i] / scale:.4g}" for i in idx]])
-        rows.append([f"{name} covariance", *[f"{b[i] / scale:.4g}" for i in idx]])
-    lines += _table([f"horizontal [{args.unit}]", *[_fmt_time(float(t[i])) for i in idx]], rows, 1)
-    print("\n".join(lines))
-    if plot is not None:
-        print(f"\nplot written to {plot}")
+
+    def as_text():
+        marks = schuler_marks(float(t[-1]))
+        idx = [int(np.argmin(np.abs(t - m))) for m in marks]
+        lines = [
+            f"inspro montecarlo: {mc.n_samples:,} samples ({mc.path} path, {mc.devices} device(s)), "
+            f"{args.model} model, latitude {math.degrees(latitude):.4g} deg",
+            "",
+        ]
+        rows = []
+        for name, a, b in (
+            ("DRMS", mc.drms, cov.drms),
+            ("CEP50", mc.cep50, cov.cep50),
+            ("R95", mc.r95, cov.r95),
+        ):
+            rows.append([f"{name} Monte Carlo", *[f"{a[i] / scale:.4g}" for i in idx]])
+            rows.append([f"{name} covariance", *[f"{b[i] / scale:.4g}" for i in idx]])
+        head = [f"horizontal [{args.unit}]", *[_fmt_time(float(t[i])) for i in idx]]
+        return "\n".join(lines + _table(head, rows, 1))
+
+    _emit(args, plot, as_json, as_text)
     return 0
 
 
