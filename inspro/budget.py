@@ -426,6 +426,9 @@ class Allocation:
     statistic: str
     diagnosis: str | None = None
     best_achievable: np.ndarray | None = None
+    # (specs, duals, bound) of this solve, for Allocator.cost_derivative (not part of the
+    # result's value: a later solve of the same allocator must not change this one's)
+    _solution: tuple | None = dataclasses.field(default=None, repr=False, compare=False)
 
 
 _GUESS_UNITS = {"gyro": "deg/h", "accel": "ug", "att0": "arcsec", "vel0": "m/s"}
@@ -640,7 +643,6 @@ class Allocator:
         return self._allocation(specs, costs, bound, achieved, contrib, active, dcost_db, lam)
 
     def _allocation(self, specs, costs, bound, achieved, contrib, active, dcost_db, lam):
-        self._last = (specs, lam, bound)  # for cost_derivative
         return Allocation(
             feasible=True,
             specs=specs,
@@ -658,6 +660,7 @@ class Allocator:
             fixed=self.fixed,
             assumed_zero=self.assumed_zero,
             statistic=self.requirement.statistic,
+            _solution=(specs, lam, bound),
         )
 
     def _infeasible(self, bound, best, best_err, best_contrib) -> Allocation:
@@ -738,7 +741,9 @@ class Allocator:
             raise ValueError(
                 "cost_derivative needs a Mission (this allocator was built from sensitivities)"
             )
-        specs, lam, bound = self._last
+        if allocation._solution is None:
+            raise ValueError("the allocation carries no dual solution (it was not made by solve)")
+        specs, lam, bound = allocation._solution
         s_free = np.array([specs[s] for s in self.free])
         s_fixed = np.array([specs[s] for s in self.fixed])
         idx_free = [self._budget_names.index(s) for s in self.free]

@@ -36,6 +36,26 @@ def _table(head, rows) -> str:
     return f"<table><thead><tr>{th}</tr></thead><tbody>{body}</tbody></table>"
 
 
+def _model_assumptions(model: str) -> str:
+    if model == "local-level":
+        return (
+            "<li>3D local-level (psi-angle) model, stationary, level, heading north, vertical "
+            "channel not modelled (horizontal error only); each source's spec applies to each of "
+            "its axes (level gyros x, y; horizontal accelerometers; tilts N, E).</li>"
+            "<li>Statistical rule: independent zero-mean sources, k^2 sum S_i^2 s_i^2 &lt;= b^2 with "
+            "S_i the horizontal (DRMS) sensitivity and k the largest quantile / DRMS ratio over all "
+            "error ellipses (95 %: 1.960, CEP50: 0.833), so the radial error meets the bound at "
+            "the stated probability; worst case: sum |S_i| s_i &lt;= b.</li>"
+        )
+    return (
+        "<li>Single-channel Schuler model: x' = v, v' = g psi + eps_a, psi' = -v/R + Omega cos(lat) "
+        "psi_z + eps_g, psi_z' = eps_gz; errors computed minus true; it ignores the Earth-rate "
+        "coupling of the two horizontal channels (good to ~percent for 1-2 h).</li>"
+        "<li>Statistical rule: independent zero-mean sources, k^2 sum S_i^2 s_i^2 &lt;= b^2 "
+        "(1-D error; 95 % means P(|x| &lt;= b) = 0.95); worst case: sum |S_i| s_i &lt;= b.</li>"
+    )
+
+
 def build_report(study: budget.Study, name: str) -> str:
     """The report's HTML text for a :class:`inspro.budget.Study`."""
     m, r = study.mission, study.requirement
@@ -62,12 +82,8 @@ def build_report(study: budget.Study, name: str) -> str:
         "<ul>"
         f"<li>Earth: sphere, R = {earth.radius:.10g} m, g = {earth.gravity:.8g} m/s^2, "
         f"Omega = {earth.rate:.8g} rad/s (Schuler period {earth.schuler_period / 60:.2f} min).</li>"
-        "<li>Single-channel Schuler model: x' = v, v' = g psi + eps_a, psi' = -v/R + Omega cos(lat) "
-        "psi_z + eps_g, psi_z' = eps_gz; errors computed minus true; it ignores the Earth-rate "
-        "coupling of the two horizontal channels (good to ~percent for 1-2 h).</li>"
-        "<li>Statistical rule: independent zero-mean sources, k^2 sum S_i^2 s_i^2 <= b^2 "
-        "(1-D error; 95 % means P(|x| <= b) = 0.95); worst case: sum |S_i| s_i <= b.</li>"
-        "<li>Costs are the study's inputs (indicative placeholders in the built-in catalog).</li>"
+        + _model_assumptions(m.model)
+        + "<li>Costs are the study's inputs (indicative placeholders in the built-in catalog).</li>"
         "</ul>",
         "<h2>Allocation</h2>",
     ]

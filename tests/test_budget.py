@@ -126,6 +126,15 @@ def test_cost_derivative_against_finite_differences(allocator, solved):
     )
 
 
+def test_cost_derivative_belongs_to_its_allocation(allocator, solved):
+    """A later solve of the same allocator (another bound) must not change the derivative of
+    an earlier allocation (it once used the allocator's last solve: wrong after a Pareto)."""
+    d1 = allocator.cost_derivative(solved)
+    other = allocator.solve(bound_scale=2.0)
+    assert allocator.cost_derivative(solved) == d1
+    assert allocator.cost_derivative(other)["latitude"] != pytest.approx(d1["latitude"], rel=0.1)
+
+
 def test_monotonic_in_bound_and_duration(allocator):
     _scales, costs = allocator.pareto(np.linspace(0.7, 3.0, 8))
     finite = np.isfinite(costs)
