@@ -75,10 +75,13 @@ def test_exact_discretisation_step_independent():
     a = covariance.covariance(IMU, T8, LAT)
     b = covariance.covariance(IMU, coarse, LAT)
     assert np.max(np.abs(a.P[::10] - b.P)) < 1e-9 * np.max(np.abs(b.P))
+    # an irregular grid, and the same times with the coarse grid's interleaved: the steps
+    # differ everywhere, the covariance at the shared times must not
     irregular = np.sort(np.random.default_rng(2).uniform(1.0, 8 * units.HOUR, 37))
     c = covariance.covariance(IMU, irregular, LAT)
-    d = covariance.covariance(IMU, np.concatenate([irregular[:10], irregular[10:]]), LAT)
-    assert np.allclose(c.P, d.P)
+    both = np.union1d(irregular, coarse)
+    d = covariance.covariance(IMU, both, LAT)
+    assert np.max(np.abs(d.P[np.searchsorted(both, irregular)] - c.P)) < 1e-9 * np.max(np.abs(c.P))
 
 
 def test_constant_bias_contribution_equals_sensitivity_variance():
