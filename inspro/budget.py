@@ -340,9 +340,10 @@ _FIELD_OFFSET = {"gyro_bias": 0, "accel_bias": 3, "attitude0": 6, "velocity0": 9
 def _rows_local_level(t, latitude, earth, alignment: str, statistical: bool, names: tuple):
     """(T, n_budget) horizontal sensitivities of the 3D model, one column per budget source.
 
-    Each axis j of a source has the horizontal sensitivity h_j = |d (N, E) / d e_j| (jacfwd
-    through the exact propagator, alignment included: levelling sets the tilts from the
-    accelerometers, gyrocompassing the heading from the east gyro, :func:`local_level.align`).
+    Each axis j of a source has the horizontal sensitivity h_j = |d (N, E) / d e_j|: the
+    response to a unit error, the model being linear (one batched exact propagation of the
+    12 unit errors, alignment included: levelling sets the tilts from the accelerometers,
+    gyrocompassing the heading from the east gyro, :func:`local_level.align`).
     The axes share one spec, so a source's row is sqrt(sum_j h_j^2) (statistical: the DRMS of
     independent axes) or sum_j h_j (worst case: the triangle inequality)."""
     from . import local_level

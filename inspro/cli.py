@@ -67,6 +67,27 @@ def _emit(args, plot, make_json, make_text) -> None:
             print(f"\nplot written to {plot}")
 
 
+def _mission_grid(args, max_steps: float) -> tuple[float, float, float]:
+    """--latitude [rad], --duration and --step [s], checked (one-line errors)."""
+    latitude = _value(args, "--latitude", "angle", "deg")
+    if abs(latitude) > math.pi / 2:
+        raise _UsageError(f"--latitude: {args.latitude!r} is outside [-90, 90] deg")
+    duration = _value(args, "--duration", "time", "h")
+    step = _value(args, "--step", "time", "s")
+    if duration <= 0:
+        raise _UsageError(f"--duration: {args.duration!r} must be positive")
+    if step <= 0 or step > duration:
+        raise _UsageError(
+            f"--step: {args.step!r} must be positive and at most the duration ({args.duration})"
+        )
+    if duration / step > max_steps:
+        limit = f"{max_steps:.0e}".replace("e+0", "e")  # 5e6
+        raise _UsageError(
+            f"--step: {args.step!r} makes {duration / step:.3g} steps; use at most {limit}"
+        )
+    return latitude, duration, step
+
+
 def _plot_path(args):
     """The --plot target, checked before any work is done (None when not asked for)."""
     if args.plot is None:
@@ -174,21 +195,7 @@ def _drift_inputs(args):
     values = {
         field: _value(args, flag, expected) for flag, field, expected, _d, _h in _SOURCE_FLAGS
     }
-    latitude = _value(args, "--latitude", "angle", "deg")
-    if abs(latitude) > math.pi / 2:
-        raise _UsageError(f"--latitude: {args.latitude!r} is outside [-90, 90] deg")
-    duration = _value(args, "--duration", "time", "h")
-    step = _value(args, "--step", "time", "s")
-    if duration <= 0:
-        raise _UsageError(f"--duration: {args.duration!r} must be positive")
-    if step <= 0 or step > duration:
-        raise _UsageError(
-            f"--step: {args.step!r} must be positive and at most the duration ({args.duration})"
-        )
-    if duration / step > 5e6:
-        raise _UsageError(
-            f"--step: {args.step!r} makes {duration / step:.3g} steps; use at most 5e6"
-        )
+    latitude, duration, step = _mission_grid(args, max_steps=5e6)
     marks = None
     if args.marks is not None:
         try:
@@ -762,17 +769,7 @@ def _imu_from_args(args):
 
 
 def _stochastic_inputs(args):
-    latitude = _value(args, "--latitude", "angle", "deg")
-    if abs(latitude) > math.pi / 2:
-        raise _UsageError(f"--latitude: {args.latitude!r} is outside [-90, 90] deg")
-    duration = _value(args, "--duration", "time", "h")
-    step = _value(args, "--step", "time", "s")
-    if duration <= 0:
-        raise _UsageError(f"--duration: {args.duration!r} must be positive")
-    if step <= 0 or step > duration or duration / step > 2e6:
-        raise _UsageError(
-            f"--step: {args.step!r} must be positive, at most the duration and give <= 2e6 steps"
-        )
+    latitude, duration, step = _mission_grid(args, max_steps=2e6)
     n = round(duration / step)
     t = np.linspace(0.0, n * step, n + 1)
     return _imu_from_args(args), latitude, t, _plot_path(args)

@@ -124,14 +124,34 @@ class Covariance:
 # --- system assembly ------------------------------------------------------------------------
 
 
+def _merge(blocks) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """{name: (P0, Qc)} from (name, P0, Qc) blocks: blocks of one name are summed (the
+    budget groups sources by name, e.g. the three gyros' turn-on biases)."""
+    groups: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    for name, p0, qc in blocks:
+        if name in groups:
+            groups[name] = (groups[name][0] + p0, groups[name][1] + qc)
+        else:
+            groups[name] = (p0, qc)
+    return groups
+
+
+def _system(imu, init, latitude, model, attitude, vertical, baro_time_constant, earth):
+    """(F, groups, scale, n_nav, outputs) of the augmented system for either model."""
+    if model == "single-channel":
+        return _single_channel_system(imu, init, float(latitude), earth)
+    return _local_level_system(
+        imu, init, float(latitude), attitude, vertical, baro_time_constant, earth
+    )
+
+
 def _single_channel_system(imu: IMUSpec, init: InitialUncertainty, latitude, earth: Earth):
     """(F, groups) in SI for the single channel + sensor states; groups: {name: (P0, Qc)}."""
     a, b = (np.asarray(m) for m in schuler.system_matrices(latitude, earth))
     # body axes with the vehicle level and heading north: accel x -> north channel,
     # gyro y (east) -> level gyro, gyro z (down) -> azimuth gyro
     inputs = [("accel", 0, 0), ("gyro", 1, 1), ("gyro", 2, 2)]  # (triad, axis, column of B)
-    blocks: list = []
-    groups: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    blocks: list[tuple[str, np.ndarray, np.ndarray]] = []
     n_nav = 4
     states = []  # (process, triad, axis, column)
     for proc in ("bias", "instability", "rate_random_walk"):
@@ -177,11 +197,7 @@ def _single_channel_system(imu: IMUSpec, init: InitialUncertainty, latitude, ear
             p0 = np.zeros((n, n))
             p0[idx, idx] = sig**2
             blocks.append((name, p0, np.zeros((n, n))))
-    for name, p0, qc in blocks:
-        if name in groups:
-            groups[name] = (groups[name][0] + p0, groups[name][1] + qc)
-        else:
-            groups[name] = (p0, qc)
+    groups = _merge(blocks)
     scale = np.concatenate(
         [
             [1 / earth.radius, 1 / (earth.radius * earth.schuler_frequency), 1.0, 1.0],
@@ -242,14 +258,7 @@ def _local_level_system(
         f[:n_nav, j] = g @ h
         if proc == "instability":
             f[j, j] = -1.0 / getattr(imu, triad).axes("correlation_time")[axis]
-    groups: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-
-    def add(name, p0, qc):
-        if name in groups:
-            groups[name] = (groups[name][0] + p0, groups[name][1] + qc)
-        else:
-            groups[name] = (p0, qc)
-
+    blocks: list[tuple[str, np.ndarray, np.ndarray]] = []
     for i, (proc, triad, axis) in enumerate(states):
         j = n_nav + i
         spec = getattr(imu, triad)
@@ -262,13 +271,13 @@ def _local_level_system(
             qc[j, j] = sigma**2
         else:
             p0[j, j] = sigma**2
-        add(f"{triad} {_LABELS[proc]}", p0, qc)
+        blocks.append((f"{triad} {_LABELS[proc]}", p0, qc))
     for triad, g in (("gyro", g_gyro), ("accel", g_acc)):
         nrw = getattr(imu, triad).axes("random_walk")
         if np.any(nrw > 0):
             qc = np.zeros((n, n))
             qc[:n_nav, :n_nav] = g @ np.diag(nrw**2) @ g.T
-            add(f"{triad} {_LABELS['random_walk']}", np.zeros((n, n)), qc)
+            blocks.append((f"{triad} {_LABELS['random_walk']}", np.zeros((n, n)), qc))
     nav_idx = local_level._STATES[vertical]
     for name, base, sig in (
         ("initial position", 0, init.axes("position")),
@@ -281,7 +290,8 @@ def _local_level_system(
                 i = nav_idx.index(base + k)
                 p0[i, i] = sig[k] ** 2
         if np.any(p0):
-            add(name, p0, np.zeros((n, n)))
+            blocks.append((name, p0, np.zeros((n, n))))
+    groups = _merge(blocks)
     d = np.asarray(local_level._scales(e64, vertical))[:n_nav]
     # scaled sensor states: gyro rates / w0 and accelerations / g are tilt-like radians
     sens_scale = [
@@ -531,12 +541,9 @@ def covariance(
     if t_np is None:
         raise ValueError("t must be concrete (covariance is not traced over the time grid)")
     init = initial or InitialUncertainty()
-    if model == "single-channel":
-        f, groups, scale, n_nav, outputs = _single_channel_system(imu, init, float(latitude), earth)
-    else:
-        f, groups, scale, n_nav, outputs = _local_level_system(
-            imu, init, float(latitude), attitude, vertical, baro_time_constant, earth
-        )
+    f, groups, scale, n_nav, outputs = _system(
+        imu, init, latitude, model, attitude, vertical, baro_time_constant, earth
+    )
     if not groups:
         raise ValueError("the IMU spec and initial uncertainty are all zero: nothing to propagate")
     names = tuple(groups)

@@ -8,8 +8,9 @@ Two paths, chosen from the IMU spec:
   to source j at one sigma (computed once by the exact propagator) and u_j unit-variance
   draws. A chunk of samples is then one matrix product, however long the mission.
 - **with noise** (random walks, Gauss-Markov, rate random walk): each sample is simulated
-  exactly in discrete time, z_{k+1} = Phi z_k + L w_k with Q_d = L L^T from Van Loan, vmapped
-  over the samples and scanned over the (uniform) grid.
+  exactly in discrete time, z_{k+1} = Phi z_k + L w_k with Q_d = L L^T from Van Loan; a
+  chunk of samples advances 32 steps per exact block-matrix product, scanned over the
+  (uniform) grid.
 
 Statistics are accumulated chunk by chunk at every output time (nothing of size samples x
 times is kept): mean, RMS, and a histogram of the horizontal radial error on bins scaled by
@@ -46,8 +47,8 @@ __all__ = ["MonteCarlo", "monte_carlo"]
 
 _BINS = 1024
 _BLOCK = 32  # steps per block matrix in the noise simulation
-_SEGMENTS = 8
-_PIECE = 512  # samples per matrix product in the linear path  # calls per chunk in the noise simulation (progress, bounded output)
+_SEGMENTS = 8  # calls per chunk in the noise simulation (progress, bounded output)
+_PIECE = 512  # samples per matrix product in the linear path
 _SPAN = 6.0  # histogram range in units of the predicted DRMS
 
 
@@ -257,7 +258,8 @@ def monte_carlo(
         n_samples: number of samples.
         sampler: ``"normal"``, ``"uniform"`` (same sigma), or ``f(key, shape) -> array`` of
             unit-variance draws (each source's sigma scales them).
-        chunk: samples per chunk (default: about 256 MB of working memory).
+        chunk: samples per chunk (default 65,536 for random constants, 16,384 with noise:
+            the working memory is a few kB per sample either way).
         quantiles: radial-error probabilities to report (0.5 and 0.95 always included).
         progress: show a progress bar on stderr (default: when, after the first calls
             (which compile), more than ~3 s remain).
@@ -304,20 +306,10 @@ def monte_carlo(
     n_t = t_np.size
     horiz = 1 if model == "single-channel" else 2
     r_max_np = np.maximum(_SPAN * cov.drms, 1e-9)
-    if model == "single-channel":
-        f, groups, scale, _, _ = covariance._single_channel_system(
-            imu, initial or covariance.InitialUncertainty(), float(latitude), earth
-        )
-    else:
-        f, groups, scale, _, _ = covariance._local_level_system(
-            imu,
-            initial or covariance.InitialUncertainty(),
-            float(latitude),
-            attitude,
-            vertical,
-            100.0,
-            earth,
-        )
+    f, groups, scale, _, _ = covariance._system(
+        imu, initial or covariance.InitialUncertainty(), latitude, model, attitude, vertical,
+        100.0, earth,
+    )  # fmt: skip
     d = np.asarray(scale, dtype=float)
     p0 = sum(g[0] for g in groups.values())
     qc = sum(g[1] for g in groups.values())
@@ -341,12 +333,12 @@ def monte_carlo(
     counts = np.zeros((n_t, _BINS), np.int64)
     fs = d[:, None] * f / d[None, :]
     dh = d[:horiz]  # output rows are position N (E), metres x scale
+    grid, tparams = _propagation.grid_for(np.asarray(t, dtype=float), np.shape(t))
     if not noisy:
         cols = [
             np.sqrt(np.diag(p0)[j]) * np.eye(len(d))[j] for j in np.flatnonzero(np.diag(p0) > 0)
         ]
         z0 = jnp.asarray(np.array(cols) * d[None, :], DTYPE)
-        grid, tparams = _propagation.grid_for(np.asarray(t, dtype=float), np.shape(t))
         y = covariance._resp_jit(jnp.asarray(fs), z0, tparams, grid=grid, n_out=horiz)
         y = np.reshape(np.asarray(y), (n_t, len(cols), horiz)) / dh[None, None, :]
         y = jnp.asarray(np.ascontiguousarray(np.transpose(y, (1, 2, 0))), DTYPE)  # (r, o, T)
@@ -361,7 +353,6 @@ def monte_carlo(
             )  # fmt: skip
             return state, slice(0, n_t), a, b, c
     else:
-        grid, tparams = _propagation.grid_for(np.asarray(t, dtype=float), np.shape(t))
         if not grid.uniform and n_t > 1:
             raise ValueError("with noise processes the Monte Carlo needs a uniform time grid t")
         dt = float(tparams[1]) if grid.uniform else float(t_np[0])
@@ -416,8 +407,8 @@ def monte_carlo(
         s1[rows] += np.asarray(a) / scale2
         s2[rows] += np.asarray(b) / scale2**2
         counts[rows] += np.asarray(c)
-        now, pace = time.perf_counter(), time.perf_counter() - last
-        last = now
+        now = time.perf_counter()
+        pace, last = now - last, now
         if bar is None and n_done == decide_at and len(calls) > n_done:
             left = pace * (len(calls) - n_done)  # seconds still to go at this pace
             if progress if progress is not None else left > 3.0:
