@@ -27,7 +27,7 @@ import time
 import jax
 import numpy as np
 
-from inspro import covariance, montecarlo, units
+from inspro import _linear, covariance, montecarlo, units
 from inspro.sensors import IMUSpec
 
 LAT = 45 * units.DEG
@@ -99,28 +99,20 @@ def main() -> None:
     )
 
     # baseline: serial NumPy loop over samples of the same discrete system
-    f, groups, scale, _n_nav, _ = covariance._local_level_system(
-        NOISE,
-        covariance.InitialUncertainty(),
-        LAT,
-        (0, 0, 0),
-        "none",
-        100.0,
-        __import__("inspro").WGS84,
-    )
-    d = np.asarray(scale)
-    fs = d[:, None] * f / d[None, :]
-    qc = sum(g[1] for g in groups.values())
+    system = covariance.augmented_system(NOISE, LAT)
+    d = np.asarray(system.scale)
+    fs = d[:, None] * system.F / d[None, :]
+    qc = sum(g[1] for g in system.groups.values())
     phi, qd = (
         np.asarray(x)
-        for x in covariance._van_loan(
+        for x in _linear.van_loan(
             __import__("jax").numpy.asarray(fs),
             __import__("jax").numpy.asarray(d[:, None] * qc * d[None, :]),
             1.0,
             0,
         )
     )
-    lq = montecarlo._sqrt_psd(qd)
+    lq = _linear.psd_factor(qd)
     rng = np.random.default_rng(0)
     n_base = 3
     t0 = time.perf_counter()

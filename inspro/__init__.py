@@ -8,6 +8,7 @@ from . import _config  # noqa: F401  (float64 first, before any array is made)
 from . import catalog as catalog
 from . import earth as earth
 from . import local_level as local_level
+from . import progress as progress
 from . import schuler as schuler
 from . import units as units
 from ._growth import Growth as Growth
@@ -28,6 +29,7 @@ __all__ = [
     "compare_models",
     "earth",
     "local_level",
+    "progress",
     "schuler",
     "units",
 ]

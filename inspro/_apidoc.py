@@ -22,6 +22,7 @@ MODULES = (
     "inspro.catalog",
     "inspro.plots",
     "inspro.report",
+    "inspro.progress",
 )
 
 

@@ -31,19 +31,29 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Literal
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jax import lax
-from jax.scipy.linalg import expm
 
-from . import _checks, _propagation, local_level, schuler
+from . import _checks, _linear, local_level, schuler
 from ._config import DTYPE, ensure_x64
 from .earth import WGS84, Earth
 from .sensors import IMUSpec
 
-__all__ = ["Covariance", "InitialUncertainty", "covariance", "radial_quantile"]
+__all__ = [
+    "Covariance",
+    "InitialUncertainty",
+    "Model",
+    "augmented_system",
+    "covariance",
+    "from_system",
+    "radial_quantile",
+]
+
+#: The error models the stochastic analyses run on.
+Model = Literal["single-channel", "local-level"]
 
 # Per-triad processes and the group name they carry in the budget.
 _PROCESSES = (
@@ -109,7 +119,7 @@ class Covariance:
         """[(group, horizontal sigma contribution [m], share of variance)] at ``time``
         (default: the last), largest first."""
         k = -1 if time is None else int(np.argmin(np.abs(self.t - time)))
-        idx = self._horizontal_idx()
+        idx = self.horizontal_index
         total = sum(float(self.P[k, i, i]) for i in idx)
         rows = []
         for g, c in self.contributions.items():
@@ -117,7 +127,10 @@ class Covariance:
             rows.append((g, math.sqrt(max(var, 0.0)), var / total if total > 0 else 0.0))
         return sorted(rows, key=lambda r: -r[1])
 
-    def _horizontal_idx(self):
+    @property
+    def horizontal_index(self) -> tuple[int, ...]:
+        """Rows of ``P`` that make the horizontal error: (north,) for the single channel,
+        (north, east) for the 3D model."""
         return (0,) if self.model == "single-channel" else (0, 1)
 
 
@@ -136,13 +149,29 @@ def _merge(blocks) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     return groups
 
 
-def _system(imu, init, latitude, model, attitude, vertical, baro_time_constant, earth):
-    """(F, groups, scale, n_nav, outputs) of the augmented system for either model."""
+def augmented_system(
+    imu: IMUSpec,
+    latitude,
+    *,
+    model: Model = "local-level",
+    initial: InitialUncertainty | None = None,
+    attitude=(0.0, 0.0, 0.0),
+    vertical: local_level.Vertical = "none",
+    baro_time_constant: float = 100.0,
+    earth: Earth = WGS84,
+) -> _linear.LinearSystem:
+    """The navigation error states of ``model`` (stationary at ``latitude`` [rad] and
+    ``attitude`` [rad]) augmented with the sensor-error states of ``imu``, and the
+    independent source groups (P0, Q_c) of the budget: what :func:`covariance` and
+    :func:`inspro.montecarlo.monte_carlo` propagate (SI; see ``inspro._linear.LinearSystem``)."""
+    init = initial or InitialUncertainty()
     if model == "single-channel":
-        return _single_channel_system(imu, init, float(latitude), earth)
-    return _local_level_system(
-        imu, init, float(latitude), attitude, vertical, baro_time_constant, earth
-    )
+        f, groups, scale, n_nav, outputs = _single_channel_system(imu, init, float(latitude), earth)
+    else:
+        f, groups, scale, n_nav, outputs = _local_level_system(
+            imu, init, float(latitude), attitude, vertical, baro_time_constant, earth
+        )
+    return _linear.LinearSystem(f, groups, scale, n_nav, outputs)
 
 
 def _single_channel_system(imu: IMUSpec, init: InitialUncertainty, latitude, earth: Earth):
@@ -207,29 +236,13 @@ def _single_channel_system(imu: IMUSpec, init: InitialUncertainty, latitude, ear
     return f, groups, scale, n_nav, ("position", "velocity", "tilt", "azimuth")
 
 
-def _skew(w):
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-
-
 def _local_level_system(
     imu: IMUSpec, init: InitialUncertainty, latitude, attitude, vertical, tau, earth: Earth
 ):
-    env = local_level._stationary_env(latitude, attitude)
-    env["force"] = jnp.asarray([[0.0, 0.0, -float(earth.gravity)]], DTYPE)
-    e64 = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), earth)
-    fn, gm = (
-        np.asarray(m)
-        for m in local_level._system(
-            env["lat"][0],
-            env["alt"][0],
-            env["vel"][0],
-            env["force"][0],
-            env["euler"][0],
-            e64,
-            vertical,
-            jnp.asarray(tau, DTYPE),
-        )
+    dyn = local_level.error_dynamics(
+        latitude, attitude=attitude, vertical=vertical, baro_time_constant=tau, earth=earth
     )
+    fn, gm = dyn.F, dyn.G
     n_nav = fn.shape[0]
     c = np.asarray(local_level.dcm(jnp.asarray(attitude, DTYPE)))
     lat = float(latitude)
@@ -254,7 +267,7 @@ def _local_level_system(
         elif proc == "scale_factor":
             h = np.eye(3)[:, axis] * drive[axis]
         else:  # misalignment: error = [drive x] theta
-            h = _skew(drive)[:, axis]
+            h = np.asarray(_linear.skew(drive))[:, axis]
         f[:n_nav, j] = g @ h
         if proc == "instability":
             f[j, j] = -1.0 / getattr(imu, triad).axes("correlation_time")[axis]
@@ -278,7 +291,7 @@ def _local_level_system(
             qc = np.zeros((n, n))
             qc[:n_nav, :n_nav] = g @ np.diag(nrw**2) @ g.T
             blocks.append((f"{triad} {_LABELS['random_walk']}", np.zeros((n, n)), qc))
-    nav_idx = local_level._STATES[vertical]
+    nav_idx = dyn.states
     for name, base, sig in (
         ("initial position", 0, init.axes("position")),
         ("initial velocity", 3, init.axes("velocity")),
@@ -292,7 +305,7 @@ def _local_level_system(
         if np.any(p0):
             blocks.append((name, p0, np.zeros((n, n))))
     groups = _merge(blocks)
-    d = np.asarray(local_level._scales(e64, vertical))[:n_nav]
+    d = dyn.scale
     # scaled sensor states: gyro rates / w0 and accelerations / g are tilt-like radians
     sens_scale = [
         1.0
@@ -301,134 +314,7 @@ def _local_level_system(
         for (p, tr, _a) in states
     ]
     scale = np.concatenate([d, np.asarray(sens_scale, dtype=float)])
-    names = [
-        (
-            "position_N",
-            "position_E",
-            "position_D",
-            "velocity_N",
-            "velocity_E",
-            "velocity_D",
-            "psi_N",
-            "psi_E",
-            "psi_D",
-            "baro_accel",
-        )[i]
-        for i in nav_idx
-    ]
-    return f, groups, scale, n_nav, tuple(names)
-
-
-# --- propagation ----------------------------------------------------------------------------
-
-
-def _van_loan(f, qc, dt, doublings: int = 0):
-    """(Phi, Q_d) over dt. The Van Loan block holds exp(-F h): for a fast mode (a short
-    Gauss-Markov time) it overflows the cancellation, so it is evaluated on h = dt / 2^k
-    with ||F|| h <= 1/2 and doubled back: Q_2h = Phi_h Q_h Phi_h^T + Q_h, Phi_2h = Phi_h^2."""
-    n = f.shape[0]
-    h = dt / (2.0**doublings)
-    m = jnp.zeros((2 * n, 2 * n), DTYPE)
-    m = m.at[:n, :n].set(-f).at[:n, n:].set(qc).at[n:, n:].set(f.T)
-    e = expm(m * h)
-    phi = e[n:, n:].T
-    q = phi @ e[:n, n:]
-    for _ in range(doublings):
-        q = phi @ q @ phi.T + q
-        phi = phi @ phi
-    return phi, 0.5 * (q + q.T)
-
-
-def _cov_uniform(f, p0s, qcs, t0, dt, grid, n_out, k0, k1):
-    """Blocked recursion for one group: p0s, qcs (N, N). Returns (T, o, o)."""
-
-    def per_group(p0, qc):
-        phi0, q0 = _van_loan(f, qc, t0, k0)
-        start = phi0 @ p0 @ phi0.T + q0
-        phi, qd = _van_loan(f, qc, dt, k1)
-        pw = _propagation.powers(phi, grid.block)  # (B, N, N)
-
-        def acc(s, p):
-            return s + p @ qd @ p.T, s
-
-        s_end, s_m = lax.scan(acc, jnp.zeros_like(qd), pw)  # S_m, m < B; S_B
-        phi_b = pw[-1] @ phi
-        rows = pw[:, :n_out, :]
-        s_out = s_m[:, :n_out, :n_out]
-        n_blocks = -(-grid.n // grid.block)
-
-        def step(p, _):
-            out = (rows @ p) @ jnp.swapaxes(rows, 1, 2) + s_out
-            return phi_b @ p @ phi_b.T + s_end, out
-
-        _, out = lax.scan(step, start, None, length=n_blocks)
-        return out.reshape((n_blocks * grid.block, n_out, n_out))[: grid.n]
-
-    return per_group(p0s, qcs)
-
-
-def _cov_intervals(f, p0s, qcs, t, n_out, k1):
-    dts = _propagation.interval_lengths(t)
-
-    def per_group(p0, qc):
-        phis, qds = jax.vmap(lambda d: _van_loan(f, qc, d, k1))(dts)
-
-        def step(p, pq):
-            phi, qd = pq
-            p = phi @ p @ phi.T + qd
-            return p, p[:n_out, :n_out]
-
-        _, out = lax.scan(step, p0, (phis, qds))
-        return out
-
-    return per_group(p0s, qcs)
-
-
-def _cov_core(f, p0s, qcs, tparams, inv_d, grid, n_out, k0, k1):
-    """One source group (p0, qc of shape (N, N)) -> (T, o, o), unscaled by inv_d (o,) to SI.
-    Groups are looped over in Python, not vmapped: a vmap of this scan over groups hung
-    intermittently in XLA's CPU runtime (jax 0.10.2), so each group is its own call of the
-    one compiled function."""
-    if grid.uniform:
-        out = _cov_uniform(f, p0s, qcs, tparams[0], tparams[1], grid, n_out, k0, k1)
-    else:
-        out = _cov_intervals(f, p0s, qcs, tparams[0], n_out, k1)
-    return out * inv_d[:, None] * inv_d[None, :]
-
-
-_cov_jit = jax.jit(_cov_core, static_argnames=("grid", "n_out", "k0", "k1"))
-
-
-def _doublings(norm_f: float, dt: float) -> int:
-    x = norm_f * max(dt, 0.0)
-    return 0 if x <= 0.5 else math.ceil(math.log2(x / 0.5))
-
-
-def _responses(f, z0, tparams, grid, n_out):
-    """Deterministic responses of the output rows to initial states z0 (r, N): (T, r, o)."""
-    if grid.uniform:
-        return _propagation.scan_uniform(f, z0, tparams[0], tparams[1], grid, n_out)
-    return _propagation.scan_intervals(f, z0, _propagation.interval_lengths(tparams[0]), n_out)
-
-
-_resp_jit = jax.jit(_responses, static_argnames=("grid", "n_out"))
-
-
-def _outer(y, inv_d, spans):
-    """Covariance (G, T, o, o) [SI] of random-constant groups from the responses y (T, r, o)
-    to their one-sigma columns; group g owns the columns spans[g] = (start, stop). Summed
-    column by column (a few fused products; a one-hot einsum was 5x slower on a CPU)."""
-    ys = y * inv_d
-    out = []
-    for a, b in spans:
-        acc = ys[:, a, :, None] * ys[:, a, None, :]
-        for r in range(a + 1, b):
-            acc = acc + ys[:, r, :, None] * ys[:, r, None, :]
-        out.append(acc)
-    return jnp.stack(out)
-
-
-_outer_jit = jax.jit(_outer, static_argnames=("spans",))
+    return f, groups, scale, n_nav, dyn.names
 
 
 # --- radial statistics ----------------------------------------------------------------------
@@ -496,10 +382,10 @@ def covariance(
     t,
     latitude,
     *,
-    model: str = "local-level",
+    model: Model = "local-level",
     initial: InitialUncertainty | None = None,
     attitude=(0.0, 0.0, 0.0),
-    vertical: str = "none",
+    vertical: local_level.Vertical = "none",
     baro_time_constant: float = 100.0,
     earth: Earth = WGS84,
 ) -> Covariance:
@@ -540,60 +426,23 @@ def covariance(
     t_np = _checks.check_time_grid(t)
     if t_np is None:
         raise ValueError("t must be concrete (covariance is not traced over the time grid)")
-    init = initial or InitialUncertainty()
-    f, groups, scale, n_nav, outputs = _system(
-        imu, init, latitude, model, attitude, vertical, baro_time_constant, earth
-    )
-    if not groups:
+    system = augmented_system(
+        imu, latitude, model=model, initial=initial, attitude=attitude, vertical=vertical,
+        baro_time_constant=baro_time_constant, earth=earth,
+    )  # fmt: skip
+    if not system.groups:
         raise ValueError("the IMU spec and initial uncertainty are all zero: nothing to propagate")
-    names = tuple(groups)
-    d = np.asarray(scale, dtype=float)
-    fs = d[:, None] * f / d[None, :]
-    p0s = np.stack([d[:, None] * groups[g][0] * d[None, :] for g in names])
-    qcs = np.stack([d[:, None] * groups[g][1] * d[None, :] for g in names])
-    grid, tparams = _propagation.grid_for(t_np, np.shape(t))
-    # Random-constant groups (no process noise) need no covariance recursion: with P0 =
-    # L L^T (diagonal here), P(t) = (R(t) L)(R(t) L)^T where R(t) are the output rows of the
-    # transition, i.e. the deterministic responses to the columns of L (exact, cheap).
-    const = [i for i, g in enumerate(names) if not np.any(qcs[i])]
-    noisy = [i for i in range(len(names)) if i not in const]
-    t_len = 1 if grid.scalar else grid.n
-    inv_d = jnp.asarray(1.0 / d[:n_nav], DTYPE)
-    pending = []  # dispatched (asynchronously) first, collected after
-    if const:
-        cols: list[np.ndarray] = []
-        spans: list[tuple[int, int]] = []
-        for i in const:
-            diag = np.diag(p0s[i])
-            start = len(cols)
-            for j in np.flatnonzero(diag > 0):
-                col = np.zeros(len(d))
-                col[j] = math.sqrt(diag[j])
-                cols.append(col)
-            spans.append((start, len(cols)))
-        y = _resp_jit(jnp.asarray(fs), jnp.asarray(np.array(cols)), tparams, grid=grid, n_out=n_nav)
-        pc = _outer_jit(y, inv_d, spans=tuple(spans))
-        pending += [(i, pc[k]) for k, i in enumerate(const)]
-    if noisy:
-        norm_f = float(np.linalg.norm(fs, 1))
-        steps = np.diff(np.concatenate([[0.0], np.atleast_1d(t_np)]))
-        k0 = _doublings(norm_f, float(np.atleast_1d(t_np)[0]))
-        k1 = _doublings(norm_f, float(steps[1:].max()) if steps.size > 1 else float(steps[0]))
-        k1 = max(k1, k0) if not grid.uniform else k1
-        for i in noisy:
-            res = _cov_jit(
-                jnp.asarray(fs),
-                jnp.asarray(p0s[i]),
-                jnp.asarray(qcs[i]),
-                tparams,
-                inv_d,
-                grid=grid,
-                n_out=n_nav,
-                k0=k0,
-                k1=k1,
-            )
-            pending.append((i, res.reshape((t_len, n_nav, n_nav))))
-    contributions = {names[i]: np.asarray(p) for i, p in sorted(pending, key=lambda x: x[0])}
+    return from_system(system, t_np, model=model)
+
+
+def from_system(system: _linear.LinearSystem, t, *, model: Model = "local-level") -> Covariance:
+    """:func:`covariance` of a system already built by :func:`augmented_system` (so a caller
+    that also needs the system, like the Monte Carlo, builds it once). ``t`` [s] concrete."""
+    t_np = _checks.check_time_grid(t)
+    if t_np is None:
+        raise ValueError("t must be concrete (covariance is not traced over the time grid)")
+    contributions = _linear.source_covariances(system, t_np)
+    outputs = system.outputs
     total = np.sum(list(contributions.values()), axis=0)  # (T, n, n) SI
     tt = np.atleast_1d(t_np)
     if model == "single-channel":

@@ -28,8 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
-import time
+from typing import Literal
 
 import jax
 import jax.numpy as jnp
@@ -38,9 +37,10 @@ from jax import lax
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
-from . import _propagation, _rng, covariance
+from . import _linear, _rng, covariance, local_level
 from ._config import DTYPE, ensure_x64
 from .earth import WGS84, Earth
+from .progress import ProgressMeter, as_meter
 from .sensors import IMUSpec
 
 __all__ = ["MonteCarlo", "monte_carlo"]
@@ -63,6 +63,8 @@ class MonteCarlo:
         quantiles: ``{p: (T,) radial-error quantile [m]}``, including 0.5 (CEP50) and 0.95.
         path: ``"linear"`` (random constants) or ``"simulation"`` (noise).
         devices: how many devices shared the samples.
+        covariance: the linear covariance analysis of the same system and times (the
+            prediction the samples are compared with; it also sets the histogram ranges).
     """
 
     t: np.ndarray
@@ -73,6 +75,7 @@ class MonteCarlo:
     quantiles: dict
     path: str
     devices: int
+    covariance: covariance.Covariance
 
     @property
     def cep50(self):
@@ -156,7 +159,7 @@ def _sim_start(key, s0, phi0, l0, r_max0, n_chunk, horiz, sampler, generator, sh
 
 def _sim_segment(z, key, first_block, mat, r_max, horiz, n_noise, generator, sharding):
     """Advance the states z (c, N) over the blocks of one segment. Each block of K steps is
-    one matrix product [z, w_0 .. w_(K-1)] @ mat (see :func:`_block_matrix`); r_max (S, K)
+    one matrix product [z, w_0 .. w_(K-1)] @ mat (see ``inspro._linear.block_matrix``); r_max (S, K)
     gives the histogram range at each output time of the segment's S blocks."""
     n_blocks, k_steps = r_max.shape
     n_chunk = z.shape[0]
@@ -180,42 +183,6 @@ _start_jit = jax.jit(
 _segment_jit = jax.jit(_sim_segment, static_argnames=("horiz", "n_noise", "generator", "sharding"))
 
 
-def _block_matrix(phi, lq, horiz: int, k: int):
-    """The exact K-step map of z_{j+1} = Phi z_j + L w_j as one matrix (NumPy, float64).
-
-    Rows: the state z (N) then the K noise vectors w_0 .. w_(K-1) (m each); columns: the
-    horizontal output o at step j+1 (index o K + j, for j < K), then the state after K steps:
-        e_o(j + 1) = [Phi^(j+1) z]_o + sum_(i <= j) [Phi^(j-i) L w_i]_o,
-        z_K = Phi^K z + sum_i Phi^(K-1-i) L w_i.
-    One product per block replaces K small sequential ones (BLAS-3 instead of BLAS-2)."""
-    n, m = lq.shape
-    pw = [np.eye(n)]
-    for _ in range(k):
-        pw.append(phi @ pw[-1])
-    mat = np.zeros((n + k * m, horiz * k + n))
-    for j in range(k):
-        for o in range(horiz):
-            mat[:n, o * k + j] = pw[j + 1][o, :]
-            for i in range(j + 1):
-                mat[n + i * m : n + (i + 1) * m, o * k + j] = (pw[j - i] @ lq)[o, :]
-    mat[:n, horiz * k :] = pw[k].T
-    for i in range(k):
-        mat[n + i * m : n + (i + 1) * m, horiz * k :] = (pw[k - 1 - i] @ lq).T
-    return mat
-
-
-def _sqrt_psd(m, rank_tol: float | None = None):
-    """A factor L with L L^T = m (symmetric PSD). With ``rank_tol``, only the eigen-directions
-    above rank_tol x the largest eigenvalue are kept (the numerical rank: a process noise Q_d
-    has rank < N because the random-constant states receive none)."""
-    w, v = np.linalg.eigh(0.5 * (m + m.T))
-    w = np.clip(w, 0.0, None)
-    if rank_tol is not None:
-        keep = w > rank_tol * max(float(w.max()), 1e-300)
-        v, w = v[:, keep], w[keep]
-    return v * np.sqrt(w)[None, :]
-
-
 def _quantiles_from_hist(counts, r_max, qs, n):
     cum = np.cumsum(counts, axis=1) / n
     edges = np.linspace(0.0, 1.0, _BINS + 1)[1:]
@@ -237,16 +204,16 @@ def monte_carlo(
     latitude,
     *,
     n_samples: int,
-    model: str = "local-level",
+    model: covariance.Model = "local-level",
     initial: covariance.InitialUncertainty | None = None,
     sampler="normal",
     chunk: int | None = None,
     quantiles=(0.5, 0.95),
     attitude=(0.0, 0.0, 0.0),
-    vertical: str = "none",
-    progress: bool | None = None,
+    vertical: local_level.Vertical = "none",
+    progress: ProgressMeter | bool | None = None,
     devices=None,
-    generator: str = "splitmix",
+    generator: Literal["splitmix", "threefry"] = "splitmix",
     earth: Earth = WGS84,
 ) -> MonteCarlo:
     """Sample the sensor errors, propagate them, and return streaming statistics.
@@ -261,8 +228,8 @@ def monte_carlo(
         chunk: samples per chunk (default 65,536 for random constants, 16,384 with noise:
             the working memory is a few kB per sample either way).
         quantiles: radial-error probabilities to report (0.5 and 0.95 always included).
-        progress: show a progress bar on stderr (default: when, after the first calls
-            (which compile), more than ~3 s remain).
+        progress: an :class:`inspro.progress.ProgressMeter` told of every chunk call
+            (default none; ``True``: a tqdm bar on stderr after 3 s; the CLI passes one).
         devices: devices to shard the samples over (default: all of ``jax.devices()``).
         generator: the unit normals that drive the noise processes: ``"splitmix"`` (default:
             a counter-based generator ~5x faster on a CPU, float32-accurate variates with
@@ -271,7 +238,7 @@ def monte_carlo(
 
     The noise simulation is exact in distribution: Phi and Q_d from Van Loan, Q_d = L L^T on
     its numerical rank (the random-constant states get no noise), and the K = 32 steps of a
-    block applied as one exact matrix product (:func:`_block_matrix`).
+    block applied as one exact matrix product (``inspro._linear.block_matrix``).
 
     Example:
         >>> import jax, numpy as np
@@ -292,25 +259,18 @@ def monte_carlo(
     qs = tuple(sorted({0.5, 0.95, *(float(q) for q in quantiles)}))
     if any(not 0 < q < 1 for q in qs):
         raise ValueError(f"quantiles={quantiles!r} must lie in (0, 1)")
-    cov = covariance.covariance(
-        imu,
-        t,
-        latitude,
-        model=model,
-        initial=initial,
-        attitude=attitude,
-        vertical=vertical,
+    meter = as_meter(progress)
+    system = covariance.augmented_system(
+        imu, latitude, model=model, initial=initial, attitude=attitude, vertical=vertical,
         earth=earth,
-    )
+    )  # fmt: skip
+    cov = covariance.from_system(system, t, model=model)
     t_np = np.atleast_1d(np.asarray(t, dtype=float))
     n_t = t_np.size
     horiz = 1 if model == "single-channel" else 2
     r_max_np = np.maximum(_SPAN * cov.drms, 1e-9)
-    f, groups, scale, _, _ = covariance._system(
-        imu, initial or covariance.InitialUncertainty(), latitude, model, attitude, vertical,
-        100.0, earth,
-    )  # fmt: skip
-    d = np.asarray(scale, dtype=float)
+    f, groups = system.F, system.groups
+    d = np.asarray(system.scale, dtype=float)
     p0 = sum(g[0] for g in groups.values())
     qc = sum(g[1] for g in groups.values())
     noisy = bool(np.any(qc))
@@ -333,13 +293,13 @@ def monte_carlo(
     counts = np.zeros((n_t, _BINS), np.int64)
     fs = d[:, None] * f / d[None, :]
     dh = d[:horiz]  # output rows are position N (E), metres x scale
-    grid, tparams = _propagation.grid_for(np.asarray(t, dtype=float), np.shape(t))
+    grid, tparams = _linear.grid_for(np.asarray(t, dtype=float), np.shape(t))
     if not noisy:
         cols = [
             np.sqrt(np.diag(p0)[j]) * np.eye(len(d))[j] for j in np.flatnonzero(np.diag(p0) > 0)
         ]
         z0 = jnp.asarray(np.array(cols) * d[None, :], DTYPE)
-        y = covariance._resp_jit(jnp.asarray(fs), z0, tparams, grid=grid, n_out=horiz)
+        y = _linear.responses(jnp.asarray(fs), z0, tparams, grid, horiz)
         y = np.reshape(np.asarray(y), (n_t, len(cols), horiz)) / dh[None, None, :]
         y = jnp.asarray(np.ascontiguousarray(np.transpose(y, (1, 2, 0))), DTYPE)  # (r, o, T)
         r_max = jnp.asarray(r_max_np, DTYPE)
@@ -358,17 +318,17 @@ def monte_carlo(
         dt = float(tparams[1]) if grid.uniform else float(t_np[0])
         norm_f = float(np.linalg.norm(fs, 1))
         qcs = jnp.asarray(d[:, None] * qc * d[None, :])
-        phi, qd = covariance._van_loan(jnp.asarray(fs), qcs, dt, covariance._doublings(norm_f, dt))
-        phi0, qd0 = covariance._van_loan(
-            jnp.asarray(fs), qcs, t_np[0], covariance._doublings(norm_f, t_np[0])
+        phi, qd = _linear.van_loan(jnp.asarray(fs), qcs, dt, _linear.doublings(norm_f, dt))
+        phi0, qd0 = _linear.van_loan(
+            jnp.asarray(fs), qcs, t_np[0], _linear.doublings(norm_f, t_np[0])
         )
         rank_tol = len(d) * np.finfo(float).eps
-        lq = _sqrt_psd(np.asarray(qd), rank_tol)
-        l0 = _sqrt_psd(np.asarray(qd0), rank_tol)
+        lq = _linear.psd_factor(np.asarray(qd), rank_tol)
+        l0 = _linear.psd_factor(np.asarray(qd0), rank_tol)
         if l0.shape[1] == 0:  # t0 = 0
             l0 = np.zeros((len(d), 1))
-        s0 = _sqrt_psd(d[:, None] * p0 * d[None, :])
-        mat = jnp.asarray(_block_matrix(np.asarray(phi), lq, horiz, _BLOCK), DTYPE)
+        s0 = _linear.psd_factor(d[:, None] * p0 * d[None, :])
+        mat = jnp.asarray(_linear.block_matrix(np.asarray(phi), lq, horiz, _BLOCK), DTYPE)
         # output times after t0, in blocks of K steps and segments of S blocks (padded)
         n_blocks = -(-(n_t - 1) // _BLOCK)
         per_seg = max(1, -(-n_blocks // _SEGMENTS))
@@ -397,29 +357,18 @@ def monte_carlo(
             hi = min(n_t, lo + per_seg * _BLOCK)
             return z, slice(lo, hi), a[: hi - lo], b[: hi - lo], c[: hi - lo]
 
-    bar = None
     state = None
     scale2 = dh if noisy else np.ones(horiz)
-    decide_at = min(3, len(calls))  # the first calls compile: judge the pace after them
-    last = time.perf_counter()
-    for n_done, (i, seg) in enumerate(calls, start=1):
-        state, rows, a, b, c = run(i, seg, state)
-        s1[rows] += np.asarray(a) / scale2
-        s2[rows] += np.asarray(b) / scale2**2
-        counts[rows] += np.asarray(c)
-        now = time.perf_counter()
-        pace, last = now - last, now
-        if bar is None and n_done == decide_at and len(calls) > n_done:
-            left = pace * (len(calls) - n_done)  # seconds still to go at this pace
-            if progress if progress is not None else left > 3.0:
-                from tqdm import tqdm
-
-                bar = tqdm(total=len(calls), desc="monte carlo", unit="call", file=sys.stderr)
-                bar.update(n_done)
-        elif bar is not None:
-            bar.update(1)
-    if bar is not None:
-        bar.close()
+    meter.start(len(calls), "monte carlo")
+    try:
+        for i, seg in calls:
+            state, rows, a, b, c = run(i, seg, state)
+            s1[rows] += np.asarray(a) / scale2
+            s2[rows] += np.asarray(b) / scale2**2
+            counts[rows] += np.asarray(c)
+            meter.update(1)
+    finally:
+        meter.close()
     mean = s1 / total
     rms = np.sqrt(s2 / total)
     if horiz == 1:
@@ -434,4 +383,5 @@ def monte_carlo(
         quantiles=_quantiles_from_hist(counts, r_max_np, qs, total),
         path=path,
         devices=len(devs),
+        covariance=cov,
     )

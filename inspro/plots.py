@@ -2,9 +2,15 @@
 
 Figures are built without pyplot, so they work the same in scripts, notebooks and the CLI.
 Save one with ``fig.savefig(path)`` (or the CLI's ``--plot``, which writes atomically).
+
+Three rules hold in every figure: a source has one colour wherever it is drawn
+(:func:`source_color`, by name, not by rank); the time axis is in s, min or h by the span
+drawn (:func:`time_axis`); legends stand beside the axes, never over the curves.
 """
 
 from __future__ import annotations
+
+import zlib
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -12,19 +18,58 @@ from matplotlib.figure import Figure
 from . import schuler, units
 from .earth import WGS84, Earth
 
-__all__ = ["channel_responses", "position_errors"]
+__all__ = [
+    "budget_allocation",
+    "channel_responses",
+    "error_budget",
+    "model_comparison",
+    "ned_errors",
+    "position_errors",
+    "source_color",
+    "study_errors",
+    "time_axis",
+]
 
 _LENGTH_UNITS = {"m": 1.0, "km": units.KM, "nmi": units.NMI}
 
+# One colour per source name, fixed: the budget and free-inertial sources, the covariance
+# groups. Names not listed get a stable colour from their hash.
+_PALETTE = (
+    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
+    "#bcbd22", "#17becf", "#aec7e8", "#ffbb78", "#98df8a", "#ff9896", "#c5b0d5", "#c49c94",
+    "#f7b6d2", "#dbdb8d", "#9edae5", "#393b79",
+)  # fmt: skip
+_KNOWN = (
+    "psi0", "eps_a", "eps_g", "eps_gz", "v0", "psi_z0",
+    "gyro turn-on bias", "accel turn-on bias", "gyro bias instability",
+    "accel bias instability", "gyro random walk", "accel random walk",
+    "gyro rate random walk", "accel rate random walk", "gyro scale factor",
+    "accel scale factor", "gyro misalignment", "accel misalignment", "initial attitude",
+    "initial velocity", "initial position",
+)  # fmt: skip
+_COLORS = {name: _PALETTE[i % len(_PALETTE)] for i, name in enumerate(_KNOWN)}
 
-def _mark_schuler(ax, t_end_h: float, earth: Earth) -> None:
-    period_h = float(earth.schuler_period) / units.HOUR
-    for k in range(1, int(t_end_h / period_h) + 1):
-        ax.axvline(k * period_h, color="0.6", lw=0.8, ls=":", zorder=0)
+
+def source_color(name: str) -> str:
+    """The colour of source ``name`` in every figure (a hex string): fixed for the known
+    sources and covariance groups (``"eps_g"``, ``"accel misalignment"``, ...), a stable
+    hash of the name otherwise. ``"total"`` is black.
+
+    Example:
+        >>> from inspro import plots
+        >>> plots.source_color("eps_g") == plots.source_color("eps_g"), plots.source_color("total")
+        (True, 'k')
+    """
+    if name == "total":
+        return "k"
+    if name in _COLORS:
+        return _COLORS[name]
+    return _PALETTE[zlib.crc32(name.encode()) % len(_PALETTE)]
 
 
-def _time_axis(t):
-    """(values, unit) for a time axis: minutes under 2 h, seconds under 10 min, else hours."""
+def time_axis(t):
+    """(values, unit) for a time axis of times ``t`` [s]: seconds under 10 min, minutes
+    under 2 h, hours beyond (the one rule of every figure)."""
     t = np.asarray(t, dtype=float)
     span = float(t[-1] - t[0]) if t.size else 0.0
     if span < 600:
@@ -32,6 +77,23 @@ def _time_axis(t):
     if span < 2 * units.HOUR:
         return t / 60.0, "min"
     return t / units.HOUR, "h"
+
+
+_TIME_SCALE = {"s": 1.0, "min": 60.0, "h": units.HOUR}
+
+
+def _mark_schuler(ax, t_end: float, earth: Earth, unit: str = "h") -> None:
+    """Dotted lines at multiples of the Schuler period (``t_end`` in ``unit``)."""
+    period = float(earth.schuler_period) / _TIME_SCALE[unit]
+    for k in range(1, int(t_end / period) + 1):
+        ax.axvline(k * period, color="0.6", lw=0.8, ls=":", zorder=0)
+
+
+def _legend_beside(fig, ax) -> None:
+    """The legend of ``ax``'s curves outside the axes, right of the figure."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="outside right upper", fontsize=8)
 
 
 def _label(source: str) -> str:
@@ -59,8 +121,8 @@ def channel_responses(
     """
     if length_unit not in _LENGTH_UNITS:
         raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
-    th = np.asarray(t) / units.HOUR
-    fig = Figure(figsize=(8.5, 8.0), layout="constrained")
+    th, tunit = time_axis(t)
+    fig = Figure(figsize=(10.0, 8.0), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     panels = (
         ("tilt", units.ARCSEC, "tilt psi [arcsec]"),
@@ -73,13 +135,13 @@ def channel_responses(
             if name == "total":
                 ax.plot(th, y, color="k", lw=1.6, label="total")
             else:
-                ax.plot(th, y, lw=1.2, label=_label(name))
+                ax.plot(th, y, lw=1.2, color=source_color(name), label=_label(name))
         ax.axhline(0.0, color="0.3", lw=0.5)
-        _mark_schuler(ax, th[-1], earth)
+        _mark_schuler(ax, th[-1], earth, tunit)
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
-    axes[-1].legend(fontsize=8, loc="upper left")
-    axes[-1].set_xlabel("time [h]   (dotted: multiples of the Schuler period)")
+    _legend_beside(fig, axes[0])
+    axes[-1].set_xlabel(f"time [{tunit}]   (dotted: multiples of the Schuler period)")
     axes[-1].set_xlim(th[0], th[-1])
     if title:
         fig.suptitle(title)
@@ -104,21 +166,22 @@ def position_errors(
     """
     if length_unit not in _LENGTH_UNITS:
         raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
-    th = np.asarray(t) / units.HOUR
-    fig = Figure(figsize=(7.5, 4.5), layout="constrained")
+    th, tunit = time_axis(t)
+    fig = Figure(figsize=(9.0, 4.5), layout="constrained")
     ax = fig.subplots()
     for label, x in positions.items():
         y = np.abs(np.asarray(x)) / _LENGTH_UNITS[length_unit]
+        color = _COLORS.get(label)  # a source keeps its colour; other curves cycle
         if log:
-            ax.loglog(th[1:], y[1:], label=label)
+            ax.loglog(th[1:], y[1:], label=label, color=color)
         else:
-            ax.plot(th, y, label=label)
+            ax.plot(th, y, label=label, color=color)
     if not log:
-        _mark_schuler(ax, th[-1], earth)
-    ax.set_xlabel("time [h]")
+        _mark_schuler(ax, th[-1], earth, tunit)
+    ax.set_xlabel(f"time [{tunit}]")
     ax.set_ylabel(f"|position error| [{length_unit}]")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
+    _legend_beside(fig, ax)
     if title:
         ax.set_title(title)
     return fig
@@ -137,10 +200,11 @@ def budget_allocation(
     if length_unit not in _LENGTH_UNITS:
         raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
     scale = _LENGTH_UNITS[length_unit]
-    fig = Figure(figsize=(8.5, 7.5 if pareto is not None else 4.5), layout="constrained")
+    fig = Figure(figsize=(10.0, 7.5 if pareto is not None else 4.5), layout="constrained")
     axes = fig.subplots(2 if pareto is not None else 1, 1, squeeze=False)[:, 0]
     ax = axes[0]
-    th = np.asarray(allocation.times) / units.HOUR
+    th, tunit = time_axis(allocation.times)
+    tscale = _TIME_SCALE[tunit]
     ax.plot(th, allocation.bound / scale, color="k", lw=2, ls="--", label="bound")
     label = "achieved" if allocation.feasible else "best achievable"
     ax.plot(
@@ -155,14 +219,15 @@ def budget_allocation(
             th,
             np.asarray(c) / scale,
             lw=1.0,
+            color=source_color(name),
             label=f"{name} {allocation.specs_display.get(name, '')}",
         )
     for tc in allocation.critical_times:
-        ax.axvline(tc / units.HOUR, color="tab:red", lw=0.6, alpha=0.5)
-    ax.set_xlabel("time [h]   (red: active constraints)")
+        ax.axvline(tc / tscale, color="tab:red", lw=0.6, alpha=0.5)
+    ax.set_xlabel(f"time [{tunit}]   (red: active constraints)")
     ax.set_ylabel(f"position error [{length_unit}]")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     if pareto is not None:
         s, c = (np.asarray(v, dtype=float) for v in pareto)
         ok = np.isfinite(c)
@@ -192,23 +257,23 @@ def ned_errors(
     if length_unit not in _LENGTH_UNITS:
         raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
     scale = _LENGTH_UNITS[length_unit]
-    th = np.asarray(t) / units.HOUR
-    fig = Figure(figsize=(8.5, 8.0), layout="constrained")
+    th, tunit = time_axis(t)
+    fig = Figure(figsize=(10.0, 8.0), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     for name, st in states.items():
         pos = np.asarray(st.position) / scale
         hor = np.asarray(st.horizontal) / scale
-        style = {"color": "k", "lw": 1.6} if name == "total" else {"lw": 1.1}
+        style = {"color": source_color(name), "lw": 1.6 if name == "total" else 1.1}
         axes[0].plot(th, pos[:, 0], label=name, **style)
         axes[1].plot(th, pos[:, 1], **style)
         axes[2].plot(th, hor, **style)
     for ax, lab in zip(axes, ("north", "east", "horizontal"), strict=True):
         ax.set_ylabel(f"{lab} error [{length_unit}]")
         ax.axhline(0.0, color="0.3", lw=0.5)
-        _mark_schuler(ax, th[-1], earth)
+        _mark_schuler(ax, th[-1], earth, tunit)
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8, loc="upper left")
-    axes[-1].set_xlabel("time [h]")
+    _legend_beside(fig, axes[0])
+    axes[-1].set_xlabel(f"time [{tunit}]")
     axes[-1].set_xlim(th[0], th[-1])
     if title:
         fig.suptitle(title)
@@ -219,9 +284,10 @@ def model_comparison(comparison, *, length_unit: str = "nmi") -> Figure:
     """Single-channel vs 3D north error per source (:func:`inspro.compare_models`), with the
     time at which they part by the comparison's fraction marked."""
     scale = _LENGTH_UNITS[length_unit]
-    th = np.asarray(comparison.t) / units.HOUR
+    th, tunit = time_axis(comparison.t)
+    tscale = _TIME_SCALE[tunit]
     n = len(comparison.sources)
-    fig = Figure(figsize=(8.5, 2.4 * n + 0.6), layout="constrained")
+    fig = Figure(figsize=(10.0, 2.4 * n + 0.6), layout="constrained")
     axes = np.atleast_1d(fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0])
     for ax, s in zip(axes, comparison.sources, strict=True):
         ax.plot(th, comparison.single[s] / scale, label="single channel", lw=1.4)
@@ -229,9 +295,9 @@ def model_comparison(comparison, *, length_unit: str = "nmi") -> Figure:
         ax.plot(th, comparison.full[s][:, 1] / scale, label="3D east", lw=0.9, ls="--")
         td = comparison.divergence_time[s]
         if np.isfinite(td):
-            ax.axvline(td / units.HOUR, color="tab:red", lw=0.8)
+            ax.axvline(td / tscale, color="tab:red", lw=0.8)
             ax.text(
-                td / units.HOUR,
+                td / tscale,
                 ax.get_ylim()[1],
                 f" {100 * comparison.fraction:g} % apart",
                 color="tab:red",
@@ -240,8 +306,8 @@ def model_comparison(comparison, *, length_unit: str = "nmi") -> Figure:
             )
         ax.set_ylabel(f"{s} [{length_unit}]")
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8, loc="upper left")
-    axes[-1].set_xlabel("time [h]")
+    _legend_beside(fig, axes[0])
+    axes[-1].set_xlabel(f"time [{tunit}]")
     return fig
 
 
@@ -255,17 +321,17 @@ def error_budget(cov, *, length_unit: str = "nmi", title: str | None = None) -> 
     if length_unit not in _LENGTH_UNITS:
         raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
     scale = _LENGTH_UNITS[length_unit]
-    th, tunit = _time_axis(cov.t)
-    idx = cov._horizontal_idx()
-    fig = Figure(figsize=(8.5, 7.0), layout="constrained")
+    th, tunit = time_axis(cov.t)
+    idx = cov.horizontal_index
+    fig = Figure(figsize=(10.0, 7.0), layout="constrained")
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     names = sorted(
         cov.contributions, key=lambda g: -sum(float(cov.contributions[g][-1, i, i]) for i in idx)
     )
     var = [sum(np.asarray(cov.contributions[g])[:, i, i] for i in idx) / scale**2 for g in names]
-    ax1.stackplot(th, var, labels=names, alpha=0.85)
+    ax1.stackplot(th, var, labels=names, colors=[source_color(g) for g in names], alpha=0.85)
     ax1.set_ylabel(f"horizontal variance [{length_unit}^2]")
-    ax1.legend(fontsize=8, loc="upper left")
+    ax1.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax1.grid(alpha=0.3)
     ax2.plot(th, cov.drms / scale, color="k", label="DRMS (1-sigma radial)")
     ax2.plot(th, cov.cep50 / scale, label="CEP50")
@@ -273,7 +339,45 @@ def error_budget(cov, *, length_unit: str = "nmi", title: str | None = None) -> 
     ax2.set_ylabel(f"horizontal error [{length_unit}]")
     ax2.set_xlabel(f"time [{tunit}]")
     ax2.grid(alpha=0.3)
-    ax2.legend(fontsize=8, loc="upper left")
+    ax2.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     if title:
         fig.suptitle(title)
+    return fig
+
+
+def study_errors(result, *, length_unit: str = "nmi", title: str | None = None) -> Figure:
+    """The error at the study's statistic through the whole mission with the allocated
+    specs, each source's contribution and the bound, from a
+    :class:`inspro.budget.StudyResult` made with ``curve_points`` (same model, alignment
+    and rule as its allocation: the curve passes through the allocation's ``achieved`` at
+    every constraint time)."""
+    if length_unit not in _LENGTH_UNITS:
+        raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
+    if result.curve_times is None:
+        raise ValueError("result has no curves: run_study(..., curve_points=N) makes them")
+    scale = _LENGTH_UNITS[length_unit]
+    alloc = result.allocation
+    th, tunit = time_axis(result.curve_times)
+    tscale = _TIME_SCALE[tunit]
+    fig = Figure(figsize=(10.0, 4.8), layout="constrained")
+    ax = fig.subplots()
+    ax.plot(alloc.times / tscale, alloc.bound / scale, color="k", lw=2, ls="--", label="bound")
+    ax.plot(th, result.curve_achieved / scale, color="k", lw=1.6,
+            label=f"achieved ({alloc.statistic})")  # fmt: skip
+    for name, c in result.curve_contributions.items():
+        ax.plot(th, np.asarray(c) / scale, lw=1.0, color=source_color(name),
+                label=f"{name} {alloc.specs_display.get(name, '')}")  # fmt: skip
+    for tc in alloc.critical_times:
+        ax.axvline(tc / tscale, color="tab:red", lw=0.6, alpha=0.5)
+    m = result.study.mission
+    ax.set_xlabel(f"time [{tunit}]   (red: active constraints)")
+    ax.set_ylabel(f"position error [{length_unit}]")
+    ax.set_xlim(0.0, m.duration / tscale)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.set_title(
+        title
+        or f"{m.model} model, alignment {m.alignment}: the allocated specs through the mission",
+        fontsize=10,
+    )
     return fig

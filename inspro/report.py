@@ -15,11 +15,15 @@ import io
 import math
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from . import __version__, budget, plots, schuler, units
 from ._io import write_atomic
 
-__all__ = ["build_report", "write_report"]
+__all__ = ["build_report", "figures", "render", "write_report"]
+
+#: Times at which the report re-evaluates the forward model for its mission figure.
+CURVE_POINTS = 500
 
 
 def _png(fig) -> str:
@@ -57,11 +61,31 @@ def _model_assumptions(model: str) -> str:
 
 
 def build_report(study: budget.Study, name: str) -> str:
-    """The report's HTML text for a :class:`inspro.budget.Study`."""
+    """The report's HTML text for a :class:`inspro.budget.Study` (runs the study)."""
+    return render(budget.run_study(study, name=name, curve_points=CURVE_POINTS))
+
+
+def figures(result: budget.StudyResult) -> list[tuple[str, Figure]]:
+    """The report's figures, ``[(alt text, Figure)]``, all drawn from ``result``: the
+    allocation with its Pareto front, and (when feasible) the error through the mission."""
+    out = [
+        (
+            "allocation and Pareto front",
+            plots.budget_allocation(
+                result.allocation, result.pareto, title=result.study.requirement.describe()
+            ),
+        )
+    ]
+    if result.curve_times is not None:
+        out.append(("error through the mission", plots.study_errors(result)))
+    return out
+
+
+def render(result: budget.StudyResult) -> str:
+    """The report's HTML text for a study already run (:func:`inspro.budget.run_study`)."""
+    study, name = result.study, result.name
     m, r = study.mission, study.requirement
-    allocator = budget.Allocator(m, r, study.sources)
-    alloc = allocator.solve()
-    pareto = allocator.pareto(np.geomspace(0.5, 4.0, 25))
+    alloc = result.allocation
     earth = m.earth
     parts = [
         f"<h1>inspro budget report: {html.escape(name)}</h1>",
@@ -117,16 +141,15 @@ def build_report(study: budget.Study, name: str) -> str:
             + ", ".join(f"{t / 3600:.3g} h" for t in alloc.critical_times)
             + f"; shadow price {alloc.shadow_price * units.NMI:,.0f} per nmi of uniform relaxation.</p>"
         )
-        d = allocator.cost_derivative(alloc)
+        d = result.cost_derivative or {}
         parts.append(
             f"<p>d cost / d latitude: {d['latitude'] * units.DEG:,.1f} per deg; "
             f"d cost / d duration: {d['duration'] * units.HOUR:,.1f} per h.</p>"
         )
     else:
         parts.append(f"<p><b>{html.escape(alloc.diagnosis or '')}</b></p>")
-    if study.catalog is not None:
-        fixed = {s: sb.fixed for s, sb in study.sources.items() if sb.fixed is not None}
-        cat = budget.allocate_catalog(m, r, study.catalog, study.slots, fixed)
+    cat = result.catalog
+    if cat is not None:
         parts.append("<h2>Catalog (one grade per sensor slot)</h2>")
         if cat.feasible:
             parts.append(
@@ -135,20 +158,9 @@ def build_report(study: budget.Study, name: str) -> str:
             )
         else:
             parts.append(f"<p>{html.escape(cat.diagnosis or '')}</p>")
-    fig = plots.budget_allocation(alloc, pareto, title=r.describe())
-    parts.append(f'<h2>Figures</h2><img alt="allocation and Pareto front" src="{_png(fig)}">')
-    if alloc.feasible:
-        t = schuler.time_grid(m.duration, max(m.duration / 1000, 1.0))
-        errors = schuler.ChannelErrors(**{s: v for s, v in alloc.specs.items()})
-        states = schuler.contributions(errors, t, m.latitude, m.earth)
-        states["total"] = schuler.propagate(errors, t, m.latitude, m.earth)
-        fig2 = plots.channel_responses(
-            t,
-            states,
-            earth=m.earth,
-            title="Responses at the allocated specs (1-sigma each, same sign)",
-        )
-        parts.append(f'<img alt="responses" src="{_png(fig2)}">')
+    parts.append("<h2>Figures</h2>")
+    for alt, fig in figures(result):
+        parts.append(f'<img alt="{html.escape(alt)}" src="{_png(fig)}">')
     style = (
         "body{font-family:sans-serif;max-width:960px;margin:2em auto;color:#222}"
         "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:4px 8px;text-align:left}"
@@ -157,12 +169,15 @@ def build_report(study: budget.Study, name: str) -> str:
     return f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(name)}</title><style>{style}</style></head><body>{''.join(parts)}</body></html>"
 
 
-def write_report(study: budget.Study, name: str, path) -> None:
-    """Build the report and write it atomically to ``path``."""
-    text = build_report(study, name)
+def write_report(study: budget.Study, name: str, path) -> budget.StudyResult:
+    """Run the study, write its report atomically to ``path`` and return the result (whose
+    ``feasible`` gives the same exit status as ``inspro budget``)."""
+    result = budget.run_study(study, name=name, curve_points=CURVE_POINTS)
+    text = render(result)
 
     def write(tmp):
         with open(tmp, "w", encoding="utf-8") as f:
             f.write(text)
 
     write_atomic(path, write)
+    return result

@@ -57,13 +57,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import Literal
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
-from . import _checks, _growth, _propagation
+from . import _checks, _growth, _linear
 from ._config import DTYPE, ensure_x64
 from ._pytree import pytree_dataclass
 from .earth import WGS84, Earth
@@ -75,6 +76,7 @@ __all__ = [
     "DriftTable",
     "closed_form",
     "contributions",
+    "default_marks",
     "drift_table",
     "duration_sensitivity",
     "growth",
@@ -83,6 +85,7 @@ __all__ = [
     "propagate",
     "sensitivity",
     "system_matrices",
+    "time_grid",
 ]
 
 #: Names of the error sources, in the order of :class:`ChannelErrors`' fields.
@@ -108,7 +111,9 @@ DISPLAY_UNITS = {
     "psi_z0": "arcmin",
 }
 
-_OUTPUTS = ("position", "velocity", "tilt", "azimuth")
+#: What a single-channel sensitivity or growth class can be taken of.
+Output = Literal["position", "velocity", "tilt", "azimuth"]
+_OUTPUTS: tuple[Output, ...] = ("position", "velocity", "tilt", "azimuth")
 
 
 @pytree_dataclass
@@ -135,12 +140,12 @@ class ChannelErrors:
         0.0
     """
 
-    psi0: Any = 0.0
-    eps_a: Any = 0.0
-    eps_g: Any = 0.0
-    eps_gz: Any = 0.0
-    v0: Any = 0.0
-    psi_z0: Any = 0.0
+    psi0: ArrayLike = 0.0
+    eps_a: ArrayLike = 0.0
+    eps_g: ArrayLike = 0.0
+    eps_gz: ArrayLike = 0.0
+    v0: ArrayLike = 0.0
+    psi_z0: ArrayLike = 0.0
 
 
 @pytree_dataclass
@@ -157,10 +162,15 @@ class ChannelState:
     sources' broadcast fields).
     """
 
-    position: Any
-    velocity: Any
-    tilt: Any
-    azimuth: Any
+    position: jax.Array
+    velocity: jax.Array
+    tilt: jax.Array
+    azimuth: jax.Array
+
+    @property
+    def horizontal(self) -> jax.Array:
+        """|position| [m]: the channel's horizontal error (as ``NavErrors.horizontal``)."""
+        return jnp.abs(self.position)
 
 
 # --- the model ------------------------------------------------------------------------------
@@ -240,35 +250,18 @@ def _unscale(out, earth: Earth, batch: tuple[int, ...], t_shape: tuple[int, ...]
     )
 
 
-_Grid = _propagation.Grid
-_grid_for = _propagation.grid_for
-
-
-def _propagate_core(errors: ChannelErrors, tparams: tuple, latitude, earth: Earth, grid: _Grid):
+def _propagate_core(
+    errors: ChannelErrors, tparams: tuple, latitude, earth: Earth, grid: _linear.Grid
+):
     batch = jnp.broadcast_shapes(*(jnp.shape(leaf) for leaf in jax.tree.leaves(errors)))
     z0 = _scaled_initial_state(errors, earth, batch)
     m = _scaled_matrix(latitude, earth)
-    if grid.uniform:
-        out = _propagation.scan_uniform(m, z0, tparams[0], tparams[1], grid, 4)
-    else:
-        dts = _propagation.interval_lengths(tparams[0])
-        out = _propagation.scan_intervals(m, z0, dts, 4)
+    out = _linear.propagate_outputs(m, z0, tparams, grid, 4)
     return _unscale(out, earth, batch, () if grid.scalar else (grid.n,))
 
 
 _propagate_jit = jax.jit(_propagate_core, static_argnames="grid")
-
-
-def _as_f64(tree):
-    """Leaves as float64: NumPy for concrete values (cheapest to hand to a jitted function),
-    unchanged dtype-cast tracers otherwise. Python floats would be weakly typed and cost a
-    second compilation."""
-
-    def cast(x):
-        arr = _checks.concrete(x)
-        return jnp.asarray(x, DTYPE) if arr is None else arr.astype(np.float64, copy=False)
-
-    return jax.tree.map(cast, tree)
+_as_f64 = _linear.as_f64
 
 
 def _prepare(errors, t, latitude, earth):
@@ -282,7 +275,7 @@ def _prepare(errors, t, latitude, earth):
     _checks.check_finite_leaves(errors, "errors")
     _checks.check_latitude(latitude)
     t_np = _checks.check_time_grid(t)
-    grid, tparams = _grid_for(t_np, np.shape(t))
+    grid, tparams = _linear.grid_for(t_np, np.shape(t))
     if t_np is None:  # traced times: keep them traced (e.g. d/d duration)
         tparams = (jnp.reshape(jnp.asarray(t, DTYPE), (grid.n,)),)
     return _as_f64(errors), grid, tparams, _as_f64(latitude), _as_f64(earth)
@@ -415,7 +408,7 @@ def _zero_errors() -> ChannelErrors:
     return ChannelErrors(*(jnp.zeros((), DTYPE) for _ in SOURCES))
 
 
-def _sensitivity_core(tparams, latitude, earth, grid: _Grid, output: str):
+def _sensitivity_core(tparams, latitude, earth, grid: _linear.Grid, output: Output):
     def out(errors):
         return getattr(_propagate_core(errors, tparams, latitude, earth, grid), output)
 
@@ -425,7 +418,7 @@ def _sensitivity_core(tparams, latitude, earth, grid: _Grid, output: str):
 _sensitivity_jit = jax.jit(_sensitivity_core, static_argnames=("grid", "output"))
 
 
-def sensitivity(t, latitude, earth: Earth = WGS84, *, output: str = "position") -> ChannelErrors:
+def sensitivity(t, latitude, earth: Earth = WGS84, *, output: Output = "position") -> ChannelErrors:
     """d output(t) / d source for every source, by forward-mode autodiff through :func:`propagate`.
 
     The model is linear, so these are also the unit responses: ``output(t) = sum over
@@ -485,9 +478,11 @@ def duration_sensitivity(errors: ChannelErrors, duration, latitude, earth: Earth
 
 
 def growth(
-    source: str, latitude, earth: Earth = WGS84, *, output: str = "position"
+    source: str | ChannelErrors, latitude, earth: Earth = WGS84, *, output: Output = "position"
 ) -> _growth.Growth:
-    """Growth class of ``output``'s response to one source, derived from the system matrix.
+    """Growth class of ``output``'s response to one source (a name of :data:`SOURCES`) or to
+    a set of errors (:class:`ChannelErrors`, scalar fields), derived from the system matrix;
+    :func:`inspro.local_level.growth` takes the same two forms.
 
     The degree of the secular (polynomial) part of the response is found algebraically
     (see :mod:`inspro._growth`): 0 bounded ("first kind" in the lecture notes), 1 linear
@@ -498,22 +493,30 @@ def growth(
         >>> [str(schuler.growth(s, 45 * units.DEG)) for s in ("psi0", "eps_g", "eps_gz")]
         ['bounded (first kind)', 'linear (second kind)', 'quadratic (third kind)']
     """
-    if source not in SOURCES:
-        raise ValueError(f"source={source!r}; expected one of {', '.join(SOURCES)}")
+    if isinstance(source, ChannelErrors):
+        _checks.check_finite_leaves(source, "errors")
+        errors, unit_excitation = source, False
+    elif source in SOURCES:
+        errors = ChannelErrors(**{s: (1.0 if s == source else 0.0) for s in SOURCES})
+        unit_excitation = True
+    else:
+        raise ValueError(
+            f"source={source!r}; expected one of {', '.join(SOURCES)} or a ChannelErrors"
+        )
     if output not in _OUTPUTS:
         raise ValueError(f"output={output!r}; expected one of {', '.join(_OUTPUTS)}")
     _checks.check_latitude(latitude)
     m = np.asarray(_scaled_matrix(jnp.asarray(latitude, DTYPE), _as_f64(earth)))
-    unit = ChannelErrors(**{s: (1.0 if s == source else 0.0) for s in SOURCES})
-    z0 = np.asarray(_scaled_initial_state(_as_f64(unit), _as_f64(earth), ()))[0]
-    z0 = np.where(z0 != 0, 1.0, 0.0)  # unit excitation in scaled coordinates
+    z0 = np.asarray(_scaled_initial_state(_as_f64(errors), _as_f64(earth), ()))[0]
+    if unit_excitation:
+        z0 = np.where(z0 != 0, 1.0, 0.0)  # unit excitation in scaled coordinates
     c = np.zeros(7)
     c[_OUTPUTS.index(output)] = 1.0
     return _growth.classify(m, c, z0)
 
 
 def growth_kinds(
-    latitude, earth: Earth = WGS84, *, output: str = "position"
+    latitude, earth: Earth = WGS84, *, output: Output = "position"
 ) -> dict[str, _growth.Growth]:
     """:func:`growth` for every source: ``{source: Growth}``."""
     return {s: growth(s, latitude, earth, output=output) for s in SOURCES}
@@ -582,6 +585,27 @@ class DriftTable:
     duration: float
     step: float
     earth: Earth
+
+    # The names both models' tables share (inspro.local_level.DriftTable has them too).
+    @property
+    def error(self) -> np.ndarray:
+        """(sources, marks) the tabulated error of each source alone [m]: the position."""
+        return self.position
+
+    @property
+    def max_error(self) -> np.ndarray:
+        """(sources,) max |error| over the grid [m]."""
+        return self.max_abs
+
+    @property
+    def total_error(self) -> np.ndarray:
+        """(marks,) the error with all sources together [m]."""
+        return self.total
+
+    @property
+    def total_max_error(self) -> float:
+        """max |total error| over the grid [m]."""
+        return self.total_max_abs
 
 
 _MARK_CANDIDATES = np.array([5, 10, 15, 30, 60, 120, 240, 360, 480, 720, 1440, 2880, 4320]) * 60.0

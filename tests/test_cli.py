@@ -334,18 +334,3 @@ def test_report_is_one_self_contained_file(capsys, tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["cruise.html"]
     code, _, err = run(capsys, "report", "-o", str(tmp_path / "x.pdf"))
     assert code == 2 and "expected a file ending in .html" in err
-
-
-def test_every_example_command_runs(capsys, tmp_path):
-    """The commands of examples/README.md, as a newcomer would paste them (plots to tmp)."""
-    import re
-    import shlex
-
-    text = (EXAMPLES / "README.md").read_text()
-    commands = re.findall(r"`(inspro [^`]+)`", text)
-    assert len(commands) >= 5
-    for cmd in commands:
-        argv = shlex.split(cmd.replace("docs/", f"{tmp_path}/"))[1:]
-        code, out, err = run(capsys, *argv)
-        assert code == 0, (cmd, err)
-        assert out

@@ -6,9 +6,8 @@ float may move with the XLA version; a changed answer may not)."""
 import json
 import math
 
-import pytest
-
 import golden_commands as gc
+import pytest
 
 
 def _close(a, b, path="$"):

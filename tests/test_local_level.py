@@ -474,3 +474,27 @@ def test_matches_a_nonlinear_strapdown_ins(speed, track_deg):
         ).position
     )
     assert rel_err(lin[:, :2], x[::30]) < 1e-3
+
+
+def test_both_models_name_their_answers_alike():
+    """growth takes a source name or an errors object in both models; both drift tables
+    share error / max_error / total_error; both results have a horizontal error."""
+    from inspro import schuler
+
+    lat = 45 * units.DEG
+    e = schuler.ChannelErrors(eps_g=0.01 * units.DEG_PER_HOUR)
+    assert schuler.growth("eps_g", lat) == schuler.growth(e, lat)  # linear in 1-D
+    assert local_level.growth("eps_g", lat) == local_level.growth(local_level.to_ins_errors(e), lat)
+    assert local_level.growth_kinds(lat)["eps_g"].label == "bounded"  # bounded in 3D
+    assert schuler.growth_kinds(lat)["eps_g"].label == "linear"
+    both = schuler.ChannelErrors(eps_g=0.01 * units.DEG_PER_HOUR, eps_gz=0.01 * units.DEG_PER_HOUR)
+    assert schuler.growth(both, lat).label == "quadratic"  # the azimuth gyro dominates
+    t1 = schuler.drift_table(e, 2 * units.HOUR, lat, step=60.0)
+    t3 = local_level.drift_table(e, 2 * units.HOUR, lat, step=60.0)
+    for t in (t1, t3):
+        assert t.error.shape == (1, len(t.marks)) and t.max_error.shape == (1,)
+        assert t.total_error.shape == (len(t.marks),) and t.total_max_error > 0
+    # at short times the two models agree (the single channel's range of validity)
+    assert t3.error[0, 0] == pytest.approx(abs(t1.error[0, 0]), rel=2e-3)
+    s1 = schuler.propagate(e, t1.marks, lat)
+    assert np.allclose(s1.horizontal, np.abs(s1.position))

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from scipy import special, stats
 
-from inspro import _rng, covariance, local_level, montecarlo, units
+from inspro import _linear, _rng, covariance, local_level, montecarlo, units
 from inspro.sensors import IMUSpec
 
 LAT = 45 * units.DEG
@@ -219,7 +219,7 @@ def test_block_matrix_is_k_sequential_steps():
     lq = rng.standard_normal((n, m))
     z0 = rng.standard_normal((5, n))
     w = rng.standard_normal((5, k, m))
-    got = np.concatenate([z0, w.reshape(5, k * m)], 1) @ montecarlo._block_matrix(phi, lq, horiz, k)
+    got = np.concatenate([z0, w.reshape(5, k * m)], 1) @ _linear.block_matrix(phi, lq, horiz, k)
     z, outs = z0, []
     for j in range(k):
         z = z @ phi.T + w[:, j] @ lq.T
@@ -231,13 +231,11 @@ def test_block_matrix_is_k_sequential_steps():
 
 def test_noise_factor_on_the_numerical_rank_is_exact():
     """Q_d = L L^T with L on Q_d's numerical rank (random-constant states get no noise)."""
-    f, groups, scale, _, _ = covariance._local_level_system(
-        NOISY, covariance.InitialUncertainty(), LAT, (0, 0, 0), "baro", 100.0, local_level.WGS84
-    )
-    d = np.asarray(scale)
-    qc = d[:, None] * sum(g[1] for g in groups.values()) * d[None, :]
-    _, qd = covariance._van_loan(jax.numpy.asarray(d[:, None] * f / d[None, :]), qc, 1.0)
+    system = covariance.augmented_system(NOISY, LAT, vertical="baro")
+    d = np.asarray(system.scale)
+    qc = d[:, None] * sum(g[1] for g in system.groups.values()) * d[None, :]
+    _, qd = _linear.van_loan(jax.numpy.asarray(d[:, None] * system.F / d[None, :]), qc, 1.0)
     qd = np.asarray(qd)
-    lq = montecarlo._sqrt_psd(qd, len(d) * np.finfo(float).eps)
+    lq = _linear.psd_factor(qd, len(d) * np.finfo(float).eps)
     assert lq.shape[1] < len(d)  # the constant states are not driven
     assert np.max(np.abs(lq @ lq.T - qd)) < 1e-14 * np.max(np.abs(qd))

@@ -42,5 +42,6 @@ def test_api_reference_is_current_and_complete():
         mod = importlib.import_module(name)
         for public in getattr(mod, "__all__", ()):
             obj = getattr(mod, public)
-            if callable(obj) and not isinstance(obj, type(mod)):
+            typing_alias = getattr(obj, "__module__", "") == "typing"  # Literal[...] aliases
+            if callable(obj) and not isinstance(obj, type(mod)) and not typing_alias:
                 assert (obj.__doc__ or "").strip(), f"{name}.{public} has no docstring"

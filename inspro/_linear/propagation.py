@@ -1,4 +1,4 @@
-"""Exact zero-order-hold propagation of augmented linear systems z' = M z (shared machinery).
+"""Output grids and exact zero-order-hold propagation of augmented linear systems z' = M z.
 
 Every model of inspro is linear with constant (or piecewise-constant) inputs carried as extra
 states of zero derivative, so the transition over a step of length dt is exp(M dt): exact for
@@ -24,7 +24,7 @@ import numpy as np
 from jax import lax
 from jax.scipy.linalg import expm
 
-from ._config import DTYPE
+from .._config import DTYPE
 
 
 class Grid(NamedTuple):
@@ -98,3 +98,12 @@ def scan_intervals(ms, z0, dts, n_out: int):
 
     _, out = lax.scan(step, z0, phis, unroll=8)
     return out
+
+
+def propagate_outputs(m, z0, tparams, grid: Grid, n_out: int):
+    """The first ``n_out`` states at the grid's times for initial states z0 (b, N): the
+    blocked scheme on a uniform grid (constant ``m`` (N, N)), one transition per interval
+    otherwise (``m`` (N, N) or (n, N, N)). Returns (n, b, n_out)."""
+    if grid.uniform:
+        return scan_uniform(m, z0, tparams[0], tparams[1], grid, n_out)
+    return scan_intervals(m, z0, interval_lengths(tparams[0]), n_out)

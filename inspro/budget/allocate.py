@@ -1,0 +1,434 @@
+"""The continuous allocation: a convex program compiled once with cvxpy Parameters (DPP) and
+re-solved (Pareto fronts), shadow prices from its duals, and the derivatives of the optimal
+cost by the envelope theorem. Nothing here is jit-safe (cvxpy)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import cvxpy as cp
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .. import schuler, units
+from .._config import DTYPE
+from .rows import rows_at, sensitivity_rows
+from .specs import (
+    STATISTICS,
+    STATISTICS_RADIAL,
+    Mission,
+    Requirement,
+    SourceBudget,
+    budget_sources,
+    display_spec,
+)
+
+_CLARABEL_TOLERANCES = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}
+
+
+@dataclasses.dataclass(frozen=True)
+class Allocation:
+    """Result of a budget allocation (SI units unless a name says otherwise).
+
+    Attributes:
+        feasible: whether the bound can be met.
+        specs: ``{source: spec}`` allocated (and fixed) specs [SI].
+        specs_display: ``{source: "0.0042 deg/h"}`` in engineering units.
+        cost: total cost; ``cost_by_source`` per source.
+        times: constraint times [s]; ``bound`` b(t) [m]; ``achieved`` error at the
+            statistic [m] with the allocated specs.
+        contributions: ``{source: (T,) array}`` each source's share of the error [m]
+            (worst case: |S_i| s_i, adding to ``achieved``; statistical: k |S_i| s_i, whose
+            squares add to ``achieved``^2).
+        critical_times: times of the active constraints [s].
+        shadow_prices: (T,) d cost* / d b(t) [cost per m] (<= 0: relaxing saves).
+        shadow_price: d cost* / d (uniform relaxation of the bound) [cost per m].
+        margin: min over t of b(t) - achieved(t) [m].
+        fixed: sources given a fixed spec; assumed_zero: sources without a budget entry.
+        diagnosis: when infeasible, why (None otherwise).
+        best_achievable: when infeasible, the error [m] with every free source at its
+            best available spec.
+    """
+
+    feasible: bool
+    specs: dict
+    specs_display: dict
+    cost: float
+    cost_by_source: dict
+    times: np.ndarray
+    bound: np.ndarray
+    achieved: np.ndarray
+    contributions: dict
+    critical_times: np.ndarray
+    shadow_prices: np.ndarray
+    shadow_price: float
+    margin: float
+    fixed: tuple
+    assumed_zero: tuple
+    statistic: str
+    diagnosis: str | None = None
+    best_achievable: np.ndarray | None = None
+    # (specs, duals, bound) of this solve, for Allocator.cost_derivative (not part of the
+    # result's value: a later solve of the same allocator must not change this one's)
+    _solution: tuple | None = dataclasses.field(default=None, repr=False, compare=False)
+
+
+def _check_sources(mission: Mission, sources: dict) -> None:
+    if not isinstance(sources, dict) or not sources:
+        raise ValueError("sources must be a non-empty dict {source name: SourceBudget}")
+    valid = mission.sources
+    for name, sb in sources.items():
+        if name not in valid:
+            extra = ""
+            if name in schuler.SOURCES:
+                extra = f" (alignment={mission.alignment!r} determines it)"
+            raise ValueError(f"unknown source {name!r}{extra}; expected one of {', '.join(valid)}")
+        if not isinstance(sb, SourceBudget):
+            raise ValueError(f"sources[{name!r}] must be a SourceBudget, got {type(sb).__name__}")
+    if all(sb.fixed is not None for sb in sources.values()):
+        raise ValueError("every source is fixed: there is nothing to allocate")
+
+
+class Allocator:
+    """A compiled continuous allocation problem: build once, re-solve fast.
+
+    Args:
+        mission, requirement: see :class:`Mission`, :class:`Requirement`.
+        sources: ``{source: SourceBudget}``; sources of the mission left out are assumed
+            error-free (listed in :attr:`Allocation.assumed_zero`).
+
+    Example:
+        >>> from inspro import budget, units
+        >>> m = budget.Mission(duration=4 * units.HOUR, latitude=45 * units.DEG)
+        >>> r = budget.Requirement(rate=1 * units.NMI_PER_HOUR, statistic="95%")
+        >>> src = {"eps_g": budget.SourceBudget(0.01 * units.DEG_PER_HOUR, 30e3),
+        ...        "eps_a": budget.SourceBudget(50 * units.MICRO_G, 10e3),
+        ...        "psi0": budget.SourceBudget(fixed=5 * units.ARCSEC)}
+        >>> a = budget.Allocator(m, r, src).solve()
+        >>> a.feasible and a.margin > -0.01  # metres: met to the solver tolerance
+        True
+    """
+
+    def __init__(self, mission: Mission, requirement: Requirement, sources: dict):
+        _check_sources(mission, sources)
+        t, s_budget = sensitivity_rows(
+            mission,
+            requirement,
+            jnp.asarray(mission.latitude, DTYPE),
+            jnp.asarray(mission.duration, DTYPE),
+        )
+        budget_names = budget_sources(mission.alignment)
+        sens = {s: np.asarray(s_budget[:, budget_names.index(s)]) for s in mission.sources}
+        self.mission: Mission | None = mission
+        self._budget_names = budget_names
+        self._setup(
+            np.asarray(t), sens, requirement, sources, radial=mission.model == "local-level"
+        )
+
+    @classmethod
+    def from_sensitivities(
+        cls,
+        times,
+        sensitivities: dict,
+        requirement: Requirement,
+        sources: dict,
+        *,
+        radial: bool = False,
+    ) -> Allocator:
+        """An allocator on sensitivities computed elsewhere (e.g. the 3D model).
+
+        Args:
+            times: (T,) constraint times [s].
+            sensitivities: ``{source: (T,) |d error / d source|}``; for a horizontal 3D
+                error pass hypot(S_N, S_E): the statistical rule then bounds the radial RMS
+                error (DRMS) and the worst-case rule remains a valid (triangle) bound.
+            requirement, sources: as for the mission-based constructor (source names are
+                the keys of ``sensitivities``).
+            radial: the sensitivities are of a 2-D horizontal error (DRMS rows): the
+                statistic's factor is then :data:`STATISTICS_RADIAL`'s (valid for any ellipse)
+                instead of the 1-D one.
+
+        :meth:`cost_derivative` needs a :class:`Mission` and is not available here.
+        """
+        times = np.asarray(times, dtype=float)
+        if times.ndim != 1 or times.size < 1 or np.any(np.diff(times) <= 0):
+            raise ValueError("times must be a strictly increasing 1-d array [s]")
+        for name, v in sensitivities.items():
+            if np.shape(v) != times.shape:
+                raise ValueError(
+                    f"sensitivities[{name!r}] has shape {np.shape(v)}, expected {times.shape}"
+                )
+        for name in sources:
+            if name not in sensitivities:
+                raise ValueError(
+                    f"unknown source {name!r}; expected one of {', '.join(sensitivities)}"
+                )
+        if all(sb.fixed is not None for sb in sources.values()):
+            raise ValueError("every source is fixed: there is nothing to allocate")
+        self = cls.__new__(cls)
+        self.mission = None
+        self._budget_names = tuple(sensitivities)
+        self._setup(
+            times,
+            {k: np.asarray(v, dtype=float) for k, v in sensitivities.items()},
+            requirement,
+            sources,
+            radial=radial,
+        )
+        return self
+
+    def _setup(self, times, sens, requirement, sources, radial: bool = False):
+        names = tuple(sens)
+        self.requirement, self.sources = requirement, dict(sources)
+        self.free = tuple(s for s in names if s in sources and sources[s].fixed is None)
+        self.fixed = tuple(s for s in names if s in sources and sources[s].fixed is not None)
+        self.assumed_zero = tuple(s for s in names if s not in sources)
+        self.k = (STATISTICS_RADIAL if radial else STATISTICS)[requirement.statistic]
+        self.statistical = self.k is not None
+        self.times = times
+        self.sens = sens
+        n, T = len(self.free), len(self.times)
+        # normalised variables: u = s / s_ref (worst case) or (s / s_ref)^2 (statistical)
+        self._ref = np.array([sources[s].reference for s in self.free])
+        lo = np.array([sources[s].limits[0] for s in self.free]) / self._ref
+        hi = np.array([sources[s].limits[1] for s in self.free]) / self._ref
+        q = np.array([sources[s].exponent for s in self.free])
+        cost_ref = np.array([sources[s].cost for s in self.free])
+        if self.statistical:
+            lo, hi, q = lo**2, hi**2, q / 2
+        self._u = cp.Variable(n, pos=True)
+        self._a = cp.Parameter((T, n), nonneg=True)
+        self._rhs = cp.Parameter(T)
+        cost = cp.sum(
+            cp.hstack(
+                [
+                    c * cp.power(self._u[i], -float(qi))
+                    for i, (c, qi) in enumerate(zip(cost_ref, q, strict=True))
+                ]
+            )
+        )
+        self._rows = self._a @ self._u <= self._rhs
+        self._problem = cp.Problem(cp.Minimize(cost), [self._rows, self._u >= lo, self._u <= hi])
+        self._lo, self._hi = lo, hi
+
+    # row weights and right-hand sides in normalised form (divided by the bound term)
+    def _weights(self, bound):
+        if self.statistical:
+            w = np.stack([self.sens[s] ** 2 * self.sources[s].reference ** 2 for s in self.free], 1)
+            f = (
+                sum((self.sens[s] * self.sources[s].fixed) ** 2 for s in self.fixed)
+                if self.fixed
+                else 0.0
+            )
+            scale = (bound / self.k) ** 2
+        else:
+            w = np.stack([np.abs(self.sens[s]) * self.sources[s].reference for s in self.free], 1)
+            f = (
+                sum(np.abs(self.sens[s]) * self.sources[s].fixed for s in self.fixed)
+                if self.fixed
+                else 0.0
+            )
+            scale = bound
+        return w / scale[:, None], 1.0 - f / scale, scale
+
+    def achieved(self, specs: dict) -> tuple[np.ndarray, dict]:
+        """(error at the statistic (T,) [m], ``{source: (T,) contribution [m]}``) at the
+        constraint times with ``specs`` ({source: SI spec}) for the free and fixed sources."""
+        return self._combine(self.sens, specs)
+
+    def achieved_at(self, specs: dict, times) -> tuple[np.ndarray, dict]:
+        """:meth:`achieved` at any times [s] of the mission (the forward model re-evaluated:
+        the same rows, recomputed at ``times``). Needs a :class:`Mission`-based allocator."""
+        if self.mission is None:
+            raise ValueError(
+                "achieved_at needs a Mission (this allocator was built from sensitivities)"
+            )
+        times = np.asarray(times, dtype=float)
+        rows = np.asarray(
+            rows_at(self.mission, times, self.mission.latitude, statistical=self.statistical)
+        )
+        sens = {s: rows[:, self._budget_names.index(s)] for s in self.free + self.fixed}
+        return self._combine(sens, specs)
+
+    def _combine(self, sens: dict, specs: dict) -> tuple[np.ndarray, dict]:
+        names = self.free + self.fixed
+        if self.statistical:
+            contrib = {s: self.k * np.abs(sens[s]) * specs[s] for s in names}
+            total = np.sqrt(sum(c**2 for c in contrib.values()))
+        else:
+            contrib = {s: np.abs(sens[s]) * specs[s] for s in names}
+            total = sum(contrib.values())
+        return total, contrib
+
+    def solve(self, bound_scale: float = 1.0) -> Allocation:
+        """Solve with the requirement's bound multiplied by ``bound_scale`` (re-uses the
+        compiled problem: only Parameter values change)."""
+        if not (math.isfinite(bound_scale) and bound_scale > 0):
+            raise ValueError(f"bound_scale={bound_scale!r} must be a finite positive number")
+        bound = bound_scale * np.asarray(self.requirement.bound_at(self.times), dtype=float)
+        w, rhs, _scale = self._weights(bound)
+        fixed_specs = {s: self.sources[s].fixed for s in self.fixed}
+        best = {s: self.sources[s].limits[0] for s in self.free} | fixed_specs
+        best_err, best_contrib = self.achieved(best)
+        if np.any(best_err > bound * (1 + 1e-9)):
+            return self._infeasible(bound, best, best_err, best_contrib)
+        self._a.value, self._rhs.value = w, rhs
+        self._problem.solve(solver=cp.CLARABEL, **_CLARABEL_TOLERANCES)
+        if self._problem.status not in ("optimal", "optimal_inaccurate"):
+            raise RuntimeError(f"solver ended with status {self._problem.status!r}")
+        u = np.clip(np.asarray(self._u.value), self._lo, self._hi)
+        ref = self._ref
+        spec = ref * (np.sqrt(u) if self.statistical else u)
+        specs = dict(zip(self.free, spec.tolist(), strict=True)) | fixed_specs
+        achieved, contrib = self.achieved(specs)
+        lam = np.maximum(np.asarray(self._rows.dual_value), 0.0)
+        # d cost*/d b_t for the un-normalised rows (see the module docstring)
+        # active: (numerically) zero slack in the normalised row; the interior-point duals of
+        # the other rows are solver residue and are zeroed
+        slack = np.asarray(rhs - w @ u)
+        active = (slack < 1e-5) & (lam > 0)
+        lam = np.where(active, lam, 0.0)
+        dcost_db = -(2.0 if self.statistical else 1.0) * lam / bound
+        costs = {s: self.sources[s].cost_of(specs[s]) for s in self.free}
+        costs |= {s: 0.0 for s in self.fixed}
+        return self._allocation(specs, costs, bound, achieved, contrib, active, dcost_db, lam)
+
+    def _allocation(self, specs, costs, bound, achieved, contrib, active, dcost_db, lam):
+        return Allocation(
+            feasible=True,
+            specs=specs,
+            specs_display={s: display_spec(s, v) for s, v in specs.items()},
+            cost=float(sum(costs.values())),
+            cost_by_source=costs,
+            times=self.times,
+            bound=bound,
+            achieved=achieved,
+            contributions=contrib,
+            critical_times=self.times[active],
+            shadow_prices=dcost_db,
+            shadow_price=float(dcost_db.sum()),
+            margin=float(np.min(bound - achieved)),
+            fixed=self.fixed,
+            assumed_zero=self.assumed_zero,
+            statistic=self.requirement.statistic,
+            _solution=(specs, lam, bound),
+        )
+
+    def _infeasible(self, bound, best, best_err, best_contrib) -> Allocation:
+        ratio = best_err / bound
+        i = int(np.argmax(ratio))
+        t = self.times[i]
+        where = f"at t = {units.to(t, 'h'):.3g} h the bound is {units.to(bound[i], 'nmi'):.4g} nmi"
+        fixed_err = (
+            self.achieved(
+                {s: self.sources[s].fixed for s in self.fixed} | {s: 0.0 for s in self.free}
+            )[0]
+            if self.fixed
+            else np.zeros_like(bound)
+        )
+        if self.fixed and fixed_err[i] > bound[i]:
+            shares = sorted(self.fixed, key=lambda s: -best_contrib[s][i])
+            why = (
+                f"infeasible: {where}, but the fixed sources alone give "
+                f"{units.to(fixed_err[i], 'nmi'):.4g} nmi ("
+                + ", ".join(
+                    f"{s} = {display_spec(s, best[s])}: {units.to(best_contrib[s][i], 'nmi'):.3g} nmi"
+                    for s in shares
+                )
+                + ")"
+            )
+        else:
+            order = sorted(best_contrib, key=lambda s: -best_contrib[s][i])
+            why = (
+                f"infeasible: {where}, but even with every free source at its best available "
+                f"spec (its lower limit) the error is {units.to(best_err[i], 'nmi'):.4g} nmi; "
+                "largest contributions: "
+                + ", ".join(
+                    f"{s} ({'fixed' if s in self.fixed else 'at limit'} {display_spec(s, best[s])}): "
+                    f"{units.to(best_contrib[s][i], 'nmi'):.3g} nmi"
+                    for s in order[:3]
+                )
+            )
+        return Allocation(
+            feasible=False,
+            specs={},
+            specs_display={},
+            cost=math.inf,
+            cost_by_source={},
+            times=self.times,
+            bound=bound,
+            achieved=best_err,
+            contributions=best_contrib,
+            critical_times=np.array([t]),
+            shadow_prices=np.full_like(bound, np.nan),
+            shadow_price=math.nan,
+            margin=float(np.min(bound - best_err)),
+            fixed=self.fixed,
+            assumed_zero=self.assumed_zero,
+            statistic=self.requirement.statistic,
+            diagnosis=why,
+            best_achievable=best_err,
+        )
+
+    def pareto(self, bound_scales) -> tuple[np.ndarray, np.ndarray]:
+        """Optimal cost for each bound scale (re-solving the compiled problem).
+
+        Returns ``(scales, costs)``; an infeasible scale has cost inf."""
+        scales = np.asarray(bound_scales, dtype=float)
+        costs = np.array([self.solve(float(s)).cost for s in scales])
+        return scales, costs
+
+    def cost_derivative(self, allocation: Allocation) -> dict:
+        """d cost* / d latitude [cost per rad] and d cost* / d duration [cost per s].
+
+        Envelope theorem: at the optimum, d cost*/d theta = sum_t mu_t d g_t / d theta, with
+        g_t(s; theta) <= 0 the un-normalised constraint rows, mu_t their duals and d g_t/d
+        theta from JAX (jacfwd through the exact propagator, with the time grid moving with
+        the duration).
+        """
+        if not allocation.feasible:
+            raise ValueError("the allocation is infeasible: no derivative of its cost")
+        if self.mission is None:
+            raise ValueError(
+                "cost_derivative needs a Mission (this allocator was built from sensitivities)"
+            )
+        if allocation._solution is None:
+            raise ValueError("the allocation carries no dual solution (it was not made by solve)")
+        specs, lam, bound = allocation._solution
+        s_free = np.array([specs[s] for s in self.free])
+        s_fixed = np.array([specs[s] for s in self.fixed])
+        idx_free = [self._budget_names.index(s) for s in self.free]
+        idx_fixed = [self._budget_names.index(s) for s in self.fixed]
+        k = self.k
+        scale_b = float(  # the bound_scale of the last solve
+            bound[-1] / np.asarray(self.requirement.bound_at(self.times[-1]))
+        )
+
+        def g(theta):
+            lat, dur = theta[0], theta[1]
+            t, sb = sensitivity_rows(self.mission, self.requirement, lat, dur)
+            b = scale_b * self.requirement.bound_at(t)
+            if self.statistical:
+                err2 = (sb[:, idx_free] ** 2) @ (s_free**2)
+                if idx_fixed:
+                    err2 = err2 + (sb[:, idx_fixed] ** 2) @ (s_fixed**2)
+                return err2 - (b / k) ** 2
+            err = jnp.abs(sb[:, idx_free]) @ s_free
+            if idx_fixed:
+                err = err + jnp.abs(sb[:, idx_fixed]) @ s_fixed
+            return err - b
+
+        theta = jnp.array([self.mission.latitude, self.mission.duration], DTYPE)
+        jac = np.asarray(jax.jacfwd(g)(theta))  # (T, 2)
+        # duals of the normalised rows -> duals of the un-normalised rows
+        norm = (bound / k) ** 2 if self.statistical else bound
+        mu = lam / norm
+        d = mu @ jac
+        return {"latitude": float(d[0]), "duration": float(d[1])}
+
+
+def allocate(mission: Mission, requirement: Requirement, sources: dict) -> Allocation:
+    """Cheapest continuous specs meeting ``requirement`` (see :class:`Allocator`)."""
+    return Allocator(mission, requirement, sources).solve()

@@ -1,0 +1,167 @@
+"""The constraint rows of a budget: sensitivities of the position error to each budget
+source, as JAX functions of the mission (differentiable in latitude and duration), and the
+exact rows of noise terms from a covariance analysis."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .. import local_level, schuler
+from .._config import DTYPE
+from ..earth import Earth
+from .specs import Mission, Requirement, budget_sources
+
+
+def alignment_map(mission_alignment: str, latitude, earth: Earth):
+    """((6, n_budget) matrix, budget source names): model sources = map @ budget sources
+    (levelling: psi0 = -eps_a / g; gyrocompassing: psi_z0 = -eps_g / (Omega cos lat))."""
+    budget = budget_sources(mission_alignment)
+    rows = []
+    for s in schuler.SOURCES:
+        row = [jnp.asarray(1.0 if b == s else 0.0, DTYPE) for b in budget]
+        if s == "psi0" and mission_alignment in ("levelled", "self"):
+            row = [
+                jnp.asarray(-1.0 / earth.gravity if b == "eps_a" else 0.0, DTYPE) for b in budget
+            ]
+        if s == "psi_z0" and mission_alignment == "self":
+            c = earth.rate * jnp.cos(latitude)
+            row = [(-1.0 / c if b == "eps_g" else jnp.asarray(0.0, DTYPE)) for b in budget]
+        rows.append(jnp.stack(row))
+    return jnp.stack(rows), tuple(budget)
+
+
+def constraint_times(mission: Mission, requirement: Requirement, duration):
+    """The mission's ``points`` uniform constraint times [s], from the requirement's start
+    (or duration / points) to ``duration`` [s] (a JAX value: the times move with it)."""
+    start = requirement.start(float(mission.duration))
+    first = jnp.maximum(start, duration / mission.points)
+    return first + (duration - first) * jnp.linspace(0.0, 1.0, mission.points)
+
+
+def sensitivity_rows(mission: Mission, requirement: Requirement, latitude, duration):
+    """(T,) constraint times [s] and (T, n_budget) position sensitivities [m per SI unit],
+    differentiable in ``latitude`` [rad] and ``duration`` [s]."""
+    t = constraint_times(mission, requirement, duration)
+    return t, rows_at(mission, t, latitude, statistical=requirement.k is not None)
+
+
+def rows_at(mission: Mission, t, latitude, *, statistical: bool):
+    """(T, n_budget) sensitivities of the mission's model at the times ``t`` [s], one column
+    per budget source (:func:`budget_sources`): the single channel's signed position
+    sensitivities, or the 3D model's horizontal ones (see :func:`_rows_local_level`)."""
+    earth = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), mission.earth)
+    t = jnp.asarray(t, DTYPE)
+    lat = jnp.asarray(latitude, DTYPE)
+    names = budget_sources(mission.alignment)
+    if mission.model == "local-level":
+        return _rows_jit(t, lat, earth, mission.alignment, statistical, names)
+    return _rows_single_jit(t, lat, earth, mission.alignment)
+
+
+def _rows_single_channel(t, latitude, earth, alignment: str):
+    # traced times: one exact transition per interval, differentiable in t and latitude
+    sens = schuler.sensitivity(t, latitude, earth)
+    s_model = jnp.stack([getattr(sens, s) for s in schuler.SOURCES], axis=1)  # (T, 6)
+    amap, _ = alignment_map(alignment, latitude, earth)
+    return s_model @ amap
+
+
+_rows_single_jit = jax.jit(_rows_single_channel, static_argnames=("alignment",))
+
+
+#: 3D meaning of each budget source: the INSErrors field and the axes one spec applies to
+#: (body = NED for the level, north-pointing vehicle). A spec is per axis: "eps_g" is the
+#: sigma (or bound) of each level gyro, "psi0" of each initial tilt.
+SOURCES_3D = {
+    "psi0": ("attitude0", (0, 1)),
+    "eps_a": ("accel_bias", (0, 1)),
+    "eps_g": ("gyro_bias", (0, 1)),
+    "eps_gz": ("gyro_bias", (2,)),
+    "v0": ("velocity0", (0, 1)),
+    "psi_z0": ("attitude0", (2,)),
+}
+_FIELD_OFFSET = {"gyro_bias": 0, "accel_bias": 3, "attitude0": 6, "velocity0": 9}
+
+
+def _rows_local_level(t, latitude, earth, alignment: str, statistical: bool, names: tuple):
+    """(T, n_budget) horizontal sensitivities of the 3D model, one column per budget source.
+
+    Each axis j of a source has the horizontal sensitivity h_j = |d (N, E) / d e_j|: the
+    response to a unit error, the model being linear (one batched exact propagation of the
+    12 unit errors, alignment included: levelling sets the tilts from the accelerometers,
+    gyrocompassing the heading from the east gyro, :func:`local_level.align`).
+    The axes share one spec, so a source's row is sqrt(sum_j h_j^2) (statistical: the DRMS of
+    independent axes) or sum_j h_j (worst case: the triangle inequality)."""
+    # the error is linear in the sources: propagate the 12 unit errors as one batch
+    eye = jnp.eye(12, dtype=DTYPE)
+    e = local_level.INSErrors(
+        eye[:, 0:3], eye[:, 3:6], eye[:, 6:9], eye[:, 9:12], jnp.zeros((12, 3), DTYPE),
+        jnp.zeros((12,), DTYPE),
+    )  # fmt: skip
+    if alignment in ("levelled", "self"):
+        a = jnp.asarray(local_level.align(e, latitude, earth=earth).attitude0)
+        if alignment == "levelled":  # levelling only: the heading error stays given
+            a = a.at[:, 2].set(eye[:, 8])
+        e = dataclasses.replace(e, attitude0=a)
+    pos = local_level.stationary_response(e, t, latitude, earth=earth).position
+    jac = jnp.moveaxis(pos[..., :2], 0, -1)  # (T, 2, 12)
+    h2 = jac[:, 0] ** 2 + jac[:, 1] ** 2
+    cols = []
+    for name in names:
+        field, axes = SOURCES_3D[name]
+        sel = h2[:, [_FIELD_OFFSET[field] + a for a in axes]]
+        if statistical:
+            cols.append(jnp.sqrt(jnp.sum(sel, axis=1) + 1e-300))
+        else:
+            cols.append(jnp.sum(jnp.sqrt(sel + 1e-300), axis=1))
+    return jnp.stack(cols, axis=1)
+
+
+_rows_jit = jax.jit(_rows_local_level, static_argnames=("alignment", "statistical", "names"))
+
+# --- noise terms from the covariance analysis -------------------------------------------------
+
+#: Covariance source groups with a single spec each, and the SensorSpec field that scales them.
+NOISE_GROUPS = {
+    "gyro random walk": ("gyro", "random_walk"),
+    "accel random walk": ("accel", "random_walk"),
+    "gyro rate random walk": ("gyro", "rate_random_walk"),
+    "accel rate random walk": ("accel", "rate_random_walk"),
+    "gyro bias instability": ("gyro", "instability"),
+    "accel bias instability": ("accel", "instability"),
+    "gyro turn-on bias": ("gyro", "bias"),
+    "accel turn-on bias": ("accel", "bias"),
+}
+
+
+def covariance_sensitivities(cov, imu) -> dict:
+    """Rows for :meth:`Allocator.from_sensitivities` from a covariance analysis, so the
+    statistical rule budgets noise terms too: each group's horizontal variance is
+    proportional to its spec squared (the models are linear in the noise amplitudes), so
+    S_g(t) = sqrt(var_g(t)) / spec_g is exact. Gauss-Markov rows hold for the analysed
+    correlation time. Groups whose spec is zero, or that mix axes with different specs, are
+    left out.
+
+    Args:
+        cov: an :class:`inspro.covariance.Covariance` of the mission (3D horizontal, or the
+            single channel's north error).
+        imu: the :class:`inspro.sensors.IMUSpec` it was computed with.
+
+    Returns:
+        ``{group: (T,) array}`` in metres per unit of the group's spec (SI).
+    """
+    idx = cov.horizontal_index
+    out = {}
+    for group, (triad, field) in NOISE_GROUPS.items():
+        if group not in cov.contributions:
+            continue
+        spec = getattr(imu, triad).axes(field)
+        if not np.all(spec == spec[0]) or spec[0] <= 0:
+            continue
+        var = sum(np.asarray(cov.contributions[group])[:, i, i] for i in idx)
+        out[group] = np.sqrt(np.maximum(var, 0.0)) / spec[0]
+    return out

@@ -1,0 +1,260 @@
+"""``inspro budget`` and ``inspro report``: one study pipeline (:func:`inspro.budget.run_study`)
+behind both, so the same study gives the same answer and exit status."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from .. import units
+from .common import UsageError, emit, fmt_time, plot_path
+
+
+def add_budget_parser(sub) -> None:
+    p = sub.add_parser(
+        "budget",
+        help="cheapest sensor specs meeting a drift requirement (continuous and catalog)",
+        description=(
+            "Allocate a specification to every error source at least cost so that the "
+            "position error meets the study's requirement at every time (cvxpy). Without a "
+            "file: a 4 h cruise at 45 deg N, 1 nmi/h at 95 %. Exit status 1 when the "
+            "requirement cannot be met (the diagnosis says why)."
+        ),
+    )
+    p.add_argument("study", nargs="?", default=None, help="study TOML file (schema in the README)")
+    p.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    p.add_argument(
+        "--plot",
+        default=None,
+        metavar="FILE",
+        help="write the allocation and Pareto plot (.png, .pdf or .svg)",
+    )
+    p.add_argument(
+        "--pareto",
+        type=int,
+        default=25,
+        metavar="N",
+        help="points of the Pareto front [default 25]",
+    )
+    p.set_defaults(run=_run_budget)
+
+
+def _run_budget(args) -> int:
+    from .. import budget
+
+    plot = plot_path(args)
+    if not 2 <= args.pareto <= 500:
+        raise UsageError(f"--pareto: {args.pareto} must be between 2 and 500")
+    try:
+        study = budget.load_study(args.study)
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+    name = args.study or "built-in study"
+    result = budget.run_study(
+        study, name=name, pareto_points=args.pareto if plot is not None or args.json else None
+    )
+    alloc, derivative, cat, pareto = (
+        result.allocation, result.cost_derivative, result.catalog, result.pareto
+    )  # fmt: skip
+    if plot is not None:
+        from .. import plots
+        from .._io import save_figure
+
+        fig = plots.budget_allocation(
+            alloc, pareto, title=f"Budget: {study.requirement.describe()}"
+        )
+        save_figure(fig, plot, dpi=120)
+    emit(
+        args,
+        plot,
+        lambda: _budget_json(name, study, alloc, derivative, cat, pareto),
+        lambda: _budget_text(name, study, alloc, derivative, cat),
+    )
+    return 0 if alloc.feasible else 1
+
+
+def _margin(m: float) -> str:
+    if abs(m) < 1e-2:  # solver tolerance: the bound is met with equality
+        return "0 nmi (the bound is met with equality where active)"
+    return f"{m / units.NMI:.3g} nmi"
+
+
+def _money(x: float) -> str:
+    return f"{x:,.0f}"
+
+
+def _budget_text(name, study, alloc, derivative, cat) -> str:
+    m, r = study.mission, study.requirement
+    lines = [
+        f"inspro budget: {name}: {fmt_time(m.duration)} at {math.degrees(m.latitude):.4g} deg, "
+        f"{m.model}, alignment {m.alignment}",
+        f"requirement: {r.describe()} ({m.points} constraint times)",
+    ]
+    if m.model == "local-level" and r.k is not None:
+        from ..budget import STATISTICS_RADIAL
+
+        k = STATISTICS_RADIAL[r.statistic]
+        lines.append(
+            f"  3D: horizontal radial error, stationary, level, heading north; the bound holds "
+            f"{k:.4g} x DRMS (valid for any N/E error ellipse)"
+        )
+    lines.append("")
+    if not alloc.feasible:
+        lines.append(alloc.diagnosis)
+        return "\n".join(lines)
+    i = int(np.argmin(alloc.bound - alloc.achieved))
+    tc = alloc.times[i]
+    if alloc.statistic == "worst-case":
+        shares = {s: c[i] / alloc.achieved[i] for s, c in alloc.contributions.items()}
+    else:
+        shares = {s: c[i] ** 2 / alloc.achieved[i] ** 2 for s, c in alloc.contributions.items()}
+    head = [
+        "source",
+        "spec",
+        "cost",
+        f"share at {fmt_time(tc)}",
+        f"error at {fmt_time(tc)} [nmi]",
+    ]
+    rows = []
+    for s in alloc.specs:
+        fixed = s in alloc.fixed
+        rows.append(
+            [
+                s,
+                alloc.specs_display[s] + (" (fixed)" if fixed else ""),
+                "-" if fixed else _money(alloc.cost_by_source[s]),
+                f"{100 * shares[s]:.1f} %",
+                f"{alloc.contributions[s][i] / units.NMI:.4g}",
+            ]
+        )
+    widths = [max(len(x[k]) for x in [head, *rows]) for k in range(len(head))]
+    lines.append("  ".join(h.ljust(w) for h, w in zip(head, widths, strict=True)))
+    lines.append("  ".join("-" * w for w in widths))
+    lines.extend("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)) for row in rows)
+    lines += [
+        "",
+        f"total cost: {_money(alloc.cost)}",
+        "active constraints at: " + ", ".join(fmt_time(t) for t in alloc.critical_times),
+        f"margin: {_margin(alloc.margin)} (min over t of bound - achieved)",
+        f"shadow price: {alloc.shadow_price * units.NMI:,.0f} per nmi of uniform relaxation of the bound",
+    ]
+    if derivative is not None:
+        lines.append(
+            f"d cost / d latitude: {derivative['latitude'] * units.DEG:,.1f} per deg; "
+            f"d cost / d duration: {derivative['duration'] * units.HOUR:,.1f} per h"
+        )
+    if alloc.assumed_zero:
+        lines.append("not budgeted (assumed error-free): " + ", ".join(alloc.assumed_zero))
+    if cat is not None:
+        lines.append("")
+        if cat.feasible:
+            lines.append(
+                "catalog (one grade per slot): "
+                + ", ".join(f"{k} = {v}" for k, v in cat.grades.items())
+                + f"; cost {_money(cat.cost)}; margin {cat.margin / units.NMI:.3g} nmi"
+            )
+        else:
+            lines.append(f"catalog: {cat.diagnosis}")
+    return "\n".join(lines)
+
+
+def _statistic_k(mission, requirement):
+    """The factor on the RMS (1-D sigma or DRMS) that the statistical rule bounds."""
+    from ..budget import STATISTICS, STATISTICS_RADIAL
+
+    table = STATISTICS_RADIAL if mission.model == "local-level" else STATISTICS
+    return table[requirement.statistic]
+
+
+def _budget_json(name, study, alloc, derivative, cat, pareto) -> dict:
+    m, r = study.mission, study.requirement
+    out = {
+        "study": name,
+        "mission": {
+            "duration_s": m.duration,
+            "latitude_deg": math.degrees(m.latitude),
+            "alignment": m.alignment,
+            "model": m.model,
+            "points": m.points,
+        },
+        "requirement": {
+            "statistic": r.statistic,
+            "description": r.describe(),
+            "k": _statistic_k(m, r),
+        },
+        "feasible": alloc.feasible,
+        "diagnosis": alloc.diagnosis,
+        "cost": alloc.cost if alloc.feasible else None,
+        "sources": [
+            {
+                "name": s,
+                "spec_si": alloc.specs[s],
+                "spec": alloc.specs_display[s],
+                "fixed": s in alloc.fixed,
+                "cost": alloc.cost_by_source[s],
+                "contribution_m": [float(v) for v in alloc.contributions[s]],
+            }
+            for s in alloc.specs
+        ],
+        "times_s": [float(v) for v in alloc.times],
+        "bound_m": [float(v) for v in alloc.bound],
+        "achieved_m": [float(v) for v in alloc.achieved],
+        "critical_times_s": [float(v) for v in alloc.critical_times],
+        "margin_m": alloc.margin,
+        "shadow_price_per_m": alloc.shadow_price if alloc.feasible else None,
+        "cost_derivative": None
+        if derivative is None
+        else {"latitude_per_rad": derivative["latitude"], "duration_per_s": derivative["duration"]},
+        "assumed_zero": list(alloc.assumed_zero),
+    }
+    if cat is not None:
+        out["catalog"] = {
+            "feasible": cat.feasible,
+            "grades": cat.grades,
+            "cost": cat.cost if cat.feasible else None,
+            "margin_m": cat.margin,
+            "diagnosis": cat.diagnosis,
+        }
+    if pareto is not None:
+        s, c = pareto
+        out["pareto"] = {
+            "bound_scale": [float(v) for v in s],
+            "cost": [float(v) if np.isfinite(v) else None for v in c],
+        }
+    return out
+
+
+def add_report_parser(sub) -> None:
+    p = sub.add_parser(
+        "report",
+        help="a self-contained HTML report of a budget study (mission, assumptions, allocation, plots)",
+        description="Write one HTML file with the study, the assumptions, the allocation and the figures.",
+    )
+    p.add_argument(
+        "study", nargs="?", default=None, help="study TOML file [default: the built-in study]"
+    )
+    p.add_argument("-o", "--output", required=True, metavar="FILE.html", help="the report to write")
+    p.add_argument("--json", action="store_true", help="print {report, study} as JSON")
+    p.set_defaults(run=_run_report)
+
+
+def _run_report(args) -> int:
+    from .. import budget, report
+    from .._io import check_output_path
+
+    try:
+        out = check_output_path(args.output, (".html", ".htm"), "--output")
+        study = budget.load_study(args.study)
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+    name = args.study or "built-in study"
+    result = report.write_report(study, name, out)
+    if args.json:
+        print(json.dumps({"report": str(out), "study": name, "feasible": result.feasible}))
+    else:
+        print(f"report written to {out}")
+        if not result.feasible:
+            print(result.allocation.diagnosis)
+    return 0 if result.feasible else 1  # as `inspro budget`

@@ -1,0 +1,100 @@
+"""What every command shares: flag parsing in engineering units, one-line errors, the
+output (JSON or text, and the plot line), time formatting, text tables."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from .. import units
+
+LENGTH_UNITS = {"m": 1.0, "km": units.KM, "nmi": units.NMI}
+
+
+class UsageError(Exception):
+    """A bad flag value: reported on one line, exit status 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, no usage dump
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def parse_flag(args, flag: str, expected: str, default_unit: str | None = None) -> float:
+    text = getattr(args, flag.lstrip("-").replace("-", "_"))
+    try:
+        return units.parse(text, expected, default_unit=default_unit)
+    except ValueError as err:
+        raise UsageError(f"{flag}: {err}") from None
+
+
+def emit(args, plot, make_json, make_text) -> None:
+    """Print the command's result: JSON (with the plot's path) or the text and a plot line."""
+    if args.json:
+        out = make_json()
+        if plot is not None:
+            out["plot"] = str(plot)
+        print(json.dumps(out, indent=2))
+    else:
+        print(make_text())
+        if plot is not None:
+            print(f"\nplot written to {plot}")
+
+
+def mission_grid(args, max_steps: float) -> tuple[float, float, float]:
+    """--latitude [rad], --duration and --step [s], checked (one-line errors)."""
+    latitude = parse_flag(args, "--latitude", "angle", "deg")
+    if abs(latitude) > math.pi / 2:
+        raise UsageError(f"--latitude: {args.latitude!r} is outside [-90, 90] deg")
+    duration = parse_flag(args, "--duration", "time", "h")
+    step = parse_flag(args, "--step", "time", "s")
+    if duration <= 0:
+        raise UsageError(f"--duration: {args.duration!r} must be positive")
+    if step <= 0 or step > duration:
+        raise UsageError(
+            f"--step: {args.step!r} must be positive and at most the duration ({args.duration})"
+        )
+    if duration / step > max_steps:
+        limit = f"{max_steps:.0e}".replace("e+0", "e")  # 5e6
+        raise UsageError(
+            f"--step: {args.step!r} makes {duration / step:.3g} steps; use at most {limit}"
+        )
+    return latitude, duration, step
+
+
+def plot_path(args):
+    """The --plot target, checked before any work is done (None when not asked for)."""
+    if args.plot is None:
+        return None
+    from .._io import FIGURE_FORMATS, check_output_path
+
+    try:
+        return check_output_path(args.plot, FIGURE_FORMATS, "--plot")
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+
+
+def fmt_time(seconds: float) -> str:
+    if seconds < units.HOUR and abs(seconds / 60 - round(seconds / 60)) < 1e-9:
+        return f"{seconds / 60:g} min"
+    if abs(seconds / units.HOUR - round(seconds / units.HOUR)) < 1e-9:
+        return f"{seconds / units.HOUR:g} h"
+    return f"{seconds / units.HOUR:.3g} h"
+
+
+def text_table(heads, rows, left: int) -> list[str]:
+    widths = [max(len(r[k]) for r in [heads, *rows]) for k in range(len(heads))]
+
+    def line(cells):
+        a = [c.ljust(w) for c, w in zip(cells[:left], widths[:left], strict=True)]
+        b = [c.rjust(w) for c, w in zip(cells[left:], widths[left:], strict=True)]
+        return "  ".join(a + b).rstrip()
+
+    return [line(heads), "  ".join("-" * w for w in widths), *(line(r) for r in rows)]
+
+
+def version() -> str:
+    from .. import __version__
+
+    return f"inspro {__version__}"

@@ -1,0 +1,252 @@
+"""The psi-angle error dynamics of a NED INS: sources, states, F and G, frames."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Literal, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.typing import ArrayLike
+
+from .._config import DTYPE
+from .._linear import skew
+from .._pytree import pytree_dataclass
+from ..earth import WGS84, Earth
+
+#: Vertical-channel options (see the package docstring).
+Vertical = Literal["none", "free", "baro"]
+VERTICAL: tuple[Vertical, ...] = ("none", "free", "baro")
+#: Indices, in the full 10-state vector (dr N E D, dv N E D, psi N E D, baro state), of the
+#: states each vertical option keeps.
+STATE_INDEX = {"none": (0, 1, 3, 4, 6, 7, 8), "free": tuple(range(9)), "baro": tuple(range(10))}
+#: Names of the 3D sources (fields of :class:`INSErrors`).
+SOURCES = ("gyro_bias", "accel_bias", "attitude0", "velocity0", "position0", "baro_bias")
+
+
+def _zeros3():
+    return np.zeros(3)
+
+
+@pytree_dataclass
+class INSErrors:
+    """Error sources of a 3D INS, SI units (a JAX pytree; leading axes broadcast to a batch).
+
+    Attributes:
+        gyro_bias: (..., 3) gyro errors in the body frame, measured - true [rad/s].
+        accel_bias: (..., 3) accelerometer errors in the body frame, measured - true [m/s^2].
+        attitude0: (..., 3) initial attitude error phi in NED [rad] (tilts about north and
+            east, heading error about down).
+        velocity0: (..., 3) initial NED velocity error [m/s].
+        position0: (..., 3) initial NED position error [m].
+        baro_bias: (...) barometric altitude error, up-positive [m] (``vertical="baro"``).
+    """
+
+    gyro_bias: ArrayLike = dataclasses.field(default_factory=_zeros3)
+    accel_bias: ArrayLike = dataclasses.field(default_factory=_zeros3)
+    attitude0: ArrayLike = dataclasses.field(default_factory=_zeros3)
+    velocity0: ArrayLike = dataclasses.field(default_factory=_zeros3)
+    position0: ArrayLike = dataclasses.field(default_factory=_zeros3)
+    baro_bias: ArrayLike = 0.0
+
+
+@pytree_dataclass
+class NavErrors:
+    """3D navigation errors on a time grid (JAX pytree). Shapes: ``batch + (T, 3)``.
+
+    Attributes:
+        position: NED position error [m].
+        velocity: true-frame NED velocity error [m/s].
+        attitude: true-frame attitude error phi [rad] (about N, E, D).
+        psi: the psi-angle attitude error of the computer frame [rad].
+        horizontal: ``batch + (T,)`` horizontal radial error sqrt(dr_N^2 + dr_E^2) [m].
+    """
+
+    position: jax.Array
+    velocity: jax.Array
+    attitude: jax.Array
+    psi: jax.Array
+    horizontal: jax.Array
+
+
+def dcm(euler):
+    """Body-to-NED direction cosine matrix from (roll, pitch, heading) [rad] (ZYX order)."""
+    r, p, y = euler[..., 0], euler[..., 1], euler[..., 2]
+    cr, sr, cp, sp, cy, sy = jnp.cos(r), jnp.sin(r), jnp.cos(p), jnp.sin(p), jnp.cos(y), jnp.sin(y)
+    return jnp.stack(
+        [
+            jnp.stack([cp * cy, -cr * sy + sr * sp * cy, sr * sy + cr * sp * cy], -1),
+            jnp.stack([cp * sy, cr * cy + sr * sp * sy, -sr * cy + cr * sp * sy], -1),
+            jnp.stack([-sp, sr * cp, cr * cp], -1),
+        ],
+        -2,
+    )
+
+
+def euler_errors(phi, euler):
+    """Roll / pitch / heading errors [rad] (computed - true) from the NED attitude error phi.
+
+    With C~ = (I - [phi x]) C(e) = C(e + de), each partial derivative dC/de_i C^T is a skew
+    matrix [a_i x]; then -phi = sum_i a_i de_i. The a_i come from autodiff of :func:`dcm`.
+    For a level vehicle: d roll = -(phi_N cos h + phi_E sin h), d heading = -phi_D.
+    """
+    euler = jnp.asarray(euler, DTYPE)
+    c = dcm(euler)
+    jac = jax.jacfwd(dcm)(euler)  # (3, 3, 3): dC/de_i in the last axis
+    axes = []
+    for i in range(3):
+        s = jac[..., i] @ c.T
+        axes.append(jnp.stack([s[2, 1], s[0, 2], s[1, 0]]))
+    a = jnp.stack(axes, axis=1)  # columns a_i
+    return jnp.linalg.solve(
+        a, -jnp.moveaxis(jnp.asarray(phi, DTYPE), -1, 0).reshape(3, -1)
+    ).T.reshape(jnp.shape(phi))
+
+
+def baro_gains(time_constant: float, earth: Earth = WGS84, altitude: float = 0.0):
+    """(k1 [1/s], k2 [1/s^2], k3 [1/s^3]) placing the baro loop's three poles at -1/tau."""
+    r = earth.radius + altitude
+    g = earth.gravity * (earth.radius / r) ** 2
+    tau = time_constant
+    return 3.0 / tau, 3.0 / tau**2 + 2.0 * g / r, 1.0 / tau**3
+
+
+def rates(lat, alt, vel, earth):
+    """(r [m], g [m/s^2], Earth rate (3,) and transport rate (3,) in NED [rad/s])."""
+    r = earth.radius + alt
+    g = earth.gravity * (earth.radius / r) ** 2
+    omega = earth.rate * jnp.stack([jnp.cos(lat), jnp.zeros_like(lat), -jnp.sin(lat)], -1)
+    rho = jnp.stack([vel[..., 1] / r, -vel[..., 0] / r, -vel[..., 1] * jnp.tan(lat) / r], -1)
+    return r, g, omega, rho
+
+
+def system_matrix(lat, alt, vel, force, euler, earth: Earth, vertical: Vertical, tau):
+    """SI (F (n, n), G (n, 7)) of one piecewise-constant segment at latitude [rad], altitude
+    [m], NED velocity [m/s], specific force [m/s^2] and attitude [rad], for the states of
+    ``vertical`` (:data:`STATE_INDEX`); G maps the inputs (gyro errors [rad/s], accelerometer
+    errors [m/s^2], baro altitude error [m]) in the body frame. Pure JAX."""
+    r, g, omega, rho = rates(lat, alt, vel, earth)
+    c = dcm(euler)
+    eye = jnp.eye(3, dtype=DTYPE)
+    f = jnp.zeros((10, 10), DTYPE)
+    f = f.at[0:3, 0:3].set(-skew(rho))
+    f = f.at[0:3, 3:6].set(eye)
+    f = f.at[3:6, 3:6].set(-skew(2.0 * omega + rho))
+    f = f.at[3:6, 6:9].set(skew(force))
+    f = f.at[3:6, 0:3].set(jnp.diag(jnp.stack([-g / r, -g / r, 2.0 * g / r])))
+    f = f.at[6:9, 6:9].set(-skew(omega + rho))
+    gm = jnp.zeros((10, 7), DTYPE)
+    gm = gm.at[6:9, 0:3].set(-c)
+    gm = gm.at[3:6, 3:6].set(c)
+    if vertical == "baro":
+        k1, k2, k3 = baro_gains(tau, earth, alt)
+        f = f.at[2, 2].add(-k1)
+        f = f.at[5, 2].add(-k2)
+        f = f.at[5, 9].set(-1.0)
+        f = f.at[9, 2].set(k3)
+        gm = gm.at[2, 6].set(-k1)  # e = dr_D + b: the baro error enters like dr_D
+        gm = gm.at[5, 6].set(-k2)
+        gm = gm.at[9, 6].set(k3)
+    if vertical == "none":
+        # An altitude aid holds the *true-frame* vertical errors at zero. In the psi form the
+        # computer-frame vertical velocity error is then not zero but (delta theta x v)_D =
+        # (dr_N v_N + dr_E v_E) / r, and it feeds the horizontal channels through the
+        # Coriolis / transport terms -(2 Omega + rho) x dv. (Zero when stationary.)
+        w = 2.0 * omega + rho
+        f = f.at[3, 0:2].add(-w[1] * vel[0:2] / r)
+        f = f.at[4, 0:2].add(w[0] * vel[0:2] / r)
+    idx = jnp.array(STATE_INDEX[vertical])
+    return f[jnp.ix_(idx, idx)], gm[idx, :]
+
+
+def scales(earth: Earth, vertical: Vertical):
+    """Diagonal scaling of the augmented state (positions / R, velocities / (R w0), ...)."""
+    r, w, g = earth.radius, earth.schuler_frequency, earth.gravity
+    full = [1 / r] * 3 + [1 / (r * w)] * 3 + [1.0] * 3 + [1 / g]
+    states = [full[i] for i in STATE_INDEX[vertical]]
+    inputs = [1 / w] * 3 + [1 / g] * 3 + [1 / r]
+    return jnp.stack([jnp.asarray(s, DTYPE) for s in states + inputs])
+
+
+def augmented(env, earth, vertical: Vertical, tau):
+    """Scaled augmented matrices for every segment of ``env`` (leading axis S)."""
+
+    def one(lat, alt, vel, force, euler):
+        f, gm = system_matrix(lat, alt, vel, force, euler, earth, vertical, tau)
+        n = f.shape[0]
+        m = jnp.zeros((n + 7, n + 7), DTYPE)
+        m = m.at[:n, :n].set(f).at[:n, n:].set(gm)
+        d = scales(earth, vertical)
+        return d[:, None] * m / d[None, :]
+
+    return jax.vmap(one)(env["lat"], env["alt"], env["vel"], env["force"], env["euler"])
+
+
+def delta_theta(dr, lat, r):
+    """delta theta = (dr_E / r, -dr_N / r, -dr_E tan L / r) [rad]: true vs computer frame."""
+    return jnp.stack([dr[..., 1] / r, -dr[..., 0] / r, -dr[..., 1] * jnp.tan(lat) / r], -1)
+
+
+#: Names of the navigation error states, in the order of the full 10-state vector.
+STATE_NAMES = (
+    "position_N",
+    "position_E",
+    "position_D",
+    "velocity_N",
+    "velocity_E",
+    "velocity_D",
+    "psi_N",
+    "psi_E",
+    "psi_D",
+    "baro_accel",
+)
+
+
+class ErrorDynamics(NamedTuple):
+    """The error dynamics of a stationary vehicle, dr' ... = F x + G u (SI, NumPy).
+
+    Attributes:
+        F: (n, n) system matrix of the kept states [1/s].
+        G: (n, 7) input map: gyro errors (3, body) [rad/s], accelerometer errors (3, body)
+            [m/s^2], baro altitude error [m].
+        states: indices of the kept states in the full 10-state vector.
+        names: their names (:data:`STATE_NAMES`).
+        scale: (n,) scaling of the states to well-conditioned (radian-like) coordinates.
+    """
+
+    F: np.ndarray
+    G: np.ndarray
+    states: tuple[int, ...]
+    names: tuple[str, ...]
+    scale: np.ndarray
+
+
+def error_dynamics(
+    latitude,
+    *,
+    attitude=(0.0, 0.0, 0.0),
+    vertical: Vertical = "none",
+    baro_time_constant: float = 100.0,
+    earth: Earth = WGS84,
+) -> ErrorDynamics:
+    """F and G of a stationary vehicle at ``latitude`` [rad] and ``attitude`` (roll, pitch,
+    heading) [rad], specific force (0, 0, -g): what the covariance analysis and the mode
+    analysis build on."""
+    lat = jnp.asarray(latitude, DTYPE)
+    zero = jnp.zeros((), DTYPE)
+    force = jnp.stack([zero, zero, -jnp.asarray(float(earth.gravity), DTYPE)])
+    e64 = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), earth)
+    f, g = system_matrix(
+        lat, zero, jnp.zeros(3, DTYPE), force, jnp.asarray(attitude, DTYPE), e64, vertical,
+        jnp.asarray(baro_time_constant, DTYPE),
+    )  # fmt: skip
+    n = f.shape[0]
+    states = STATE_INDEX[vertical]
+    return ErrorDynamics(
+        np.asarray(f),
+        np.asarray(g),
+        states,
+        tuple(STATE_NAMES[i] for i in states),
+        np.asarray(scales(e64, vertical))[:n],
+    )

@@ -1,0 +1,340 @@
+"""Exact propagation of the 3D errors (jit, ``lax.scan``), self-alignment, and the
+autodiff sensitivities to the sources, latitude and heading."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Literal
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .. import _checks, _linear
+from .._config import DTYPE, ensure_x64
+from ..earth import WGS84, Earth
+from .dynamics import (
+    STATE_INDEX,
+    VERTICAL,
+    INSErrors,
+    NavErrors,
+    Vertical,
+    augmented,
+    dcm,
+    delta_theta,
+    scales,
+)
+from .trajectory import Trajectory, env_arrays, stationary_env
+
+
+@dataclasses.dataclass(frozen=True)
+class _Static:
+    vertical: Vertical
+    grid: _linear.Grid
+    constant: bool
+
+
+def initial_state(errors: INSErrors, env0, earth, vertical: Vertical, batch):
+    """(prod(batch), n + 7) scaled initial augmented states (errors and constant inputs)."""
+    lat, alt, vel = env0["lat"], env0["alt"], env0["vel"]
+    r = earth.radius + alt
+    dr = jnp.broadcast_to(jnp.asarray(errors.position0, DTYPE), (*batch, 3))
+    dv_n = jnp.broadcast_to(jnp.asarray(errors.velocity0, DTYPE), (*batch, 3))
+    phi = jnp.broadcast_to(jnp.asarray(errors.attitude0, DTYPE), (*batch, 3))
+    dth = delta_theta(dr, lat, r)
+    psi = phi - dth
+    dv = dv_n + jnp.cross(dth, jnp.broadcast_to(vel, (*batch, 3)))
+    full = (
+        [dr[..., i] for i in range(3)]
+        + [dv[..., i] for i in range(3)]
+        + [psi[..., i] for i in range(3)]
+    )
+    full.append(jnp.zeros(batch, DTYPE))
+    states = [full[i] for i in STATE_INDEX[vertical]]
+    eps = jnp.broadcast_to(jnp.asarray(errors.gyro_bias, DTYPE), (*batch, 3))
+    nab = jnp.broadcast_to(jnp.asarray(errors.accel_bias, DTYPE), (*batch, 3))
+    b = jnp.broadcast_to(jnp.asarray(errors.baro_bias, DTYPE), batch)
+    inputs = [eps[..., i] for i in range(3)] + [nab[..., i] for i in range(3)] + [b]
+    z = jnp.stack(states + inputs, -1).reshape(-1, len(states) + 7)
+    return z * scales(earth, vertical)[None, :]
+
+
+def _batch_shape(errors: INSErrors):
+    shapes = [
+        jnp.shape(errors.gyro_bias)[:-1],
+        jnp.shape(errors.accel_bias)[:-1],
+        jnp.shape(errors.attitude0)[:-1],
+        jnp.shape(errors.velocity0)[:-1],
+        jnp.shape(errors.position0)[:-1],
+        jnp.shape(errors.baro_bias),
+    ]
+    return jnp.broadcast_shapes(*shapes)
+
+
+def _core(errors, tparams, env_steps, env_out, earth, tau, static: _Static):
+    """Pure propagation: errors (batched), per-interval env, output-time env -> NavErrors."""
+    vertical, grid = static.vertical, static.grid
+    batch = _batch_shape(errors)
+    env0 = {k: v[0] for k, v in env_out.items()} if static.constant else env_out["initial"]
+    z0 = initial_state(errors, env0, earth, vertical, batch)
+    ms = augmented(env_steps, earth, vertical, tau)
+    n = len(STATE_INDEX[vertical])
+    # a uniform grid is only chosen for constant dynamics (see prepare)
+    out = _linear.propagate_outputs(ms[0] if static.constant else ms, z0, tparams, grid, n)
+    d = scales(earth, vertical)[:n]
+    out = jnp.moveaxis(out / d, 0, 1)  # (b, T, n) SI
+    full = (
+        jnp.zeros((*out.shape[:-1], 10), DTYPE).at[..., jnp.array(STATE_INDEX[vertical])].set(out)
+    )
+    lat_o = env_out["lat"] if not static.constant else env_out["lat"][:1]
+    alt_o = env_out["alt"] if not static.constant else env_out["alt"][:1]
+    vel_o = env_out["vel"] if not static.constant else env_out["vel"][:1]
+    r_o = earth.radius + alt_o
+    if vertical == "none":  # the held true-frame vertical velocity error, in the psi form
+        held = (full[..., 0] * vel_o[..., 0] + full[..., 1] * vel_o[..., 1]) / r_o
+        full = full.at[..., 5].set(held)
+    dr, dv, psi = full[..., 0:3], full[..., 3:6], full[..., 6:9]
+    dth = delta_theta(dr, lat_o, r_o)
+    phi = psi + dth
+    dv_n = dv - jnp.cross(dth, vel_o)
+    shape = batch + (() if grid.scalar else (grid.n,))
+
+    def shaped(x):
+        return x.reshape((*shape, 3))
+
+    return NavErrors(
+        position=shaped(dr),
+        velocity=shaped(dv_n),
+        attitude=shaped(phi),
+        psi=shaped(psi),
+        horizontal=jnp.hypot(dr[..., 0], dr[..., 1]).reshape(shape),
+    )
+
+
+_core_jit = jax.jit(_core, static_argnames="static")
+
+
+def prepare(errors, t, trajectory_or_latitude, vertical, attitude, earth, baro_time_constant):
+    """Boundary checks and the arguments of the pure propagation (errors, time parameters,
+    environments, Earth, tau, static choices)."""
+    ensure_x64()
+    if not isinstance(errors, INSErrors):
+        raise ValueError(
+            f"errors must be an inspro.local_level.INSErrors, got {type(errors).__name__}"
+        )
+    if vertical not in VERTICAL:
+        raise ValueError(f"vertical={vertical!r}; expected one of {', '.join(VERTICAL)}")
+    if not (math.isfinite(baro_time_constant) and baro_time_constant > 0):
+        raise ValueError(f"baro_time_constant={baro_time_constant!r} s must be positive")
+    _checks.check_earth(earth)
+    for name in ("gyro_bias", "accel_bias", "attitude0", "velocity0", "position0"):
+        shape = np.shape(getattr(errors, name))
+        if len(shape) == 0 or shape[-1] != 3:
+            raise ValueError(
+                f"errors.{name} must have a last axis of length 3 (N, E, D or body x, y, z), got shape {shape}"
+            )
+    _checks.check_finite_leaves(errors, "errors")
+    t_np = _checks.check_time_grid(t)
+    if isinstance(trajectory_or_latitude, Trajectory) and t_np is not None:
+        trajectory_or_latitude.sample(np.atleast_1d(t_np)[-1:], earth)  # range check
+    att = jnp.asarray(attitude, DTYPE)
+    if att.shape != (3,):
+        raise ValueError(f"attitude must be (roll, pitch, heading) [rad], got shape {att.shape}")
+    earth64 = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), earth)
+    env_steps, env_out, constant = env_arrays(trajectory_or_latitude, t_np, att, earth)
+    grid, tparams = _linear.grid_for(t_np, np.shape(t))
+    if t_np is None or not constant:  # traced times or time-varying dynamics: per interval
+        grid = _linear.Grid(False, grid.n, 0, grid.scalar)
+        tparams = (jnp.reshape(jnp.asarray(t, DTYPE), (grid.n,)),)
+    static = _Static(vertical, grid, constant)
+    errors = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), errors)
+    return (
+        errors,
+        tparams,
+        env_steps,
+        env_out,
+        earth64,
+        jnp.asarray(baro_time_constant, DTYPE),
+        static,
+    )
+
+
+def propagate(
+    errors: INSErrors,
+    t,
+    trajectory_or_latitude,
+    *,
+    vertical: Vertical = "none",
+    attitude=(0.0, 0.0, 0.0),
+    alignment: Literal["given", "self"] = "given",
+    baro_time_constant: float = 100.0,
+    earth: Earth = WGS84,
+) -> NavErrors:
+    """Propagate 3D INS errors by exact piecewise-constant transitions (jit, ``lax.scan``).
+
+    Args:
+        errors: :class:`INSErrors` (SI; leading axes broadcast to a batch).
+        t: output times [s], scalar or strictly increasing 1-d grid, t[0] >= 0.
+        trajectory_or_latitude: a latitude [rad] (stationary, at ``attitude``) or a
+            :class:`Trajectory` covering ``t``.
+        vertical: ``"none"``, ``"free"`` or ``"baro"``.
+        attitude: (roll, pitch, heading) [rad] of the stationary vehicle.
+        alignment: ``"given"`` (attitude0 as given) or ``"self"`` (attitude0 from stationary
+            levelling and gyrocompassing on the sensor errors themselves, :func:`align`).
+        baro_time_constant: tau [s] of the baro loop (all three poles at -1/tau).
+        earth: Earth constants.
+
+    Returns:
+        :class:`NavErrors` with fields of shape ``batch + t.shape + (3,)``.
+
+    Example:
+        >>> import numpy as np
+        >>> from inspro import local_level, units
+        >>> e = local_level.INSErrors(gyro_bias=np.array([0.0, 0.0, 0.01]) * units.DEG_PER_HOUR)
+        >>> s = local_level.propagate(e, np.arange(0, 8 * 3600 + 1, 60.0), 45 * units.DEG)
+        >>> s.position.shape
+        (481, 3)
+    """
+    if alignment not in ("given", "self"):
+        raise ValueError(f"alignment={alignment!r}; expected 'given' or 'self'")
+    if alignment == "self":
+        if isinstance(trajectory_or_latitude, Trajectory):
+            lat0, att0 = trajectory_or_latitude.latitude[0], trajectory_or_latitude.attitude[0]
+        else:
+            lat0, att0 = trajectory_or_latitude, attitude
+        errors = align(errors, lat0, attitude=att0, earth=earth)
+    args = prepare(errors, t, trajectory_or_latitude, vertical, attitude, earth, baro_time_constant)
+    return _core_jit(*args[:-1], static=args[-1])
+
+
+def align(
+    errors: INSErrors, latitude, *, attitude=(0.0, 0.0, 0.0), earth: Earth = WGS84
+) -> INSErrors:
+    """Initial attitude errors of a stationary self-alignment (levelling + gyrocompassing).
+
+    At rest the alignment drives the velocity error rate and the horizontal tilt rates to
+    zero. With the NED sensor errors nabla_n = C nabla, eps_n = C eps at the alignment
+    attitude (phi-angle form, f = (0, 0, -g)):
+
+    - levelling, dv' = f x phi + nabla_n = 0:  phi_N = nabla_E / g,  phi_E = -nabla_N / g
+      (the tilt cancels the accelerometer bias: the Schuler loop is not excited by it);
+    - gyrocompassing, phi_E' = Omega sin L phi_N + Omega cos L phi_D - eps_E = 0:
+      phi_D = eps_E / (Omega cos L) - tan L nabla_E / g  (east gyro bias -> heading error).
+
+    The north gyro bias is not observable at rest and stays as a drift. Returns ``errors``
+    with ``attitude0`` replaced (initial position and velocity errors are kept).
+    """
+    _checks.check_latitude(latitude)
+    lat = jnp.asarray(latitude, DTYPE)
+    lat_c = _checks.concrete(latitude)
+    if lat_c is not None and abs(math.cos(float(lat_c))) < 1e-6:
+        raise ValueError("self-alignment (gyrocompassing) is impossible at the poles")
+    c = dcm(jnp.asarray(attitude, DTYPE))
+    nab = jnp.einsum("ij,...j->...i", c, jnp.asarray(errors.accel_bias, DTYPE))
+    eps = jnp.einsum("ij,...j->...i", c, jnp.asarray(errors.gyro_bias, DTYPE))
+    g, w = earth.gravity, earth.rate
+    phi_n = nab[..., 1] / g
+    phi_e = -nab[..., 0] / g
+    phi_d = eps[..., 1] / (w * jnp.cos(lat)) - jnp.tan(lat) * nab[..., 1] / g
+    return dataclasses.replace(errors, attitude0=jnp.stack([phi_n, phi_e, phi_d], -1))
+
+
+# --- sensitivities --------------------------------------------------------------------------
+
+
+def _zero_errors():
+    z3 = jnp.zeros(3, DTYPE)
+    return INSErrors(z3, z3, z3, z3, z3, jnp.zeros((), DTYPE))
+
+
+def sensitivity(
+    t,
+    trajectory_or_latitude,
+    *,
+    vertical: Vertical = "none",
+    attitude=(0.0, 0.0, 0.0),
+    baro_time_constant: float = 100.0,
+    earth: Earth = WGS84,
+    output: Literal["position", "velocity", "attitude"] = "position",
+) -> INSErrors:
+    """d output(t) / d source for every source, by ``jax.jacfwd`` through :func:`propagate`.
+
+    Returns :class:`INSErrors` whose vector fields have shape ``t.shape + (3, 3)`` (output
+    axis N/E/D, then source axis) and ``baro_bias`` ``t.shape + (3,)``. ``output`` is
+    ``"position"``, ``"velocity"`` or ``"attitude"``.
+    """
+    if output not in ("position", "velocity", "attitude"):
+        raise ValueError(f"output={output!r}; expected 'position', 'velocity' or 'attitude'")
+    args = prepare(
+        _zero_errors(), t, trajectory_or_latitude, vertical, attitude, earth, baro_time_constant
+    )
+    return _sens_jit(*args[1:-1], static=args[-1], output=output)
+
+
+def _sens(tparams, env_steps, env_out, earth, tau, static, output):
+    return jax.jacfwd(
+        lambda e: getattr(_core(e, tparams, env_steps, env_out, earth, tau, static), output)
+    )(_zero_errors())
+
+
+_sens_jit = jax.jit(_sens, static_argnames=("static", "output"))
+
+
+def stationary_response(
+    errors: INSErrors,
+    t,
+    latitude,
+    *,
+    heading=0.0,
+    vertical: Vertical = "none",
+    baro_time_constant: float = 100.0,
+    earth: Earth = WGS84,
+) -> NavErrors:
+    """Errors of a stationary, level vehicle at ``heading`` [rad]: :func:`propagate` as a pure
+    function of ``t`` [s], ``latitude`` [rad], ``heading`` and ``earth``, all of which may be
+    traced (differentiate through it with ``jax.jacfwd``; a traced ``t`` is propagated one
+    interval at a time). Used by the sensitivities below and by the budget's 3D rows.
+
+    Jit-safe: yes (values are checked only when concrete)."""
+    ensure_x64()
+    if np.ndim(t) > 1:
+        raise ValueError("t must be a scalar or a 1-d grid")
+    # the time grid and static choices (the Earth may be traced: it enters the env below)
+    errs, tparams, _env, _out, _earth, tau, static = prepare(
+        errors, t, 0.0, vertical, (0.0, 0.0, 0.0), WGS84, baro_time_constant
+    )
+    zero = jnp.zeros((), DTYPE)
+    env = stationary_env(latitude, jnp.stack([zero, zero, jnp.asarray(heading, DTYPE)]))
+    g = jnp.asarray(earth.gravity, DTYPE)
+    env["force"] = jnp.stack([0.0 * g, 0.0 * g, -g])[None]
+    earth64 = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), earth)
+    return _core(errs, tparams, env, env, earth64, tau, static)
+
+
+def _stationary_fn(errors, t, vertical, baro_time_constant, earth):
+    def position(lat, heading):
+        return stationary_response(
+            errors, t, lat, heading=heading, vertical=vertical,
+            baro_time_constant=baro_time_constant, earth=earth,
+        ).position  # fmt: skip
+
+    return position
+
+
+def latitude_sensitivity(
+    errors, t, latitude, *, heading=0.0, vertical="none", baro_time_constant=100.0, earth=WGS84
+):
+    """d position(t) / d latitude [m/rad] (stationary, level, at ``heading``), by autodiff."""
+    _checks.check_latitude(latitude)
+    f = _stationary_fn(errors, t, vertical, baro_time_constant, earth)
+    return jax.jacfwd(f, argnums=0)(jnp.asarray(latitude, DTYPE), jnp.asarray(heading, DTYPE))
+
+
+def heading_sensitivity(
+    errors, t, latitude, *, heading=0.0, vertical="none", baro_time_constant=100.0, earth=WGS84
+):
+    """d position(t) / d heading [m/rad] (stationary, level): body errors rotate with heading."""
+    _checks.check_latitude(latitude)
+    f = _stationary_fn(errors, t, vertical, baro_time_constant, earth)
+    return jax.jacfwd(f, argnums=1)(jnp.asarray(latitude, DTYPE), jnp.asarray(heading, DTYPE))

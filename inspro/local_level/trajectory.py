@@ -1,0 +1,212 @@
+"""Vehicle trajectories (samples, constant velocity, legs and turns) and the per-interval
+environment (latitude, altitude, velocity, attitude, specific force) the model is evaluated on."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import jax.numpy as jnp
+import numpy as np
+
+from .. import _checks
+from .._config import DTYPE
+from ..earth import WGS84, Earth
+
+
+@dataclasses.dataclass(frozen=True)
+class Trajectory:
+    """A vehicle trajectory given by samples (SI; angles in radians).
+
+    Attributes:
+        time: (K,) increasing sample times [s], starting at 0.
+        latitude, longitude, altitude: (K,) [rad, rad, m].
+        velocity: (K, 3) NED velocity [m/s].
+        attitude: (K, 3) roll, pitch, heading [rad].
+
+    Between samples every quantity is interpolated linearly (heading unwrapped). The
+    specific force is derived from the velocity: f = dv/dt + (2 Omega + rho) x v - g.
+    """
+
+    time: np.ndarray
+    latitude: np.ndarray
+    longitude: np.ndarray
+    altitude: np.ndarray
+    velocity: np.ndarray
+    attitude: np.ndarray
+
+    def __post_init__(self):
+        t = np.asarray(self.time, dtype=float)
+        k = t.shape[0] if t.ndim == 1 else -1
+        if t.ndim != 1 or k < 2:
+            raise ValueError(
+                f"trajectory time must be a 1-d array of >= 2 samples, got shape {t.shape}"
+            )
+        for name, shape in (
+            ("latitude", (k,)),
+            ("longitude", (k,)),
+            ("altitude", (k,)),
+            ("velocity", (k, 3)),
+            ("attitude", (k, 3)),
+        ):
+            a = np.asarray(getattr(self, name), dtype=float)
+            if a.shape != shape:
+                raise ValueError(f"trajectory {name} must have shape {shape}, got {a.shape}")
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"trajectory {name} contains NaN or inf")
+            object.__setattr__(self, name, a)
+        if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0) or t[0] != 0:
+            raise ValueError("trajectory time must be finite, strictly increasing and start at 0 s")
+        if np.any(np.abs(self.latitude) >= math.pi / 2):
+            raise ValueError("trajectory latitude must stay strictly inside (-90, 90) deg")
+        object.__setattr__(self, "time", t)
+        att = self.attitude.copy()
+        att[:, 2] = np.unwrap(att[:, 2])
+        object.__setattr__(self, "attitude", att)
+
+    @property
+    def duration(self) -> float:
+        return float(self.time[-1])
+
+    @property
+    def constant(self) -> bool:
+        """True when the error dynamics do not change along it (latitude, altitude,
+        velocity and attitude constant): then any step is exact."""
+        return all(
+            np.ptp(a, axis=0).max() == 0
+            for a in (self.latitude, self.altitude, self.velocity, self.attitude)
+        )
+
+    def sample(self, t, earth: Earth = WGS84) -> dict:
+        """Interpolated latitude, altitude, velocity, attitude and specific force at ``t``."""
+        t = np.asarray(t, dtype=float)
+        if np.any(t > self.time[-1] * (1 + 1e-12)):
+            raise ValueError(
+                f"times up to {float(t.max())!r} s go beyond the trajectory's end "
+                f"({self.duration!r} s)"
+            )
+        lat = np.interp(t, self.time, self.latitude)
+        alt = np.interp(t, self.time, self.altitude)
+        vel = np.stack([np.interp(t, self.time, self.velocity[:, i]) for i in range(3)], -1)
+        euler = np.stack([np.interp(t, self.time, self.attitude[:, i]) for i in range(3)], -1)
+        acc_s = np.gradient(self.velocity, self.time, axis=0)
+        acc = np.stack([np.interp(t, self.time, acc_s[:, i]) for i in range(3)], -1)
+        r = earth.radius + alt
+        g = earth.gravity * (earth.radius / r) ** 2
+        omega = earth.rate * np.stack([np.cos(lat), 0 * lat, -np.sin(lat)], -1)
+        rho = np.stack([vel[..., 1] / r, -vel[..., 0] / r, -vel[..., 1] * np.tan(lat) / r], -1)
+        force = acc + np.cross(2 * omega + rho, vel) - np.stack([0 * g, 0 * g, g], -1)
+        return {"lat": lat, "alt": alt, "vel": vel, "force": force, "euler": euler}
+
+    @classmethod
+    def constant_velocity(
+        cls,
+        latitude: float,
+        *,
+        speed: float,
+        track: float = math.pi / 2,
+        duration: float,
+        altitude: float = 0.0,
+        longitude: float = 0.0,
+        samples: int = 2001,
+        earth: Earth = WGS84,
+    ) -> Trajectory:
+        """Straight flight at constant NED velocity (speed [m/s], track [rad] from north),
+        level, heading = track. Due east (track pi/2) keeps latitude and the dynamics fixed."""
+        return cls.legs(
+            latitude,
+            [(duration, track, 0.0)],
+            speed=speed,
+            altitude=altitude,
+            longitude=longitude,
+            samples_per_second=(samples - 1) / duration,
+            earth=earth,
+        )
+
+    @classmethod
+    def legs(
+        cls,
+        latitude: float,
+        legs,
+        *,
+        speed: float,
+        altitude: float = 0.0,
+        longitude: float = 0.0,
+        samples_per_second: float = 1.0,
+        earth: Earth = WGS84,
+    ) -> Trajectory:
+        """Straight legs and coordinated turns at constant speed and altitude.
+
+        Args:
+            legs: sequence of ``(duration [s], track [rad], turn_rate [rad/s])``: the first
+                leg starts on ``track``; a leg with a non-zero turn rate turns at that rate
+                (banked at atan(V w / g)) for its duration, its track entry ignored except
+                for the first leg.
+        """
+        if not legs:
+            raise ValueError("legs is empty")
+        total = float(sum(leg[0] for leg in legs))
+        n = max(2, math.ceil(total * samples_per_second) + 1)
+        t = np.linspace(0.0, total, n)
+        bounds = np.cumsum([0.0] + [leg[0] for leg in legs])
+        track0 = float(legs[0][1])
+        rate = np.zeros(n)
+        for k, (d, _tr, w) in enumerate(legs):
+            if d <= 0:
+                raise ValueError(f"leg {k} has duration {d!r} s; expected > 0")
+            rate[(t >= bounds[k]) & (t < bounds[k + 1])] = w
+        # heading: integral of the turn rate
+        heading = track0 + np.concatenate(
+            [[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t))]
+        )
+        vel = np.stack([speed * np.cos(heading), speed * np.sin(heading), np.zeros(n)], -1)
+        r = earth.radius + altitude
+        lat = (
+            latitude
+            + np.concatenate([[0.0], np.cumsum(0.5 * (vel[1:, 0] + vel[:-1, 0]) * np.diff(t))]) / r
+        )
+        dlon = (
+            0.5 * (vel[1:, 1] / np.cos(lat[1:]) + vel[:-1, 1] / np.cos(lat[:-1])) * np.diff(t) / r
+        )
+        lon = longitude + np.concatenate([[0.0], np.cumsum(dlon)])
+        roll = np.arctan2(speed * rate, earth.gravity)
+        att = np.stack([roll, np.zeros(n), heading], -1)
+        return cls(t, lat, lon, np.full(n, float(altitude)), vel, att)
+
+
+def stationary_env(latitude, attitude):
+    """The (1-segment) environment of a stationary vehicle; the caller adds the force."""
+    lat = jnp.reshape(jnp.asarray(latitude, DTYPE), (1,))
+    att = jnp.reshape(jnp.asarray(attitude, DTYPE), (1, 3))
+    return {
+        "lat": lat,
+        "alt": jnp.zeros((1,), DTYPE),
+        "vel": jnp.zeros((1, 3), DTYPE),
+        "euler": att,
+    }
+
+
+def env_arrays(trajectory_or_latitude, t_np, attitude, earth):
+    """(env_steps, env_out, constant) for a stationary latitude or a Trajectory."""
+    if isinstance(trajectory_or_latitude, Trajectory):
+        traj = trajectory_or_latitude
+        if t_np is None:
+            raise ValueError("with a Trajectory the output times must be concrete (not traced)")
+        flat = np.atleast_1d(t_np)
+        if traj.constant:
+            s = traj.sample(np.array([0.0]), earth)
+            env = {k: jnp.asarray(v, DTYPE) for k, v in s.items()}
+            return env, env, True
+        prev = np.concatenate([[0.0], flat[:-1]])
+        mids = traj.sample(0.5 * (prev + flat), earth)
+        outs = traj.sample(flat, earth)
+        start = traj.sample(np.array([0.0]), earth)
+        env_steps = {k: jnp.asarray(v, DTYPE) for k, v in mids.items()}
+        env_out = {k: jnp.asarray(v, DTYPE) for k, v in outs.items()}
+        env_out["initial"] = {k: jnp.asarray(v[0], DTYPE) for k, v in start.items()}
+        return env_steps, env_out, False
+    lat = trajectory_or_latitude
+    _checks.check_latitude(lat)
+    env = stationary_env(lat, attitude)
+    env["force"] = jnp.asarray([[0.0, 0.0, -float(earth.gravity)]], DTYPE)  # f = -g at rest
+    return env, env, True

@@ -1,0 +1,138 @@
+"""The architecture holds: no module of inspro reaches into another module's underscore names
+(the private engine ``inspro._linear`` may use its own), the big concerns are packages of
+small modules, and every public name is exported and documented."""
+
+import ast
+import importlib
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+PKG = Path(__file__).resolve().parent.parent / "inspro"
+ENGINE = "inspro._linear"
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(PKG.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _resolve(module: str, is_package: bool, level: int, target: str | None) -> str:
+    base = module.split(".") if is_package else module.split(".")[:-1]
+    if level > 1:
+        base = base[: len(base) - (level - 1)]
+    return ".".join(base + ([target] if target else []))
+
+
+def _is_module(name: str) -> bool:
+    try:
+        return importlib.util.find_spec(name) is not None
+    except ModuleNotFoundError:
+        return False
+
+
+def _private(name: str) -> bool:
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def _violations(source: str, module: str, is_package: bool) -> list[str]:
+    """Imports of another module's underscore name, and ``mod._name`` on an imported module
+    (a private *module*, such as ``inspro._linear``, imported for its public names is fine)."""
+    tree = ast.parse(source)
+    found, aliases = [], {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            src = (
+                _resolve(module, is_package, node.level, node.module)
+                if node.level
+                else node.module or ""
+            )
+            for a in node.names:
+                full = f"{src}.{a.name}"
+                if _is_module(full):
+                    aliases[a.asname or a.name] = full
+                elif _private(a.name) and src != module:
+                    found.append(f"{module}: from {src} import {a.name}")
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                aliases[a.asname or a.name.split(".")[0]] = a.name
+    for node in ast.walk(tree):
+        if (
+            isinstance(node, ast.Attribute)
+            and isinstance(node.value, ast.Name)
+            and node.value.id in aliases
+            and _private(node.attr)
+            and not _is_module(f"{aliases[node.value.id]}.{node.attr}")
+        ):
+            found.append(f"{module}: {node.value.id}.{node.attr}")
+    return found
+
+
+def _sources():
+    for path in sorted(PKG.rglob("*.py")):
+        yield path, _module_name(path), path.name == "__init__.py"
+
+
+def test_no_module_reaches_into_another_modules_private_names():
+    bad = []
+    for path, module, is_package in _sources():
+        found = _violations(path.read_text(), module, is_package)
+        if module.startswith(ENGINE):  # the engine's own internals may share private names
+            found = [f for f in found if f"from {ENGINE}" not in f]
+        bad += found
+    assert not bad, "\n".join(bad)
+
+
+@pytest.mark.parametrize(
+    ("source", "expected"),
+    [
+        (
+            "from .covariance import _van_loan\n",
+            ["inspro.x: from inspro.covariance import _van_loan"],
+        ),
+        ("from . import local_level\nlocal_level._core(1)\n", ["inspro.x: local_level._core"]),
+        ("from . import _linear\n_linear.van_loan\n", []),  # a private module's public name
+        ("import inspro.schuler as s\ns._propagate_jit\n", ["inspro.x: s._propagate_jit"]),
+        ("from ._config import DTYPE\n", []),
+        ("from . import __version__\n", []),
+    ],
+)
+def test_the_check_finds_what_it_should(source, expected):
+    """The rule above is itself tested, so it cannot pass by finding nothing."""
+    assert _violations(source, "inspro.x", False) == expected
+
+
+def test_the_big_concerns_are_packages_of_small_modules():
+    for pkg in ("local_level", "budget", "cli", "_linear"):
+        assert (PKG / pkg / "__init__.py").is_file(), pkg
+        assert not (PKG / f"{pkg}.py").exists(), pkg
+    sizes = {
+        p.relative_to(PKG).as_posix(): len(p.read_text().splitlines()) for p in PKG.rglob("*.py")
+    }
+    assert max(sizes.values()) <= 700, sorted(sizes.items(), key=lambda kv: -kv[1])[:3]
+
+
+def test_public_import_paths_are_kept():
+    from inspro import budget, cli, local_level
+
+    assert callable(cli.main) and budget.Allocator and budget.run_study
+    assert local_level.propagate and local_level.Trajectory and budget.load_study
+
+
+def test_every_public_name_is_exported_and_documented():
+    from inspro import _apidoc
+
+    for name in _apidoc.MODULES:
+        mod = importlib.import_module(name)
+        exported = set(getattr(mod, "__all__", ()))
+        for attr in dir(mod):
+            obj = getattr(mod, attr)
+            defined_here = getattr(obj, "__module__", "") or ""
+            if (
+                not attr.startswith("_")
+                and (callable(obj) or isinstance(obj, type))
+                and defined_here.startswith(name)
+                and not isinstance(obj, type(mod))
+            ):
+                assert attr in exported, f"{name}.{attr} is public but not in __all__"

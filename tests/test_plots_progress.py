@@ -1,0 +1,91 @@
+"""Faces of the API: one colour per source in every figure, one time-axis rule, legends off
+the axes; progress reported through the meter the caller passes in."""
+
+import jax
+import numpy as np
+import pytest
+from matplotlib.colors import to_hex
+
+from inspro import covariance, montecarlo, plots, progress, sensors, units
+
+LAT = 45 * units.DEG
+IMU = sensors.IMUSpec.from_datasheet(
+    gyro_bias="0.01 deg/h", accel_bias="50 ug", arw="0.002 deg/sqrt(h)", vrw="0.005 m/s/sqrt(h)"
+)
+
+
+def _stack_colors(fig):
+    ax = fig.axes[0]
+    legend = ax.get_legend()
+    labels = [t.get_text() for t in legend.get_texts()]
+    colors = [to_hex(h.get_facecolor()) for h in legend.legend_handles]
+    return dict(zip(labels, colors, strict=True)), labels
+
+
+def test_a_source_keeps_its_colour_when_its_rank_changes():
+    """At 1 min the random walks rank differently than at 8 h: the colours follow the name."""
+    short = covariance.covariance(IMU, np.arange(0.0, 61.0, 1.0), LAT)
+    long = covariance.covariance(IMU, np.arange(0.0, 8 * 3600.0 + 1, 600.0), LAT)
+    c1, order1 = _stack_colors(plots.error_budget(short))
+    c2, order2 = _stack_colors(plots.error_budget(long))
+    assert order1 != order2  # the ranks differ (otherwise the test proves nothing)
+    for name in c1:
+        assert c1[name] == c2[name] == plots.source_color(name)
+    assert len(set(c1.values())) == len(c1)  # distinct sources, distinct colours
+
+
+def test_one_time_axis_rule_in_every_figure():
+    assert plots.time_axis(np.array([0.0, 120.0]))[1] == "s"
+    assert plots.time_axis(np.array([0.0, 3600.0]))[1] == "min"
+    assert plots.time_axis(np.array([0.0, 4 * 3600.0]))[1] == "h"
+    cov = covariance.covariance(IMU, np.arange(0.0, 121.0, 1.0), LAT)
+    fig = plots.error_budget(cov)
+    assert fig.axes[-1].get_xlabel() == "time [s]"
+    t = np.arange(0.0, 121.0, 1.0)
+    fig = plots.position_errors(t, {"eps_a": t**2})
+    assert fig.axes[0].get_xlabel() == "time [s]"
+    assert np.allclose(fig.axes[0].get_lines()[0].get_xdata(), t)
+
+
+def test_legends_stand_beside_the_axes():
+    fig = plots.error_budget(covariance.covariance(IMU, np.arange(0.0, 601.0, 10.0), LAT))
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig).draw()
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        legend = ax.get_legend()
+        box = legend.get_window_extent(renderer)
+        assert box.x0 >= ax.get_window_extent(renderer).x1 - 1  # right of the plotting area
+
+
+class Recorder:
+    def __init__(self):
+        self.calls = []
+
+    def start(self, total, desc):
+        self.calls.append(("start", total, desc))
+
+    def update(self, n=1):
+        self.calls.append(("update", n))
+
+    def close(self):
+        self.calls.append(("close",))
+
+
+def test_monte_carlo_reports_to_the_meter_it_is_given():
+    rec = Recorder()
+    montecarlo.monte_carlo(
+        jax.random.PRNGKey(0), IMU, np.arange(0.0, 65.0, 1.0), LAT, n_samples=64, chunk=32,
+        progress=rec,
+    )  # fmt: skip
+    assert rec.calls[0][0] == "start" and rec.calls[-1] == ("close",)
+    total = rec.calls[0][1]
+    assert sum(c[1] for c in rec.calls if c[0] == "update") == total > 1
+
+
+def test_a_bad_progress_argument_is_refused():
+    with pytest.raises(ValueError, match="progress='yes'; expected None, a bool or an object"):
+        progress.as_meter("yes")
+    assert isinstance(progress.as_meter(None), progress.NoProgress)
+    assert isinstance(progress.as_meter(True), progress.TqdmProgress)
