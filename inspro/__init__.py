@@ -24,6 +24,7 @@ __all__ = [
     "WGS84",
     "Earth",
     "Growth",
+    "aided",
     "budget",
     "catalog",
     "compare_models",
@@ -36,8 +37,8 @@ __all__ = [
 
 
 def __getattr__(name):
-    if name == "budget":
+    if name in ("budget", "aided"):
         import importlib
 
-        return importlib.import_module(".budget", __name__)
+        return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'inspro' has no attribute {name!r}")

@@ -18,6 +18,8 @@ MODULES = (
     "inspro.sensors",
     "inspro.covariance",
     "inspro.montecarlo",
+    "inspro.aided",
+    "inspro.aided.measurements",
     "inspro.budget",
     "inspro.catalog",
     "inspro.plots",

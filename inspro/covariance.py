@@ -239,82 +239,21 @@ def _single_channel_system(imu: IMUSpec, init: InitialUncertainty, latitude, ear
 def _local_level_system(
     imu: IMUSpec, init: InitialUncertainty, latitude, attitude, vertical, tau, earth: Earth
 ):
-    dyn = local_level.error_dynamics(
-        latitude, attitude=attitude, vertical=vertical, baro_time_constant=tau, earth=earth
-    )
-    fn, gm = dyn.F, dyn.G
-    n_nav = fn.shape[0]
-    c = np.asarray(local_level.dcm(jnp.asarray(attitude, DTYPE)))
-    lat = float(latitude)
-    w_b = c.T @ (earth.rate * np.array([math.cos(lat), 0.0, -math.sin(lat)]))
-    f_b = c.T @ np.array([0.0, 0.0, -earth.gravity])
-    g_gyro, g_acc = gm[:, 0:3], gm[:, 3:6]  # nav <- body error
-    states = []  # (process, triad, axis)
-    for proc in ("bias", "instability", "rate_random_walk", "scale_factor", "misalignment"):
-        for triad in ("gyro", "accel"):
-            for axis in range(3):
-                if getattr(imu, triad).axes(proc)[axis] > 0:
-                    states.append((proc, triad, axis))
-    n = n_nav + len(states)
-    f = np.zeros((n, n))
-    f[:n_nav, :n_nav] = fn
-    for i, (proc, triad, axis) in enumerate(states):
-        j = n_nav + i
-        g = g_gyro if triad == "gyro" else g_acc
-        drive = w_b if triad == "gyro" else f_b
-        if proc in ("bias", "instability", "rate_random_walk"):
-            h = np.eye(3)[:, axis]
-        elif proc == "scale_factor":
-            h = np.eye(3)[:, axis] * drive[axis]
-        else:  # misalignment: error = [drive x] theta
-            h = np.asarray(_linear.skew(drive))[:, axis]
-        f[:n_nav, j] = g @ h
-        if proc == "instability":
-            f[j, j] = -1.0 / getattr(imu, triad).axes("correlation_time")[axis]
-    blocks: list[tuple[str, np.ndarray, np.ndarray]] = []
-    for i, (proc, triad, axis) in enumerate(states):
-        j = n_nav + i
-        spec = getattr(imu, triad)
-        sigma = spec.axes(proc)[axis]
-        p0, qc = np.zeros((n, n)), np.zeros((n, n))
-        if proc == "instability":
-            p0[j, j] = sigma**2
-            qc[j, j] = 2 * sigma**2 / spec.axes("correlation_time")[axis]
-        elif proc == "rate_random_walk":
-            qc[j, j] = sigma**2
-        else:
-            p0[j, j] = sigma**2
-        blocks.append((f"{triad} {_LABELS[proc]}", p0, qc))
-    for triad, g in (("gyro", g_gyro), ("accel", g_acc)):
-        nrw = getattr(imu, triad).axes("random_walk")
-        if np.any(nrw > 0):
-            qc = np.zeros((n, n))
-            qc[:n_nav, :n_nav] = g @ np.diag(nrw**2) @ g.T
-            blocks.append((f"{triad} {_LABELS['random_walk']}", np.zeros((n, n)), qc))
-    nav_idx = dyn.states
-    for name, base, sig in (
-        ("initial position", 0, init.axes("position")),
-        ("initial velocity", 3, init.axes("velocity")),
-        ("initial attitude", 6, init.axes("attitude")),
-    ):
-        p0 = np.zeros((n, n))
-        for k in range(3):
-            if sig[k] > 0 and base + k in nav_idx:
-                i = nav_idx.index(base + k)
-                p0[i, i] = sig[k] ** 2
-        if np.any(p0):
-            blocks.append((name, p0, np.zeros((n, n))))
-    groups = _merge(blocks)
-    d = dyn.scale
-    # scaled sensor states: gyro rates / w0 and accelerations / g are tilt-like radians
-    sens_scale = [
-        1.0
-        if p in ("scale_factor", "misalignment")
-        else (1 / earth.schuler_frequency if tr == "gyro" else 1 / earth.gravity)
-        for (p, tr, _a) in states
-    ]
-    scale = np.concatenate([d, np.asarray(sens_scale, dtype=float)])
-    return f, groups, scale, n_nav, dyn.names
+    """The 3D model augmented with the IMU's sensor states, stationary (SI, NumPy)."""
+    model = local_level.augmented_model(imu, init, vertical, earth)
+    zero = jnp.zeros((), DTYPE)
+    env = {
+        "lat": jnp.asarray(latitude, DTYPE),
+        "alt": zero,
+        "vel": jnp.zeros(3, DTYPE),
+        "force": jnp.stack([zero, zero, -jnp.asarray(float(earth.gravity), DTYPE)]),
+        "euler": jnp.asarray(attitude, DTYPE),
+    }
+    e64 = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), earth)
+    f, gm = local_level.augmented_matrix(model, env, e64, jnp.asarray(tau, DTYPE))
+    p0s, qcs = local_level.group_noise(model, gm)
+    groups = {g: (np.asarray(p0s[k]), np.asarray(qcs[k])) for k, g in enumerate(model.groups)}
+    return np.asarray(f), groups, model.scale, model.n_nav, model.names
 
 
 # --- radial statistics ----------------------------------------------------------------------

@@ -11,12 +11,21 @@ call it. Nothing here knows about navigation:
 - :mod:`.simulation`: exact discrete simulation with noise, K steps per matrix product;
 - :mod:`.recursion`: the covariance recursion, blocked on uniform grids, run source group by
   source group so the contributions add (the error budget);
-- :mod:`.update`: the measurement update (Kalman gain, Joseph form) for filtered systems.
+- :mod:`.series`: the same exact discretisation by series, batched over steps and groups;
+- :mod:`.update`: the measurement update (Kalman gain, Joseph form);
+- :mod:`.filtered`: the true covariance of a (suboptimal) Kalman filter's estimation error,
+  truth and filter models side by side, per source group.
 
 Modules of the package import each other's public names; the rest of inspro imports from
 here (``from ._linear import scan_uniform``), never a module's underscore names.
 """
 
+from .filtered import FilteredSteps as FilteredSteps
+from .filtered import advance as advance
+from .filtered import filtered_covariance as filtered_covariance
+from .filtered import filtered_covariance_jit as filtered_covariance_jit
+from .filtered import initial as initial
+from .filtered import report as report
 from .propagation import Grid as Grid
 from .propagation import grid_for as grid_for
 from .propagation import interval_lengths as interval_lengths
@@ -28,6 +37,8 @@ from .recursion import constant_group_covariances as constant_group_covariances
 from .recursion import noisy_group_covariance as noisy_group_covariance
 from .recursion import responses as responses
 from .recursion import source_covariances as source_covariances
+from .series import discretize_series as discretize_series
+from .series import series_plan as series_plan
 from .simulation import block_matrix as block_matrix
 from .simulation import psd_factor as psd_factor
 from .system import LinearSystem as LinearSystem
@@ -39,13 +50,19 @@ from .van_loan import doublings as doublings
 from .van_loan import van_loan as van_loan
 
 __all__ = [
+    "FilteredSteps",
     "Grid",
     "LinearSystem",
+    "advance",
     "as_f64",
     "block_matrix",
     "constant_group_covariances",
+    "discretize_series",
     "doublings",
+    "filtered_covariance",
+    "filtered_covariance_jit",
     "grid_for",
+    "initial",
     "interval_lengths",
     "joseph_update",
     "kalman_gain",
@@ -53,9 +70,11 @@ __all__ = [
     "powers",
     "propagate_outputs",
     "psd_factor",
+    "report",
     "responses",
     "scan_intervals",
     "scan_uniform",
+    "series_plan",
     "skew",
     "source_covariances",
     "van_loan",

@@ -64,6 +64,10 @@ from .analysis import growth as growth
 from .analysis import growth_kinds as growth_kinds
 from .analysis import modes as modes
 from .analysis import to_ins_errors as to_ins_errors
+from .augmented import AugmentedModel as AugmentedModel
+from .augmented import augmented_matrix as augmented_matrix
+from .augmented import augmented_model as augmented_model
+from .augmented import group_noise as group_noise
 from .dynamics import SOURCES as SOURCES
 from .dynamics import STATE_NAMES as STATE_NAMES
 from .dynamics import VERTICAL as VERTICAL
@@ -87,6 +91,7 @@ __all__ = [
     "SOURCES",
     "STATE_NAMES",
     "VERTICAL",
+    "AugmentedModel",
     "DriftTable",
     "ErrorDynamics",
     "INSErrors",
@@ -96,12 +101,15 @@ __all__ = [
     "Trajectory",
     "Vertical",
     "align",
+    "augmented_matrix",
+    "augmented_model",
     "baro_gains",
     "compare_models",
     "dcm",
     "drift_table",
     "error_dynamics",
     "euler_errors",
+    "group_noise",
     "growth",
     "growth_kinds",
     "heading_sensitivity",

@@ -1,0 +1,542 @@
+r"""Linear covariance analysis of a Kalman-filtered INS (truth model vs filter design).
+
+The truth is the 3D error model augmented with every error source of an
+:class:`inspro.sensors.IMUSpec` (:mod:`inspro.local_level.augmented`); the filter carries
+the navigation errors and one bias per sensor axis (:class:`~inspro.aided.FilterDesign`),
+with gains from its own Riccati recursion. With those gains fixed, the true estimation
+error e = T x - x^ obeys a linear recursion (``inspro._linear.filtered``), so its covariance
+follows exactly through every propagation (exact discretisation at the midpoint of each
+IMU step) and update, and each independent source group (initial errors, each noise, each
+aid's measurement noise) is run as its own batch member: the contributions add to the
+total exactly, the error budget of the filtered system.
+
+References: P. S. Maybeck, *Stochastic Models, Estimation and Control*, vol. 1, Academic
+Press 1979, ch. 6 (performance analysis of suboptimal filters); A. Gelb (ed.), *Applied
+Optimal Estimation*, MIT Press 1974, ch. 7 (error budgets); D. K. Geller, "Linear covariance
+techniques for orbital rendezvous analysis and autonomous onboard mission planning",
+J. Guidance, Control & Dynamics 29(6), 2006.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import lax
+
+from .. import _checks, _linear, local_level
+from .._config import DTYPE, ensure_x64
+from ..covariance import InitialUncertainty, radial_quantile
+from ..earth import WGS84, Earth
+from ..local_level import Trajectory
+from ..local_level.augmented import AugmentedModel, SensorState
+from ..local_level.dynamics import STATE_INDEX
+from ..sensors import IMUSpec
+from .design import FilterDesign
+from .measurements import Measurement
+
+__all__ = ["AidedCovariance", "Outage", "aided_covariance"]
+
+_BIAS_NAMES = tuple(f"{tr} bias {ax}" for tr in ("gyro", "accel") for ax in "xyz")
+
+
+class _Spec(NamedTuple):
+    """The static part of a run (a jit static argument): structure, not numbers."""
+
+    vertical: str
+    sensors: tuple[SensorState, ...]
+    correlation_time: tuple[float, ...]
+    measurements: tuple[type, ...]
+    n_truth_groups: int
+    constant: bool
+    squarings: int
+    order: int
+
+
+class _Prepared(NamedTuple):
+    spec: _Spec
+    xs: tuple
+    arrays: dict
+    t: np.ndarray
+    names: tuple
+    groups: list
+    measurements: tuple
+    d: np.ndarray
+    d_f: np.ndarray
+    n_nav: int
+    step: float
+
+
+@dataclasses.dataclass(frozen=True)
+class Outage:
+    """One outage of the aiding and the filtered INS's error through it (SI).
+
+    Attributes:
+        start, end: [s]; drms, cep50, r95: horizontal error statistics at its end [m];
+        max_r95: the largest R95 within it [m]; bias_sigma: (6,) true 1-sigma estimation
+        error of the gyro [rad/s] and accelerometer [m/s^2] biases (x, y, z) when it began.
+    """
+
+    start: float
+    end: float
+    drms: float
+    cep50: float
+    r95: float
+    max_r95: float
+    bias_sigma: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True)
+class AidedCovariance:
+    """Result of :func:`aided_covariance` (SI).
+
+    Attributes:
+        t: (T,) times [s] (every IMU step).
+        outputs: the navigation states' names (rows of ``P``).
+        P: (T, n, n) true covariance of the estimation error of the navigation states
+            (after each step's update).
+        P_filter: (T, n, n) the filter's own covariance of them.
+        contributions: ``{group: (T, n, n)}`` per independent source group; they add to P.
+        bias_sigma, bias_sigma_filter: (T, 6) true / filter 1-sigma of the bias states'
+            estimation error (gyro x y z [rad/s], accel x y z [m/s^2]).
+        drms, cep50, r95: (T,) horizontal error statistics (2-D correlated normal) [m];
+        drms_filter: (T,) the filter's own DRMS [m].
+        outages: the :class:`Outage` statistics, one per outage of the aids.
+        gains: (T - 1, m, r) the filter's gains per step (scaled coordinates).
+    """
+
+    t: np.ndarray
+    outputs: tuple
+    P: np.ndarray
+    P_filter: np.ndarray
+    contributions: dict
+    bias_sigma: np.ndarray
+    bias_sigma_filter: np.ndarray
+    drms: np.ndarray
+    cep50: np.ndarray
+    r95: np.ndarray
+    drms_filter: np.ndarray
+    outages: tuple
+    gains: np.ndarray | None = dataclasses.field(repr=False, default=None)
+
+    @property
+    def consistency(self) -> np.ndarray:
+        """(T,) true DRMS / the filter's own DRMS: > 1 where the filter is overconfident."""
+        return self.drms / np.maximum(self.drms_filter, 1e-300)
+
+    def index(self, time: float) -> int:
+        """The grid index of ``time`` [s] (a time of the grid, to 1e-9 s)."""
+        k = int(np.argmin(np.abs(self.t - time)))
+        if abs(self.t[k] - time) > 1e-9 * max(1.0, abs(time)):
+            raise ValueError(
+                f"time={time!r} s is not on the grid (0 to {self.t[-1]:g} s every "
+                f"{self.t[1] - self.t[0]:g} s)"
+            )
+        return k
+
+    def budget_table(self, time: float | None = None) -> list[tuple[str, float, float]]:
+        """[(group, horizontal sigma contribution [m], share of variance)] at ``time``
+        (default: the end of the worst outage, else the last time), largest first."""
+        if time is None:
+            time = max(self.outages, key=lambda o: o.r95).end if self.outages else self.t[-1]
+        k = self.index(time)
+        total = float(self.P[k, 0, 0] + self.P[k, 1, 1])
+        rows = []
+        for g, c in self.contributions.items():
+            var = float(c[k, 0, 0] + c[k, 1, 1])
+            rows.append((g, math.sqrt(max(var, 0.0)), var / total if total > 0 else 0.0))
+        return sorted(rows, key=lambda r: -r[1])
+
+    def time_to_exceed(self, radius: float, outage: Outage, statistic: str = "r95") -> float:
+        """First time [s] after the outage began at which ``statistic`` (``"drms"``,
+        ``"cep50"`` or ``"r95"``) exceeds ``radius`` [m]; inf if it stays below."""
+        if statistic not in ("drms", "cep50", "r95"):
+            raise ValueError(f"statistic={statistic!r}; expected 'drms', 'cep50' or 'r95'")
+        y = getattr(self, statistic)
+        inside = (self.t >= outage.start) & (self.t <= outage.end) & (y > radius)
+        idx = np.flatnonzero(inside)
+        return float(self.t[idx[0]] - outage.start) if idx.size else math.inf
+
+
+# --- the model of one step ------------------------------------------------------------------
+
+
+def _truth_model(spec: _Spec) -> AugmentedModel:
+    nav = STATE_INDEX[spec.vertical]
+    return AugmentedModel(
+        spec.vertical,  # type: ignore[arg-type]
+        nav,
+        (),
+        spec.sensors,
+        np.asarray(spec.correlation_time, dtype=float),
+        {},
+        np.ones(len(nav) + len(spec.sensors)),
+    )
+
+
+def _nav_noise(g_gyro, g_acc, arw2, vrw2):
+    """G diag(N^2) G^T on the navigation block, batched over groups (G, n_nav, n_nav)."""
+    return jnp.einsum("ia,ga,ja->gij", g_gyro, arw2, g_gyro) + jnp.einsum(
+        "ia,ga,ja->gij", g_acc, vrw2, g_acc
+    )
+
+
+def step_matrices(spec: _Spec, x, a):
+    """The :class:`inspro._linear.FilteredSteps` of one step from its environment ``x`` and
+    the run's arrays ``a`` (scaled coordinates)."""
+    model = _truth_model(spec)
+    n_nav, n = model.n_nav, model.n
+    env, end, omega, mask = x
+    f, gm = local_level.augmented_matrix(model, env, a["earth"], a["tau"], omega)
+    d, df = a["d"], a["d_f"]
+    fs = d[:, None] * f / d[None, :]
+    g_gyro, g_acc = gm[:, 0:3], gm[:, 3:6]
+    qc = a["qc"].at[:, :n_nav, :n_nav].add(_nav_noise(g_gyro, g_acc, a["arw2"], a["vrw2"]))
+    qcs = d[None, :, None] * qc * d[None, None, :]
+    phi, qd = _linear.discretize_series(fs, qcs, a["dt"], spec.squarings, spec.order)
+    n_meas = a["r"].shape[0] - spec.n_truth_groups
+    qd = jnp.concatenate([qd, jnp.zeros((n_meas, n, n), qd.dtype)], axis=0)
+    m = n_nav + 6
+    ff = jnp.zeros((m, m), DTYPE).at[:n_nav, :n_nav].set(f[:n_nav, :n_nav])
+    ff = ff.at[:n_nav, n_nav : n_nav + 3].set(g_gyro).at[:n_nav, n_nav + 3 :].set(g_acc)
+    ff = ff.at[jnp.arange(n_nav, m), jnp.arange(n_nav, m)].set(-a["decay_f"])
+    qf = (
+        a["qc_f"]
+        .at[:n_nav, :n_nav]
+        .add(_nav_noise(g_gyro, g_acc, a["arw2_f"][None], a["vrw2_f"][None])[0])
+    )
+    ffs = df[:, None] * ff / df[None, :]
+    phi_f, qd_f = _linear.discretize_series(
+        ffs, (df[:, None] * qf * df[None, :])[None], a["dt"], spec.squarings, spec.order
+    )
+    rows = [cls().rows(end, a["earth"], spec.vertical) for cls in spec.measurements]
+    if rows:
+        h_full = jnp.concatenate(rows, axis=0)[:, jnp.array(STATE_INDEX[spec.vertical])]
+    else:
+        h_full = jnp.zeros((0, n_nav), DTYPE)
+    r = h_full.shape[0]
+    h = jnp.zeros((r, n), DTYPE).at[:, :n_nav].set(h_full) / d[None, :]
+    h_f = jnp.zeros((r, m), DTYPE).at[:, :n_nav].set(h_full) / df[None, :]
+    return _linear.FilteredSteps(phi, qd, phi_f, qd_f[0], h, h_f, a["r"], a["r_f"], mask)
+
+
+def _run(spec: _Spec, xs, a, n_keep: int):
+    """Scan the steps; returns (true (T, G, k, k), filter (T, k, k), diag (T, m), gains)."""
+    carry = _linear.initial(a["p0"], a["p0_f"])
+    first = _linear.report(carry, a["tmap"], n_keep)
+
+    if spec.constant:  # the same step every time: build it once
+        fixed = step_matrices(spec, (xs[0], xs[1], xs[2], xs[3][0]), a)
+
+        def body(c, mask):
+            c, k = _linear.advance(c, fixed._replace(mask=mask))
+            return c, (_linear.report(c, a["tmap"], n_keep), k)
+
+        _, (outs, ks) = lax.scan(body, carry, xs[3])
+    else:
+
+        def body(c, x):
+            c, k = _linear.advance(c, step_matrices(spec, x, a))
+            return c, (_linear.report(c, a["tmap"], n_keep), k)
+
+        _, (outs, ks) = lax.scan(body, carry, xs)
+    stacked = tuple(jnp.concatenate([f[None], o], axis=0) for f, o in zip(first, outs, strict=True))
+    return (*stacked, ks)
+
+
+_run_jit = jax.jit(_run, static_argnames=("spec", "n_keep"))
+
+
+# --- inputs ---------------------------------------------------------------------------------
+
+
+def _environment(trajectory_or_latitude, t, attitude, earth: Earth):
+    """(constant, env at the step midpoints, env at the step ends, omega_nb at the mids)."""
+    keys = ("lat", "alt", "vel", "force", "euler")
+    if isinstance(trajectory_or_latitude, Trajectory) and not trajectory_or_latitude.constant:
+        traj = trajectory_or_latitude
+        mids = 0.5 * (t[1:] + t[:-1])
+        env = traj.sample(mids, earth)
+        end = traj.sample(t[1:], earth)
+        h = min(0.05, 0.25 * float(t[1] - t[0]))
+        lo = np.clip(mids - h, 0.0, traj.duration)
+        hi = np.clip(mids + h, 0.0, traj.duration)
+        c_lo = np.asarray(local_level.dcm(traj.sample(lo, earth)["euler"]))
+        c_hi = np.asarray(local_level.dcm(traj.sample(hi, earth)["euler"]))
+        c = np.asarray(local_level.dcm(env["euler"]))
+        w = np.einsum(
+            "kij,kjl->kil", (c_hi - c_lo) / (hi - lo)[:, None, None], np.swapaxes(c, 1, 2)
+        )
+        omega = np.stack([w[:, 2, 1], w[:, 0, 2], w[:, 1, 0]], -1)
+        return (
+            False,
+            {k: jnp.asarray(env[k], DTYPE) for k in keys},
+            {k: jnp.asarray(end[k], DTYPE) for k in keys},
+            jnp.asarray(omega, DTYPE),
+        )
+    if isinstance(trajectory_or_latitude, Trajectory):
+        s = trajectory_or_latitude.sample(np.array([0.0]), earth)
+        env = {k: jnp.asarray(s[k][0], DTYPE) for k in keys}
+    else:
+        _checks.check_latitude(trajectory_or_latitude)
+        g = float(earth.gravity)
+        env = {
+            "lat": jnp.asarray(float(trajectory_or_latitude), DTYPE),
+            "alt": jnp.zeros((), DTYPE),
+            "vel": jnp.zeros(3, DTYPE),
+            "force": jnp.asarray([0.0, 0.0, -g], DTYPE),
+            "euler": jnp.asarray(attitude, DTYPE),
+        }
+    return True, env, env, jnp.zeros(3, DTYPE)
+
+
+def _schedule(measurements, t, vertical):
+    """(K, r) masks: a row is measured at t_k when the aid is available and t_k reaches its
+    next sample time (every 1/rate)."""
+    cols = []
+    for mz in measurements:
+        n_prev = np.floor(t[:-1] * mz.rate + 1e-9)
+        n_here = np.floor(t[1:] * mz.rate + 1e-9)
+        on = (n_here > n_prev) & mz.available(t[1:])
+        cols += [on] * mz.row_count(vertical)
+    if not cols:
+        return np.zeros((len(t) - 1, 0))
+    return np.stack(cols, axis=1).astype(float)
+
+
+def _outage_windows(measurements, t_end):
+    spans = sorted({w for mz in measurements for w in mz.outages})
+    return [(a, min(b, t_end)) for a, b in spans if a < t_end]
+
+
+def aided_covariance(
+    imu: IMUSpec,
+    trajectory_or_latitude,
+    *,
+    measurements=(),
+    duration: float | None = None,
+    step: float = 1.0,
+    filter: FilterDesign | None = None,
+    initial: InitialUncertainty | None = None,
+    vertical: str = "none",
+    attitude=(0.0, 0.0, 0.0),
+    baro_time_constant: float = 100.0,
+    earth: Earth = WGS84,
+) -> AidedCovariance:
+    """True and filter covariance of a Kalman-filtered INS, and each source's contribution.
+
+    Args:
+        imu: the true sensor errors (every field of the spec is a truth state or noise).
+        trajectory_or_latitude: a :class:`inspro.local_level.Trajectory` or a latitude
+            [rad] (stationary at ``attitude``).
+        measurements: the aids (:mod:`inspro.aided.measurements`), each with its rate,
+            noise and outages.
+        duration: [s] (default: the trajectory's); a multiple of ``step``.
+        step: the IMU / filter step [s]: the dynamics are discretised exactly at each step's
+            midpoint (exact for any step on constant dynamics).
+        filter: the :class:`FilterDesign` (default: the true IMU and initial uncertainty).
+        initial: true initial 1-sigma errors (attitude [rad], velocity [m/s], position [m]).
+        vertical: ``"none"`` (altitude aided) or ``"free"``.
+
+    Returns:
+        :class:`AidedCovariance`.
+
+    Example:
+        >>> from inspro import aided, sensors, units
+        >>> imu = sensors.IMUSpec.from_datasheet(gyro_bias="1 deg/h", accel_bias="1 mg",
+        ...                                      arw="0.1 deg/sqrt(h)")
+        >>> gnss = aided.GNSSPosition(sigma=2.0, rate=1.0, outages=[(600.0, 660.0)])
+        >>> c = aided.aided_covariance(imu, 45 * units.DEG, measurements=[gnss], duration=660.0,
+        ...                            initial=aided.InitialUncertainty(attitude=1e-3))
+        >>> o = c.outages[0]
+        >>> bool(o.r95 > 2 * c.r95[c.index(600.0)])   # the drift through 60 s without GNSS
+        True
+    """
+    run = prepare_run(
+        imu, trajectory_or_latitude, measurements, duration, step, filter, initial, vertical,
+        attitude, baro_time_constant, earth,
+    )  # fmt: skip
+    spec, xs, arrays, t = run.spec, run.xs, run.arrays, run.t
+    groups, measurements, d, d_f, n_nav = run.groups, run.measurements, run.d, run.d_f, run.n_nav
+    true, filt_p, diag, ks = _run_jit(spec, xs, arrays, n_keep=n_nav)
+    dn = d[:n_nav]
+    unscale = 1.0 / (dn[:, None] * dn[None, :])
+    true = np.asarray(true) * unscale
+    contributions = {name: true[:, g] for g, name in enumerate(groups)}
+    for j, mz in enumerate(measurements):
+        contributions[mz.name] = true[:, len(groups) + j]
+    total = true.sum(axis=1)
+    p_f = np.asarray(filt_p) * unscale
+    bias = np.sqrt(np.maximum(np.asarray(diag)[:, n_nav:], 0.0)) / d_f[n_nav:]
+    # the filter's own bias sigmas: its covariance's diagonal is not reported per state
+    cov2 = total[:, :2, :2]
+    drms = np.sqrt(np.maximum(total[:, 0, 0] + total[:, 1, 1], 0.0))
+    cep50 = np.asarray(radial_quantile(cov2, 0.5))
+    r95 = np.asarray(radial_quantile(cov2, 0.95))
+    drms_f = np.sqrt(np.maximum(p_f[:, 0, 0] + p_f[:, 1, 1], 0.0))
+    outages = []
+    for a, b in _outage_windows(measurements, float(t[-1])):
+        ka, kb = round(a / step), round(b / step)
+        outages.append(
+            Outage(
+                a,
+                b,
+                float(drms[kb]),
+                float(cep50[kb]),
+                float(r95[kb]),
+                float(np.max(r95[ka : kb + 1])),
+                bias[ka],
+            )
+        )
+    return AidedCovariance(
+        t, run.names, total, p_f, contributions, bias, np.full_like(bias, np.nan), drms,
+        cep50, r95, drms_f, tuple(outages), np.asarray(ks),
+    )  # fmt: skip
+
+
+def prepare_run(
+    imu, trajectory_or_latitude, measurements, duration, step, filter, initial, vertical,
+    attitude, baro_time_constant, earth,
+) -> _Prepared:  # fmt: skip
+    """Checks and the arrays of a run (shared by the covariance and the Monte Carlo)."""
+    ensure_x64()
+    if not isinstance(imu, IMUSpec):
+        raise ValueError(f"imu must be an inspro.sensors.IMUSpec, got {type(imu).__name__}")
+    if vertical not in ("none", "free"):
+        raise ValueError(f"vertical={vertical!r}; expected 'none' or 'free'")
+    filt = filter or FilterDesign()
+    if not isinstance(filt, FilterDesign):
+        raise ValueError(f"filter must be an inspro.aided.FilterDesign, got {type(filt).__name__}")
+    measurements = tuple(measurements)
+    for mz in measurements:
+        if not isinstance(mz, Measurement):
+            raise ValueError(f"measurements: {mz!r} is not an inspro.aided measurement model")
+        if mz.rate > 1.0 / step * (1 + 1e-9):
+            raise ValueError(
+                f"{type(mz).__name__}.rate={mz.rate!r} Hz is faster than the step ({step!r} s)"
+            )
+    names = [mz.name for mz in measurements]
+    if len(set(names)) != len(names):
+        raise ValueError(f"measurement names must differ (the budget's rows): {names}")
+    if isinstance(trajectory_or_latitude, Trajectory):
+        duration = trajectory_or_latitude.duration if duration is None else duration
+        if duration > trajectory_or_latitude.duration * (1 + 1e-12):
+            raise ValueError(
+                f"duration={duration!r} s goes beyond the trajectory ({trajectory_or_latitude.duration!r} s)"
+            )
+    if duration is None:
+        raise ValueError("duration [s] is needed for a stationary vehicle")
+    if not (math.isfinite(step) and step > 0 and math.isfinite(duration) and duration >= step):
+        raise ValueError(
+            f"step={step!r} s and duration={duration!r} s must be positive, step <= duration"
+        )
+    n_steps = round(duration / step)
+    if abs(n_steps * step - duration) > 1e-9 * duration:
+        raise ValueError(f"duration={duration!r} s must be a multiple of step={step!r} s")
+    t = step * np.arange(n_steps + 1)
+    init = initial or InitialUncertainty()
+    truth = local_level.augmented_model(imu, init, vertical, earth)
+    f_imu = filt.imu or imu
+    f_init = filt.initial or init
+    n_nav, n = truth.n_nav, truth.n
+    m = n_nav + 6
+    # --- groups: the truth's, then one per aid's measurement noise
+    sig_true = [mz.sigmas(vertical) for mz in measurements]
+    assumed = filt.measurement_sigma or {}
+    unknown = [k for k in assumed if k not in names]
+    if unknown:
+        raise ValueError(f"filter.measurement_sigma names {unknown}; the measurements are {names}")
+    sig_filt = [
+        np.broadcast_to(
+            np.asarray(assumed.get(mz.name, mz.sigma), float), (mz.row_count(vertical),)
+        )
+        for mz in measurements
+    ]
+    r_rows = sum(len(s) for s in sig_true)
+    groups = list(truth.groups.items())
+    n_groups = len(groups) + len(measurements)
+    if n_groups == 0:
+        raise ValueError("nothing to analyse: the IMU spec, initial errors and aids are all zero")
+    d = truth.scale
+    e64 = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), earth)
+    p0 = np.zeros((n_groups, n, n))
+    qc = np.zeros((n_groups - len(measurements), n, n))
+    arw2 = np.zeros((n_groups - len(measurements), 3))
+    vrw2 = np.zeros_like(arw2)
+    for g, (_name, grp) in enumerate(groups):
+        p0[g] = d[:, None] * grp.p0 * d[None, :]
+        qc[g], arw2[g], vrw2[g] = grp.qc, grp.arw2, grp.vrw2
+    r = np.zeros((n_groups, r_rows, r_rows))
+    row = 0
+    for j, s in enumerate(sig_true):
+        sl = slice(row, row + len(s))
+        r[len(groups) + j, sl, sl] = np.diag(s**2)
+        row += len(s)
+    r_f = np.diag(np.concatenate(sig_filt) ** 2) if measurements else np.zeros((0, 0))
+    # --- the filter
+    b_p0, b_decay, b_q = FilterDesign.bias_model(f_imu)
+    w0, gr = float(earth.schuler_frequency), float(earth.gravity)
+    d_f = np.concatenate([d[:n_nav], [1 / w0] * 3, [1 / gr] * 3])
+    nav_init = local_level.augmented_model(IMUSpec(), f_init, vertical, earth).groups
+    p0_f = np.zeros((m, m))
+    for grp in nav_init.values():
+        p0_f[:n_nav, :n_nav] += grp.p0[:n_nav, :n_nav]
+    p0_f[n_nav:, n_nav:] = np.diag(b_p0)
+    qc_f = np.zeros((m, m))
+    qc_f[n_nav:, n_nav:] = np.diag(b_q)
+    p0_f = d_f[:, None] * p0_f * d_f[None, :]
+    # --- T: filter state i estimates (T x)_i
+    tmap = np.zeros((m, n))
+    tmap[:n_nav, :n_nav] = np.eye(n_nav)
+    for j, s in enumerate(truth.sensors):
+        if s.process in ("bias", "instability", "rate_random_walk"):
+            i = n_nav + (0 if s.triad == "gyro" else 3) + s.axis
+            tmap[i, n_nav + j] = d_f[i] / d[n_nav + j]
+    # --- the environment and the exact-discretisation plan
+    constant, env, end, omega = _environment(trajectory_or_latitude, t, attitude, earth)
+    masks = _schedule(measurements, t, vertical)
+    arrays = {
+        "earth": e64, "tau": jnp.asarray(baro_time_constant, DTYPE), "dt": jnp.asarray(step, DTYPE),
+        "d": jnp.asarray(d), "d_f": jnp.asarray(d_f), "p0": jnp.asarray(p0),
+        "qc": jnp.asarray(qc), "arw2": jnp.asarray(arw2), "vrw2": jnp.asarray(vrw2),
+        "r": jnp.asarray(r), "p0_f": jnp.asarray(p0_f), "qc_f": jnp.asarray(qc_f),
+        "arw2_f": jnp.asarray(f_imu.gyro.axes("random_walk") ** 2),
+        "vrw2_f": jnp.asarray(f_imu.accel.axes("random_walk") ** 2),
+        "decay_f": jnp.asarray(b_decay), "r_f": jnp.asarray(r_f), "tmap": jnp.asarray(tmap),
+    }  # fmt: skip
+    norm = _plan_norm(truth, env, end, omega, constant, arrays, b_decay, n_nav)
+    squarings, order = _linear.series_plan(norm, step)
+    spec = _Spec(
+        vertical,
+        truth.sensors,
+        tuple(float(x) for x in truth.correlation_time),
+        tuple(type(mz) for mz in measurements),
+        len(groups),
+        constant,
+        squarings,
+        order,
+    )
+    xs = (env, end, omega, jnp.asarray(masks, DTYPE))
+    return _Prepared(
+        spec, xs, arrays, t, truth.names, [name for name, _ in groups], measurements, d, d_f,
+        n_nav, step,
+    )  # fmt: skip
+
+
+def _plan_norm(truth, env, end, omega, constant, arrays, b_decay, n_nav) -> float:
+    """||F||_1 in scaled coordinates, the largest over the steps (truth and filter)."""
+
+    def norm_at(e, w):
+        f, _ = local_level.augmented_matrix(truth, e, arrays["earth"], arrays["tau"], w)
+        d = arrays["d"]
+        return jnp.max(jnp.sum(jnp.abs(d[:, None] * f / d[None, :]), axis=0))
+
+    if constant:
+        nf = float(norm_at(env, omega))
+    else:
+        nf = float(jnp.max(jax.jit(jax.vmap(norm_at))(env, omega)))
+    return max(nf, float(np.max(b_decay)) if b_decay.size else 0.0) * 1.5

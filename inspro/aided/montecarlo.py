@@ -1,0 +1,178 @@
+"""Monte Carlo of the actual Kalman filter: simulated truth errors and noisy measurements,
+the filter run on them sample by sample, compared with the linear covariance.
+
+Each sample draws the truth's initial errors from P0, its process noise exactly in discrete
+time (Q_d of every step, factored on its numerical rank) and the aids' noise from their
+true sigmas; the filter propagates its estimate with its own model, computes its gains from
+its own covariance (the same Riccati recursion a real filter runs) and updates on the
+simulated residuals z - H_f x^. The statistics (sample covariance of the estimation error,
+its NEES against the filter's covariance) are accumulated chunk by chunk; samples are the
+leading axis of every array, so a chunk is one batched scan over the steps.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import lax
+
+from .._config import DTYPE, ensure_x64
+from ..covariance import InitialUncertainty
+from ..earth import WGS84, Earth
+from ..progress import ProgressMeter, as_meter
+from ..sensors import IMUSpec
+from .design import FilterDesign
+from .lincov import AidedCovariance, aided_covariance, prepare_run, step_matrices
+
+__all__ = ["AidedMonteCarlo", "aided_monte_carlo"]
+
+
+@dataclasses.dataclass(frozen=True)
+class AidedMonteCarlo:
+    """Sample statistics of the filter's estimation error (SI).
+
+    Attributes:
+        t: (T,) times [s]; n_samples: samples drawn.
+        P: (T, n, n) sample covariance (about zero) of the navigation states' estimation
+            error; drms: (T,) its horizontal DRMS [m].
+        nees: (T,) mean normalised estimation error squared e^T P_f^-1 e over all m filter
+            states (chi-square with m degrees of freedom when the filter is consistent).
+        n_filter_states: m.
+        covariance: the linear covariance analysis of the same run.
+    """
+
+    t: np.ndarray
+    n_samples: int
+    P: np.ndarray
+    drms: np.ndarray
+    nees: np.ndarray
+    n_filter_states: int
+    covariance: AidedCovariance
+
+
+def _psd_factor(m):
+    w, v = jnp.linalg.eigh(0.5 * (m + m.T))
+    return v * jnp.sqrt(jnp.clip(w, 0.0, None))[None, :]
+
+
+def _chunk(spec, xs, a, key, n_chunk: int, n_keep: int):
+    """Sums over one chunk of samples: (T, k, k) of e e^T and (T,) of the NEES."""
+    n = a["p0"].shape[1]
+    m = a["p0_f"].shape[0]
+    tmap = a["tmap"]
+    k0, key = jax.random.split(key)
+    x = jax.random.normal(k0, (n_chunk, n), DTYPE) @ _psd_factor(a["p0"].sum(0)).T
+    xh = jnp.zeros((n_chunk, m), DTYPE)
+    pf = a["p0_f"]
+
+    def stats(x, xh, pf):
+        e = x @ tmap.T - xh
+        en = e[:, :n_keep]
+        nees = jnp.sum(e * jnp.linalg.solve(pf, e.T).T, axis=1)
+        return en.T @ en, jnp.sum(nees)
+
+    fixed = step_matrices(spec, (xs[0], xs[1], xs[2], xs[3][0]), a) if spec.constant else None
+    lq_fixed = _psd_factor(fixed.qd.sum(0)) if fixed is not None else None
+
+    def body(carry, inp):
+        x, xh, pf = carry
+        kstep, xk = inp
+        s = fixed._replace(mask=xk) if fixed is not None else step_matrices(spec, xk, a)
+        lq = lq_fixed if fixed is not None else _psd_factor(s.qd.sum(0))
+        kw, kv = jax.random.split(kstep)
+        x = x @ s.phi.T + jax.random.normal(kw, (n_chunk, lq.shape[1]), DTYPE) @ lq.T
+        xh = xh @ s.phi_f.T
+        pf = s.phi_f @ pf @ s.phi_f.T + s.qd_f
+        r_true = s.r.sum(0)
+        lr = _psd_factor(r_true)
+        v = jax.random.normal(kv, (n_chunk, lr.shape[1]), DTYPE) @ lr.T
+        mask = s.mask
+        z = (x @ s.h.T + v) * mask[None, :]
+        eye = jnp.eye(mask.shape[0], dtype=DTYPE)
+        h_f = s.h_f * mask[:, None]
+        r_f = (
+            s.r_f * (mask[:, None] * mask[None, :])
+            + eye * (1 - mask)[:, None] * (1 - mask)[None, :]
+        )
+        gain = jnp.linalg.solve(h_f @ pf @ h_f.T + r_f, h_f @ pf).T
+        xh = xh + (z - xh @ h_f.T) @ gain.T
+        ikh = jnp.eye(m, dtype=DTYPE) - gain @ h_f
+        pf = ikh @ pf @ ikh.T + gain @ r_f @ gain.T
+        pf = 0.5 * (pf + pf.T)
+        return (x, xh, pf), stats(x, xh, pf)
+
+    n_steps = xs[3].shape[0]
+    keys = jax.random.split(key, n_steps)
+    first = stats(x, xh, pf)
+    per_step = xs[3] if spec.constant else xs  # constant dynamics: only the masks change
+    _, (s2, nees) = lax.scan(body, (x, xh, pf), (keys, per_step))
+    return jnp.concatenate([first[0][None], s2]), jnp.concatenate([first[1][None], nees])
+
+
+_chunk_jit = jax.jit(_chunk, static_argnames=("spec", "n_chunk", "n_keep"))
+
+
+def aided_monte_carlo(
+    key,
+    imu: IMUSpec,
+    trajectory_or_latitude,
+    *,
+    n_samples: int,
+    measurements=(),
+    duration: float | None = None,
+    step: float = 1.0,
+    filter: FilterDesign | None = None,
+    initial: InitialUncertainty | None = None,
+    vertical: str = "none",
+    attitude=(0.0, 0.0, 0.0),
+    baro_time_constant: float = 100.0,
+    earth: Earth = WGS84,
+    chunk: int | None = None,
+    progress: ProgressMeter | bool | None = None,
+) -> AidedMonteCarlo:
+    """Run the filter on ``n_samples`` simulated missions; arguments as
+    :func:`inspro.aided.aided_covariance` (``key`` a ``jax.random`` key; ``chunk`` samples
+    per batched run, default min(n_samples, 1000); ``progress`` a meter told of each chunk).
+    """
+    ensure_x64()
+    if not (isinstance(n_samples, int) and n_samples >= 2):
+        raise ValueError(f"n_samples={n_samples!r} must be an integer >= 2")
+    chunk = min(n_samples, 1000) if chunk is None else chunk
+    if not (isinstance(chunk, int) and chunk >= 1):
+        raise ValueError(f"chunk={chunk!r} must be a positive integer")
+    args = (
+        imu, trajectory_or_latitude, measurements, duration, step, filter, initial, vertical,
+        attitude, baro_time_constant, earth,
+    )  # fmt: skip
+    cov = aided_covariance(
+        imu, trajectory_or_latitude, measurements=measurements, duration=duration, step=step,
+        filter=filter, initial=initial, vertical=vertical, attitude=attitude,
+        baro_time_constant=baro_time_constant, earth=earth,
+    )  # fmt: skip
+    run = prepare_run(*args)
+    n_chunks = -(-n_samples // chunk)
+    meter = as_meter(progress)
+    meter.start(n_chunks, "aided monte carlo")
+    s2 = np.zeros((len(run.t), run.n_nav, run.n_nav))
+    nees = np.zeros(len(run.t))
+    try:
+        for i in range(n_chunks):
+            a, b = _chunk_jit(
+                run.spec, run.xs, run.arrays, jax.random.fold_in(key, i), n_chunk=chunk,
+                n_keep=run.n_nav,
+            )  # fmt: skip
+            s2 += np.asarray(a)
+            nees += np.asarray(b)
+            meter.update(1)
+    finally:
+        meter.close()
+    total = n_chunks * chunk
+    dn = run.d[: run.n_nav]
+    p = s2 / total / (dn[:, None] * dn[None, :])
+    return AidedMonteCarlo(
+        run.t, total, p, np.sqrt(np.maximum(p[:, 0, 0] + p[:, 1, 1], 0.0)), nees / total,
+        int(run.arrays["p0_f"].shape[0]), cov,
+    )  # fmt: skip

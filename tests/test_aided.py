@@ -1,0 +1,190 @@
+"""Linear covariance analysis of the filtered INS against checks that do not come from it:
+the free-inertial covariance without aids, the filter's own covariance when its model is
+the truth, superposition of sources with fixed gains, the observability of a stationary
+position-aided INS (physics.md section 6), manoeuvres, and the Monte Carlo of the actual
+filter within chi-square bounds."""
+
+import jax
+import numpy as np
+import pytest
+from scipy import stats
+
+from inspro import aided, covariance, sensors, units
+from inspro.local_level import Trajectory
+
+LAT = 45 * units.DEG
+G = 9.80665
+TACTICAL = sensors.IMUSpec.from_datasheet(
+    gyro_bias="0.75 deg/h", arw="0.1 deg/sqrt(h)", accel_bias="1 mg", vrw="0.05 m/s/sqrt(h)"
+)
+FULL = sensors.IMUSpec.from_datasheet(
+    gyro_bias="0.75 deg/h", gyro_instability="0.3 deg/h", gyro_correlation_time="300 s",
+    arw="0.1 deg/sqrt(h)", gyro_scale_factor="300 ppm", gyro_misalignment="50 arcsec",
+    accel_bias="1 mg", accel_instability="0.1 mg", accel_correlation_time="120 s",
+    vrw="0.05 m/s/sqrt(h)", accel_scale_factor="500 ppm", accel_misalignment="50 arcsec",
+)  # fmt: skip
+INIT = aided.InitialUncertainty(
+    attitude=np.array([1e-3, 1e-3, 1 * units.DEG]), velocity=0.1, position=2.0
+)
+GNSS = aided.GNSSPosition(sigma=2.0, rate=1.0, outages=[(60.0, 120.0)])
+VEL = aided.GNSSVelocity(sigma=0.1, rate=1.0, outages=[(60.0, 120.0)])
+
+
+def _turning():
+    """A car: north at 15 m/s, a 90 deg turn to the east, straight, a turn back north."""
+    w = np.pi / 2 / 20.0
+    return Trajectory.legs(LAT, [(30.0, 0.0, 0.0), (20.0, 0.0, w), (40.0, 0.0, 0.0),
+                                 (20.0, 0.0, -w), (40.0, 0.0, 0.0)], speed=15.0)  # fmt: skip
+
+
+def test_without_aids_it_is_the_free_inertial_covariance():
+    att = (0.02, -0.01, 0.7)
+    c = aided.aided_covariance(FULL, LAT, duration=120.0, initial=INIT, attitude=att)
+    ref = covariance.covariance(FULL, c.t, LAT, initial=INIT, attitude=att)
+    assert list(c.contributions) == list(ref.contributions)
+    scale = np.max(np.abs(ref.P), axis=(1, 2))[:, None, None] + 1e-300
+    assert np.max(np.abs(c.P - ref.P) / scale) < 1e-9
+    for g, p in ref.contributions.items():
+        assert np.max(np.abs(c.contributions[g] - p) / scale) < 1e-9, g
+    assert np.allclose(c.r95, ref.r95, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("where", ["stationary", "turning"])
+def test_a_filter_whose_model_is_the_truth_reports_the_true_covariance(where):
+    place = LAT if where == "stationary" else _turning()
+    c = aided.aided_covariance(
+        TACTICAL, place, measurements=[GNSS, VEL], duration=150.0, initial=INIT
+    )
+    assert np.allclose(c.P, c.P_filter, rtol=1e-8, atol=1e-12)
+    assert np.allclose(c.consistency[1:], 1.0, rtol=1e-8)
+    # and the aids do something: the error stays near the GNSS noise, grows in the outage
+    assert c.drms[c.index(60.0)] < 3.0 < c.drms[c.index(120.0)]
+
+
+def test_sources_superpose_with_the_filters_gains_fixed():
+    """Fixed design, truth with one source only: the total is that source's contribution in
+    the full run (the recursion is linear in each source's covariance for fixed gains)."""
+    design = aided.FilterDesign(imu=FULL, initial=INIT)
+    kw = dict(measurements=[GNSS], duration=150.0, filter=design)
+    full = aided.aided_covariance(FULL, LAT, initial=INIT, **kw)
+    arw = sensors.IMUSpec(gyro=sensors.SensorSpec(random_walk=FULL.gyro.random_walk))
+    only = aided.aided_covariance(arw, LAT, **kw)
+    noise = full.contributions["GNSS position noise"]
+    assert np.allclose(
+        only.P, full.contributions["gyro random walk"] + noise, rtol=1e-8, atol=1e-14
+    )
+    none = aided.aided_covariance(sensors.IMUSpec(), LAT, **kw)
+    assert np.allclose(none.P, noise, rtol=1e-8, atol=1e-14)
+    assert np.allclose(none.gains, full.gains, rtol=1e-12, atol=1e-15)  # the same filter
+    assert np.allclose(sum(full.contributions.values()), full.P, rtol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def stationary_4h():
+    init = aided.InitialUncertainty(
+        attitude=np.array([1e-3, 1e-3, 1 * units.DEG]), velocity=0.1, position=1.0
+    )
+    gnss = aided.GNSSPosition(sigma=0.1, rate=0.1)
+    return aided.aided_covariance(
+        TACTICAL, LAT, measurements=[gnss], duration=4 * 3600.0, step=10.0, initial=init
+    )
+
+
+def test_stationary_position_aided_observability(stationary_4h):
+    """physics.md section 6: each of tilt and accelerometer bias drops only to the floor of
+    splitting the priors; the heading prior of 1 deg does not improve (gyrocompassing can
+    only reach ~4 deg with a 0.75 deg/h gyro); the vertical gyro bias is nearly unchanged
+    after 30 min and estimated slowly over hours (0.75 -> ~0.23 deg/h in 4 h)."""
+    c = stationary_4h
+    s_a, s_psi = 1e-3 * G, 1e-3
+    floor_ba = s_a * G * s_psi / np.hypot(s_a, G * s_psi)
+    floor_psi = s_psi * s_a / np.hypot(s_a, G * s_psi)
+    k = c.index(1800.0)
+    for axis in (3, 4):  # accel x (north), y (east)
+        assert c.bias_sigma[k, axis] == pytest.approx(floor_ba, rel=0.01)
+    for state in (4, 5):  # psi_N, psi_E
+        assert np.sqrt(c.P[k, state, state]) == pytest.approx(floor_psi, rel=0.03)
+    assert c.bias_sigma[-1, 5] == pytest.approx(s_a, rel=1e-9)  # down accelerometer: unobservable
+    heading = np.sqrt(c.P[k, 6, 6])
+    assert heading >= 0.99 * units.DEG
+    gyro_d = c.bias_sigma[:, 2] / units.DEG_PER_HOUR
+    assert gyro_d[k] > 0.97 * 0.75
+    assert 0.15 < gyro_d[-1] < 0.3
+
+
+def test_a_manoeuvre_makes_the_heading_observable():
+    kw = dict(measurements=[aided.GNSSPosition(sigma=0.5, rate=1.0)], duration=150.0, initial=INIT)
+    still = aided.aided_covariance(TACTICAL, LAT, **kw)
+    moving = aided.aided_covariance(TACTICAL, _turning(), **kw)
+    h_still, h_moving = np.sqrt(still.P[-1, 6, 6]), np.sqrt(moving.P[-1, 6, 6])
+    assert h_still > 0.95 * units.DEG
+    assert h_moving < 0.2 * h_still
+
+
+def test_an_outage_after_convergence_drifts_less_than_from_turn_on():
+    gnss = aided.GNSSPosition(sigma=2.0, rate=1.0, outages=[(600.0, 660.0)])
+    c = aided.aided_covariance(TACTICAL, LAT, measurements=[gnss], duration=660.0, initial=INIT)
+    (o,) = c.outages
+    free = covariance.covariance(TACTICAL, np.array([0.0, 60.0]), LAT, initial=INIT)
+    assert o.r95 < 0.5 * free.r95[-1]
+    assert o.max_r95 == pytest.approx(o.r95)  # the error grows through the outage
+    assert o.bias_sigma[3] < 0.8 * 1e-3 * G  # the filter had learnt part of the accel bias
+    assert np.isfinite(c.time_to_exceed(5.0, o)) and c.time_to_exceed(1e6, o) == np.inf
+    assert c.budget_table()[0][0] in c.contributions
+
+
+def _chi2_band(n, dof=1, p=1e-6):
+    return stats.chi2.ppf(p / 2, n * dof) / (n * dof), stats.chi2.ppf(1 - p / 2, n * dof) / (
+        n * dof
+    )
+
+
+def test_monte_carlo_of_the_actual_filter_matches_the_linear_covariance():
+    """A mismatched filter (the truth has instability, scale factors, misalignments): the
+    sample variances of the north and east estimation errors at several times, in
+    chi-square bounds (false alarm 1e-6 each)."""
+    n = 1000
+    mc = aided.aided_monte_carlo(
+        jax.random.PRNGKey(3), FULL, _turning(), n_samples=n, chunk=500,
+        measurements=[GNSS, VEL], duration=150.0, initial=INIT,
+    )  # fmt: skip
+    lo, hi = _chi2_band(n)
+    for t in (30.0, 60.0, 90.0, 120.0, 150.0):
+        k = mc.covariance.index(t)
+        for i in (0, 1):
+            ratio = mc.P[k, i, i] / mc.covariance.P[k, i, i]
+            assert lo < ratio < hi, (t, i, ratio)
+
+
+def test_the_nees_of_a_consistent_filter_is_chi_square():
+    n = 1000
+    mc = aided.aided_monte_carlo(
+        jax.random.PRNGKey(4), TACTICAL, LAT, n_samples=n, chunk=500,
+        measurements=[GNSS], duration=150.0, initial=INIT,
+    )  # fmt: skip
+    m = mc.n_filter_states
+    lo, hi = _chi2_band(n, m)
+    for t in (10.0, 60.0, 120.0):
+        k = mc.covariance.index(t)
+        assert lo < mc.nees[k] / m < hi, (t, mc.nees[k])
+
+
+def test_measurement_schedule_and_bad_inputs():
+    c = aided.aided_covariance(
+        TACTICAL, LAT, measurements=[aided.GNSSPosition(sigma=1.0, rate=0.5)], duration=10.0,
+        initial=INIT,
+    )  # fmt: skip
+    used = np.any(np.abs(c.gains) > 0, axis=(1, 2))
+    assert list(used) == [False, True] * 5  # every other 1 s step
+    with pytest.raises(ValueError, match=r"rate=2\.0 Hz is faster than the step"):
+        aided.aided_covariance(
+            TACTICAL, LAT, measurements=[aided.GNSSPosition(rate=2.0)], duration=10.0
+        )
+    with pytest.raises(ValueError, match="must be a multiple of step"):
+        aided.aided_covariance(TACTICAL, LAT, duration=10.5)
+    with pytest.raises(ValueError, match="measurement names must differ"):
+        aided.aided_covariance(TACTICAL, LAT, measurements=[GNSS, GNSS], duration=10.0)
+    with pytest.raises(ValueError, match=r"sigma=-1\.0 must be positive"):
+        aided.GNSSPosition(sigma=-1.0)
+    with pytest.raises(ValueError, match=r"outages: \(5.0, 1.0\) s must satisfy"):
+        aided.GNSSPosition(outages=[(5.0, 1.0)])
