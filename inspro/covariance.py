@@ -333,7 +333,10 @@ def covariance(
     Args:
         imu: the stochastic sensor model (:class:`inspro.sensors.IMUSpec`).
         t: output times [s] (strictly increasing; exact at any step).
-        latitude: [rad] (stationary vehicle).
+        latitude: [rad] (stationary vehicle), or a :class:`inspro.local_level.Trajectory`
+            (3D model; ``t`` then a uniform grid from 0: the step is the discretisation
+            step, exact at each step's midpoint, as in :func:`inspro.aided.aided_covariance`
+            without aids).
         model: ``"single-channel"`` (north channel, level, heading north: accel x, gyro y as
             the level gyro, gyro z as the azimuth gyro) or ``"local-level"`` (3D).
         initial: initial 1-sigma errors.
@@ -360,11 +363,13 @@ def covariance(
         raise ValueError(
             f"vertical={vertical!r}; expected one of {', '.join(local_level.VERTICAL)}"
         )
-    _checks.check_latitude(latitude)
     _checks.check_earth(earth)
     t_np = _checks.check_time_grid(t)
     if t_np is None:
         raise ValueError("t must be concrete (covariance is not traced over the time grid)")
+    if isinstance(latitude, local_level.Trajectory):
+        return _on_trajectory(imu, t_np, latitude, model, initial, vertical, earth)
+    _checks.check_latitude(latitude)
     system = augmented_system(
         imu, latitude, model=model, initial=initial, attitude=attitude, vertical=vertical,
         baro_time_constant=baro_time_constant, earth=earth,
@@ -372,6 +377,36 @@ def covariance(
     if not system.groups:
         raise ValueError("the IMU spec and initial uncertainty are all zero: nothing to propagate")
     return from_system(system, t_np, model=model)
+
+
+def _on_trajectory(imu, t, trajectory, model, initial, vertical, earth) -> Covariance:
+    """The free-inertial covariance on a trajectory: the aided analysis without aids."""
+    from .aided import aided_covariance
+
+    if model != "local-level":
+        raise ValueError(
+            "a Trajectory needs model='local-level' (the single channel is stationary)"
+        )
+    flat = np.atleast_1d(t)
+    step = float(flat[1] - flat[0]) if flat.size > 1 else 0.0
+    if flat.size < 2 or flat[0] != 0 or np.max(np.abs(np.diff(flat) - step)) > 1e-9 * step:
+        raise ValueError("with a Trajectory, t must be a uniform grid starting at 0 s")
+    run = aided_covariance(
+        imu, trajectory, duration=float(flat[-1]), step=step, initial=initial,
+        vertical=vertical, earth=earth,
+    )  # fmt: skip
+    total = run.P
+    idx = [run.outputs.index(n) for n in ("position_N", "position_E")]
+    down = (
+        total[:, run.outputs.index("position_D"), run.outputs.index("position_D")]
+        if "position_D" in run.outputs
+        else np.zeros(len(flat))
+    )
+    pos_var = np.stack([total[:, idx[0], idx[0]], total[:, idx[1], idx[1]], down], -1)
+    return Covariance(
+        flat, run.outputs, total, run.contributions, np.sqrt(np.maximum(pos_var, 0.0)),
+        run.drms, run.cep50, run.r95, "local-level",
+    )  # fmt: skip
 
 
 def from_system(system: _linear.LinearSystem, t, *, model: Model = "local-level") -> Covariance:

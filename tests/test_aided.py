@@ -188,3 +188,67 @@ def test_measurement_schedule_and_bad_inputs():
         aided.GNSSPosition(sigma=-1.0)
     with pytest.raises(ValueError, match=r"outages: \(5.0, 1.0\) s must satisfy"):
         aided.GNSSPosition(outages=[(5.0, 1.0)])
+
+
+KW = dict(measurements=[GNSS], duration=120.0, initial=INIT)
+
+
+def test_spec_sensitivity_against_finite_differences():
+    """d R95 / d ln sigma of a source with the filter fixed, by autodiff through the
+    contributions, against re-running the analysis with that sigma changed by +-h."""
+    design = aided.FilterDesign(imu=TACTICAL, initial=INIT)
+    c = aided.aided_covariance(TACTICAL, LAT, filter=design, **KW)
+    got = c.spec_sensitivity()["gyro random walk"]
+    h = 1e-3
+
+    def r95(scale):
+        imu = sensors.IMUSpec(
+            gyro=sensors.SensorSpec(
+                bias=TACTICAL.gyro.bias, random_walk=TACTICAL.gyro.random_walk * scale
+            ),
+            accel=TACTICAL.accel,
+        )
+        run = aided.aided_covariance(imu, LAT, filter=design, **KW)
+        return run.r95[run.index(120.0)]
+
+    fd = (r95(np.exp(h)) - r95(np.exp(-h))) / (2 * h)
+    assert got == pytest.approx(fd, rel=1e-5)
+    assert got > 0 and sum(c.spec_sensitivity().values()) == pytest.approx(c.r95[-1], rel=1e-6)
+
+
+def test_tuning_sensitivity_vanishes_for_the_optimal_filter_and_matches_differences():
+    """The Kalman gain minimises the true covariance when the filter's model is the truth, so
+    every tuning derivative is zero there (to round-off); a mistuned filter's derivative
+    through the Riccati recursion equals finite differences."""
+    opt = aided.tuning_sensitivity(TACTICAL, LAT, time=120.0, **KW)
+    c = aided.aided_covariance(TACTICAL, LAT, **KW)
+    assert max(abs(v) for v in opt.values()) < 1e-9 * c.r95[-1]
+    wrong = aided.FilterDesign(measurement_sigma={"GNSS position noise": 8.0})
+    got = aided.tuning_sensitivity(TACTICAL, LAT, time=120.0, filter=wrong, **KW)
+    h = 1e-4
+
+    def r95(log_s):
+        f = aided.FilterDesign(measurement_sigma={"GNSS position noise": 8.0 * np.exp(log_s)})
+        return aided.aided_covariance(TACTICAL, LAT, filter=f, **KW).r95[-1]
+
+    fd = (r95(h) - r95(-h)) / (2 * h)
+    assert got["GNSS position noise"] == pytest.approx(fd, rel=1e-5)
+    assert (
+        got["GNSS position noise"] > 0
+    )  # trusting GNSS less than 2 m... costs: sigma 8 m is too pessimistic
+
+
+def test_covariance_on_a_trajectory_converges_with_the_step():
+    """covariance.covariance takes a Trajectory: the turning car's free-inertial DRMS at 0.5 s
+    and 1 s steps agree (midpoint discretisation, second order), and constant-velocity flight
+    due east (constant dynamics) equals the stationary-style exact answer at any step."""
+    traj = _turning()
+    fine = covariance.covariance(FULL, np.arange(0.0, 150.5, 0.5), traj, initial=INIT)
+    coarse = covariance.covariance(FULL, np.arange(0.0, 151.0, 1.0), traj, initial=INIT)
+    assert np.allclose(fine.drms[::2], coarse.drms, rtol=2e-4)
+    east = Trajectory.constant_velocity(LAT, speed=200.0, duration=600.0)
+    a = covariance.covariance(FULL, np.arange(0.0, 601.0, 1.0), east, initial=INIT)
+    b = covariance.covariance(FULL, np.arange(0.0, 601.0, 10.0), east, initial=INIT)
+    assert np.allclose(a.drms[::10], b.drms, rtol=1e-9)
+    with pytest.raises(ValueError, match="uniform grid starting at 0"):
+        covariance.covariance(FULL, np.array([0.0, 1.0, 3.0]), traj)

@@ -1,16 +1,12 @@
 r"""True covariance of a Kalman filter's estimation error when the filter's model is not the
 truth (linear covariance analysis of a suboptimal filter; Maybeck 1979, vol. 1, ch. 6).
 
-Truth x (n) and filter estimate x^ (m) form y = [x; x^]. With the filter's gains K_k from its
-own Riccati recursion (its model Phi_f, Q_f, H_f, R_f), one step is
-
-    propagate  y <- A y + [w; 0],            A = blkdiag(Phi, Phi_f)
-    update     y <- B y + [0; K v],          B = [[I, 0], [K H, I - K H_f]]
-
-(H, v the true measurement matrix and noise), so the covariance of y follows exactly:
-P_y <- A P_y A^T + blkdiag(Q_d, 0), then P_y <- B P_y B^T + [0; K] R [0; K]^T. The estimation
-error e = T x - x^ (T: which truth states the filter's states estimate) has covariance
-[T, -I] P_y [T, -I]^T. For fixed gains P_y is linear in every independent source's
+Truth x (n) and filter estimate x^ (m): with the filter's gains K_k from its own Riccati
+recursion (its model Phi_f, Q_f, H_f, R_f), x <- Phi x + w, x^ <- Phi_f x^ and
+x^ <- x^ + K (H x + v - H_f x^) (H, v the true measurement matrix and noise). The
+estimation error e = T x - x^ (T: which truth states the filter's states estimate) is
+carried as a state beside x, y = [x; e] (:func:`advance` says why), so the covariance of y
+follows exactly through every step and e's is its lower block. For fixed gains P_y is linear in every independent source's
 covariance (initial errors, each process noise, each measurement noise), so the recursion is
 run per source group (a batch axis) and the groups add exactly: the error budget.
 
@@ -59,35 +55,41 @@ def _masked(h, r, mask):
     return h * mask[:, None], r * keep + eye * (1.0 - mask)[:, None] * (1.0 - mask)[None, :]
 
 
-def initial(p0s, p0_f):
-    """The carry before the first step: P_y per group (the estimate starts at zero) and the
-    filter's own covariance. ``p0s`` (G, n, n), ``p0_f`` (m, m)."""
-    g, n = p0s.shape[0], p0s.shape[1]
-    m = p0_f.shape[0]
-    py0 = jnp.zeros((g, n + m, n + m), p0s.dtype).at[:, :n, :n].set(p0s)
-    return py0, p0_f
+def initial(p0s, p0_f, tmap):
+    """The carry before the first step: the covariance of y = [x; e] per group (the
+    estimate starts at zero, so e = T x) and the filter's own covariance. ``p0s`` (G, n, n),
+    ``p0_f`` (m, m), ``tmap`` (m, n)."""
+    n = p0s.shape[1]
+    lift = jnp.concatenate([jnp.eye(n, dtype=tmap.dtype), tmap], axis=0)  # y = lift x
+    return lift @ p0s @ lift.T, p0_f
 
 
-def report(carry, tmap, n_keep: int):
-    """(true (G, k, k), filter (k, k), true diagonal (m,)): the estimation error e = T x - x^
-    covariance of the first ``n_keep`` filter states per group, the filter's own, and the
-    diagonal of the true one for every filter state (summed over groups)."""
+def report(carry, n_keep: int):
+    """(true (G, k, k), filter (k, k), true diagonal (m,)): the estimation error covariance
+    of the first ``n_keep`` filter states per group, the filter's own, and the diagonal of
+    the true one for every filter state (summed over groups)."""
     py, pf = carry
-    m = tmap.shape[0]
-    c = jnp.concatenate([tmap, -jnp.eye(m, dtype=tmap.dtype)], axis=1)  # e = C y
-    e = c @ py @ c.T
+    m = pf.shape[0]
+    e = py[:, -m:, -m:]
     return e[:, :n_keep, :n_keep], pf[:n_keep, :n_keep], jnp.diagonal(e.sum(0))
 
 
-def advance(carry, s: FilteredSteps):
+def advance(carry, s: FilteredSteps, tmap):
     """One propagation and (masked) update of the truth + filter covariances; returns the
-    new carry and the gain K (m, r) the filter used."""
+    new carry and the gain K (m, r) the filter used.
+
+    The recursion runs on y = [x; e] with e = T x - x^ itself a state, not on [x; x^]: the
+    truth x of a free-inertial error model grows without bound while e stays small, and
+    forming e = T x - x^ from the covariance of [x; x^] would cancel almost every digit. In
+    these coordinates the propagation is [[Phi, 0], [T Phi - Phi_f T, Phi_f]] (noise
+    [I; T] w) and the update [[I, 0], [-K (H - H_f T), I - K H_f]] (noise [0; -K] v): the
+    off-diagonal blocks carry only what the filter's model leaves out."""
     py, pf = carry
     n, m = s.phi.shape[0], s.phi_f.shape[0]
     zero_nm = jnp.zeros((n, m), py.dtype)
-    a = jnp.block([[s.phi, zero_nm], [zero_nm.T, s.phi_f]])
-    py = a @ py @ a.T
-    py = py.at[:, :n, :n].add(s.qd)
+    a = jnp.block([[s.phi, zero_nm], [tmap @ s.phi - s.phi_f @ tmap, s.phi_f]])
+    lift = jnp.concatenate([jnp.eye(n, dtype=py.dtype), tmap], axis=0)
+    py = a @ py @ a.T + lift @ s.qd @ lift.T
     pf = s.phi_f @ pf @ s.phi_f.T + s.qd_f
     h_f, r_f = _masked(s.h_f, s.r_f, s.mask)
     h = s.h * s.mask[:, None]
@@ -95,8 +97,8 @@ def advance(carry, s: FilteredSteps):
     ikh = jnp.eye(m, dtype=pf.dtype) - k @ h_f
     pf = ikh @ pf @ ikh.T + k @ r_f @ k.T
     pf = 0.5 * (pf + pf.T)
-    b = jnp.block([[jnp.eye(n, dtype=py.dtype), zero_nm], [k @ h, ikh]])
-    kz = jnp.concatenate([jnp.zeros((n, k.shape[1]), py.dtype), k], axis=0)
+    b = jnp.block([[jnp.eye(n, dtype=py.dtype), zero_nm], [-k @ (h - h_f @ tmap), ikh]])
+    kz = jnp.concatenate([jnp.zeros((n, k.shape[1]), py.dtype), -k], axis=0)
     rg = s.r * (s.mask[:, None] * s.mask[None, :])  # unmeasured rows carry no noise
     py = b @ py @ b.T + kz @ rg @ kz.T
     py = 0.5 * (py + jnp.swapaxes(py, -1, -2))
@@ -109,13 +111,13 @@ def filtered_covariance(steps: FilteredSteps, p0s, p0_f, tmap, n_keep: int):
     Returns ``(true (K+1, G, k, k), filt (K+1, k, k), true_diag (K+1, m))`` after each
     step's update (index 0: the start), as :func:`report`.
     """
-    carry = initial(p0s, p0_f)
+    carry = initial(p0s, p0_f, tmap)
 
     def step(c, s):
-        c, _k = advance(c, s)
-        return c, report(c, tmap, n_keep)
+        c, _k = advance(c, s, tmap)
+        return c, report(c, n_keep)
 
-    first = report(carry, tmap, n_keep)
+    first = report(carry, n_keep)
     _, outs = lax.scan(step, carry, steps)
     return tuple(jnp.concatenate([f[None], o], axis=0) for f, o in zip(first, outs, strict=True))
 

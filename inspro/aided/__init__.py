@@ -14,6 +14,7 @@ from .design import FilterDesign as FilterDesign
 from .lincov import AidedCovariance as AidedCovariance
 from .lincov import Outage as Outage
 from .lincov import aided_covariance as aided_covariance
+from .lincov import tuning_sensitivity as tuning_sensitivity
 from .measurements import GNSSPosition as GNSSPosition
 from .measurements import GNSSVelocity as GNSSVelocity
 from .measurements import Heading as Heading
@@ -37,4 +38,5 @@ __all__ = [
     "ZeroVelocity",
     "aided_covariance",
     "aided_monte_carlo",
+    "tuning_sensitivity",
 ]

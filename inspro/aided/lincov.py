@@ -39,7 +39,7 @@ from ..sensors import IMUSpec
 from .design import FilterDesign
 from .measurements import Measurement
 
-__all__ = ["AidedCovariance", "Outage", "aided_covariance"]
+__all__ = ["AidedCovariance", "Outage", "aided_covariance", "tuning_sensitivity"]
 
 _BIAS_NAMES = tuple(f"{tr} bias {ax}" for tr in ("gyro", "accel") for ax in "xyz")
 
@@ -141,15 +141,42 @@ class AidedCovariance:
     def budget_table(self, time: float | None = None) -> list[tuple[str, float, float]]:
         """[(group, horizontal sigma contribution [m], share of variance)] at ``time``
         (default: the end of the worst outage, else the last time), largest first."""
-        if time is None:
-            time = max(self.outages, key=lambda o: o.r95).end if self.outages else self.t[-1]
-        k = self.index(time)
+        k = self._time_or_worst(time)
         total = float(self.P[k, 0, 0] + self.P[k, 1, 1])
         rows = []
         for g, c in self.contributions.items():
             var = float(c[k, 0, 0] + c[k, 1, 1])
             rows.append((g, math.sqrt(max(var, 0.0)), var / total if total > 0 else 0.0))
         return sorted(rows, key=lambda r: -r[1])
+
+    def _time_or_worst(self, time):
+        if time is None:
+            time = max(self.outages, key=lambda o: o.r95).end if self.outages else self.t[-1]
+        return self.index(time)
+
+    def spec_sensitivity(self, time: float | None = None, statistic: str = "r95") -> dict:
+        """d statistic / d ln sigma of each source group [m per unit relative change] at
+        ``time`` (default: the end of the worst outage), the filter's gains fixed.
+
+        With the gains fixed the true covariance is linear in every source's variance,
+        P = sum_g s_g^2 C_g (s_g the group's sigma relative to the analysed one), so the
+        statistic is a function of the s_g whose gradient at s = 1 ``jax.grad`` takes through
+        the 2-D radial quantile: exact, no re-run. Multiply by a relative change (0.1 for a
+        10 % better spec) for the statistic's change."""
+        if statistic not in ("drms", "cep50", "r95"):
+            raise ValueError(f"statistic={statistic!r}; expected 'drms', 'cep50' or 'r95'")
+        k = self._time_or_worst(time)
+        names = list(self.contributions)
+        c = jnp.asarray(np.stack([self.contributions[g][k, :2, :2] for g in names]))
+
+        def stat(scales):
+            p = jnp.einsum("g,gij->ij", scales**2, c)
+            if statistic == "drms":
+                return jnp.sqrt(p[0, 0] + p[1, 1])
+            return radial_quantile(p, 0.5 if statistic == "cep50" else 0.95)
+
+        grad = np.asarray(jax.grad(stat)(jnp.ones(len(names), DTYPE)))
+        return dict(zip(names, grad.tolist(), strict=True))
 
     def time_to_exceed(self, radius: float, outage: Outage, statistic: str = "r95") -> float:
         """First time [s] after the outage began at which ``statistic`` (``"drms"``,
@@ -226,22 +253,22 @@ def step_matrices(spec: _Spec, x, a):
 
 def _run(spec: _Spec, xs, a, n_keep: int):
     """Scan the steps; returns (true (T, G, k, k), filter (T, k, k), diag (T, m), gains)."""
-    carry = _linear.initial(a["p0"], a["p0_f"])
-    first = _linear.report(carry, a["tmap"], n_keep)
+    carry = _linear.initial(a["p0"], a["p0_f"], a["tmap"])
+    first = _linear.report(carry, n_keep)
 
     if spec.constant:  # the same step every time: build it once
         fixed = step_matrices(spec, (xs[0], xs[1], xs[2], xs[3][0]), a)
 
         def body(c, mask):
-            c, k = _linear.advance(c, fixed._replace(mask=mask))
-            return c, (_linear.report(c, a["tmap"], n_keep), k)
+            c, k = _linear.advance(c, fixed._replace(mask=mask), a["tmap"])
+            return c, (_linear.report(c, n_keep), k)
 
         _, (outs, ks) = lax.scan(body, carry, xs[3])
     else:
 
         def body(c, x):
-            c, k = _linear.advance(c, step_matrices(spec, x, a))
-            return c, (_linear.report(c, a["tmap"], n_keep), k)
+            c, k = _linear.advance(c, step_matrices(spec, x, a), a["tmap"])
+            return c, (_linear.report(c, n_keep), k)
 
         _, (outs, ks) = lax.scan(body, carry, xs)
     stacked = tuple(jnp.concatenate([f[None], o], axis=0) for f, o in zip(first, outs, strict=True))
@@ -326,6 +353,7 @@ def aided_covariance(
     attitude=(0.0, 0.0, 0.0),
     baro_time_constant: float = 100.0,
     earth: Earth = WGS84,
+    budget: bool = True,
 ) -> AidedCovariance:
     """True and filter covariance of a Kalman-filtered INS, and each source's contribution.
 
@@ -341,6 +369,8 @@ def aided_covariance(
         filter: the :class:`FilterDesign` (default: the true IMU and initial uncertainty).
         initial: true initial 1-sigma errors (attitude [rad], velocity [m/s], position [m]).
         vertical: ``"none"`` (altitude aided) or ``"free"``.
+        budget: run every source group separately (the error budget; default) or all
+            together in one (``contributions`` then has the single entry ``"total"``).
 
     Returns:
         :class:`AidedCovariance`.
@@ -360,6 +390,8 @@ def aided_covariance(
         imu, trajectory_or_latitude, measurements, duration, step, filter, initial, vertical,
         attitude, baro_time_constant, earth,
     )  # fmt: skip
+    if not budget:
+        run = _merged(run)
     spec, xs, arrays, t = run.spec, run.xs, run.arrays, run.t
     groups, measurements, d, d_f, n_nav = run.groups, run.measurements, run.d, run.d_f, run.n_nav
     true, filt_p, diag, ks = _run_jit(spec, xs, arrays, n_keep=n_nav)
@@ -367,8 +399,9 @@ def aided_covariance(
     unscale = 1.0 / (dn[:, None] * dn[None, :])
     true = np.asarray(true) * unscale
     contributions = {name: true[:, g] for g, name in enumerate(groups)}
-    for j, mz in enumerate(measurements):
-        contributions[mz.name] = true[:, len(groups) + j]
+    if budget:
+        for j, mz in enumerate(measurements):
+            contributions[mz.name] = true[:, len(groups) + j]
     total = true.sum(axis=1)
     p_f = np.asarray(filt_p) * unscale
     bias = np.sqrt(np.maximum(np.asarray(diag)[:, n_nav:], 0.0)) / d_f[n_nav:]
@@ -396,6 +429,68 @@ def aided_covariance(
         t, run.names, total, p_f, contributions, bias, np.full_like(bias, np.nan), drms,
         cep50, r95, drms_f, tuple(outages), np.asarray(ks),
     )  # fmt: skip
+
+
+def tuning_sensitivity(
+    imu: IMUSpec,
+    trajectory_or_latitude,
+    *,
+    time: float,
+    statistic: str = "r95",
+    measurements=(),
+    duration: float | None = None,
+    step: float = 1.0,
+    filter: FilterDesign | None = None,
+    initial: InitialUncertainty | None = None,
+    vertical: str = "none",
+    attitude=(0.0, 0.0, 0.0),
+    baro_time_constant: float = 100.0,
+    earth: Earth = WGS84,
+) -> dict:
+    """d statistic(time) / d ln (the filter's assumed sigma) [m per unit relative change] for
+    each knob of the filter's tuning: every aid's assumed noise (``"<aid name>"``), its
+    assumed angle and velocity random walks (``"filter ARW"``, ``"filter VRW"``) and bias
+    priors (``"filter gyro bias"``, ``"filter accel bias"``). The filter is re-tuned: its
+    gains change with the knob, so this differentiates (``jax.jacfwd``) through its whole
+    Riccati recursion and the true covariance it leaves. Arguments as
+    :func:`aided_covariance`; ``statistic`` ``"drms"`` or ``"r95"``."""
+    if statistic not in ("drms", "r95"):
+        raise ValueError(f"statistic={statistic!r}; expected 'drms' or 'r95'")
+    run = prepare_run(
+        imu, trajectory_or_latitude, measurements, duration, step, filter, initial, vertical,
+        attitude, baro_time_constant, earth,
+    )  # fmt: skip
+    k = round(time / run.step)
+    if not (0 <= k < len(run.t)) or abs(k * run.step - time) > 1e-9 * max(1.0, time):
+        raise ValueError(f"time={time!r} s is not on the grid (0 to {run.t[-1]:g} s)")
+    knobs = [mz.name for mz in run.measurements]
+    rows = [mz.row_count(vertical) for mz in run.measurements]
+    knobs += ["filter ARW", "filter VRW", "filter gyro bias", "filter accel bias"]
+    n_nav = run.n_nav
+    dn = run.d[:n_nav]
+
+    def stat(log_s):
+        s2 = jnp.exp(2.0 * log_s)
+        a = dict(run.arrays)
+        row_scale = jnp.concatenate(
+            [jnp.full((r,), s2[i], DTYPE) for i, r in enumerate(rows)] or [jnp.zeros(0, DTYPE)]
+        )
+        a["r_f"] = a["r_f"] * jnp.sqrt(row_scale[:, None] * row_scale[None, :])
+        j = len(rows)
+        a["arw2_f"] = a["arw2_f"] * s2[j]
+        a["vrw2_f"] = a["vrw2_f"] * s2[j + 1]
+        bias = jnp.concatenate([jnp.ones(n_nav, DTYPE), jnp.full((3,), s2[j + 2], DTYPE),
+                                jnp.full((3,), s2[j + 3], DTYPE)])  # fmt: skip
+        a["p0_f"] = a["p0_f"] * jnp.sqrt(bias[:, None] * bias[None, :])
+        a["qc_f"] = a["qc_f"] * jnp.sqrt(bias[:, None] * bias[None, :])
+        true, _f, _d, _k = _run(run.spec, run.xs, a, n_nav)
+        p = true[k].sum(0)[:2, :2] / (dn[:2, None] * dn[None, :2])
+        if statistic == "drms":
+            return jnp.sqrt(p[0, 0] + p[1, 1])
+        return radial_quantile(p, 0.95)
+
+    grad = np.asarray(jax.jit(jax.jacfwd(stat))(jnp.zeros(len(knobs), DTYPE)))
+    return dict(zip(knobs, grad.tolist(), strict=True))
 
 
 def prepare_run(
@@ -525,6 +620,17 @@ def prepare_run(
         spec, xs, arrays, t, truth.names, [name for name, _ in groups], measurements, d, d_f,
         n_nav, step,
     )  # fmt: skip
+
+
+def _merged(run: _Prepared) -> _Prepared:
+    """The same run with every source in one group (the total only)."""
+    a = dict(run.arrays)
+    n = a["p0"].shape[1]
+    for key in ("p0", "r"):
+        a[key] = a[key].sum(0, keepdims=True)
+    for key, shape in (("qc", (1, n, n)), ("arw2", (1, 3)), ("vrw2", (1, 3))):
+        a[key] = a[key].sum(0, keepdims=True) if a[key].shape[0] else jnp.zeros(shape, DTYPE)
+    return run._replace(spec=run.spec._replace(n_truth_groups=1), arrays=a, groups=["total"])
 
 
 def _plan_norm(truth, env, end, omega, constant, arrays, b_decay, n_nav) -> float:
