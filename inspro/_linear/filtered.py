@@ -21,6 +21,7 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jax import lax
 
 
@@ -30,7 +31,8 @@ class FilteredSteps(NamedTuple):
     measurement rows, G source groups.
 
     Attributes:
-        phi: (n, n) truth transition; qd: (G, n, n) truth process noise per group.
+        phi: (n, n) truth transition; qd: (G', n, n) truth process noise of the groups
+            that have any (:func:`advance`'s ``noisy``; all G groups by default).
         phi_f: (m, m) filter transition; qd_f: (m, m) the filter's process noise.
         h: (r, n) true measurement rows; h_f: (r, m) the filter's.
         r: (G, r, r) true measurement noise per group; r_f: (r, r) the filter's.
@@ -74,7 +76,7 @@ def report(carry, n_keep: int):
     return e[:, :n_keep, :n_keep], pf[:n_keep, :n_keep], jnp.diagonal(e.sum(0))
 
 
-def advance(carry, s: FilteredSteps, tmap):
+def advance(carry, s: FilteredSteps, tmap, noisy: tuple[int, ...] | None = None):
     """One propagation and (masked) update of the truth + filter covariances; returns the
     new carry and the gain K (m, r) the filter used.
 
@@ -83,13 +85,18 @@ def advance(carry, s: FilteredSteps, tmap):
     forming e = T x - x^ from the covariance of [x; x^] would cancel almost every digit. In
     these coordinates the propagation is [[Phi, 0], [T Phi - Phi_f T, Phi_f]] (noise
     [I; T] w) and the update [[I, 0], [-K (H - H_f T), I - K H_f]] (noise [0; -K] v): the
-    off-diagonal blocks carry only what the filter's model leaves out."""
+    off-diagonal blocks carry only what the filter's model leaves out. ``noisy`` (static):
+    the groups ``s.qd`` belongs to (None: every group, in order)."""
     py, pf = carry
     n, m = s.phi.shape[0], s.phi_f.shape[0]
     zero_nm = jnp.zeros((n, m), py.dtype)
     a = jnp.block([[s.phi, zero_nm], [tmap @ s.phi - s.phi_f @ tmap, s.phi_f]])
     lift = jnp.concatenate([jnp.eye(n, dtype=py.dtype), tmap], axis=0)
-    py = a @ py @ a.T + lift @ s.qd @ lift.T
+    py = a @ py @ a.T
+    if noisy is None:
+        py = py + lift @ s.qd @ lift.T
+    elif noisy:
+        py = py.at[np.asarray(noisy, dtype=int)].add(lift @ s.qd @ lift.T)
     pf = s.phi_f @ pf @ s.phi_f.T + s.qd_f
     h_f, r_f = _masked(s.h_f, s.r_f, s.mask)
     h = s.h * s.mask[:, None]

@@ -52,6 +52,7 @@ class _Spec(NamedTuple):
     correlation_time: tuple[float, ...]
     measurements: tuple[type, ...]
     n_truth_groups: int
+    noisy: tuple[int, ...]
     constant: bool
     squarings: int
     order: int
@@ -222,11 +223,12 @@ def step_matrices(spec: _Spec, x, a):
     d, df = a["d"], a["d_f"]
     fs = d[:, None] * f / d[None, :]
     g_gyro, g_acc = gm[:, 0:3], gm[:, 3:6]
-    qc = a["qc"].at[:, :n_nav, :n_nav].add(_nav_noise(g_gyro, g_acc, a["arw2"], a["vrw2"]))
+    # process noise only for the groups that have some (random constants have none)
+    idx = np.asarray(spec.noisy, dtype=int)
+    nav_q = _nav_noise(g_gyro, g_acc, a["arw2"][idx], a["vrw2"][idx])
+    qc = a["qc"][idx].at[:, :n_nav, :n_nav].add(nav_q)
     qcs = d[None, :, None] * qc * d[None, None, :]
     phi, qd = _linear.discretize_series(fs, qcs, a["dt"], spec.squarings, spec.order)
-    n_meas = a["r"].shape[0] - spec.n_truth_groups
-    qd = jnp.concatenate([qd, jnp.zeros((n_meas, n, n), qd.dtype)], axis=0)
     m = n_nav + 6
     ff = jnp.zeros((m, m), DTYPE).at[:n_nav, :n_nav].set(f[:n_nav, :n_nav])
     ff = ff.at[:n_nav, n_nav : n_nav + 3].set(g_gyro).at[:n_nav, n_nav + 3 :].set(g_acc)
@@ -260,14 +262,14 @@ def _run(spec: _Spec, xs, a, n_keep: int):
         fixed = step_matrices(spec, (xs[0], xs[1], xs[2], xs[3][0]), a)
 
         def body(c, mask):
-            c, k = _linear.advance(c, fixed._replace(mask=mask), a["tmap"])
+            c, k = _linear.advance(c, fixed._replace(mask=mask), a["tmap"], spec.noisy)
             return c, (_linear.report(c, n_keep), k)
 
         _, (outs, ks) = lax.scan(body, carry, xs[3])
     else:
 
         def body(c, x):
-            c, k = _linear.advance(c, step_matrices(spec, x, a), a["tmap"])
+            c, k = _linear.advance(c, step_matrices(spec, x, a), a["tmap"], spec.noisy)
             return c, (_linear.report(c, n_keep), k)
 
         _, (outs, ks) = lax.scan(body, carry, xs)
@@ -611,6 +613,11 @@ def prepare_run(
         tuple(float(x) for x in truth.correlation_time),
         tuple(type(mz) for mz in measurements),
         len(groups),
+        tuple(
+            g
+            for g, (_n, grp) in enumerate(groups)
+            if np.any(grp.qc) or np.any(grp.arw2) or np.any(grp.vrw2)
+        ),
         constant,
         squarings,
         order,
@@ -630,7 +637,10 @@ def _merged(run: _Prepared) -> _Prepared:
         a[key] = a[key].sum(0, keepdims=True)
     for key, shape in (("qc", (1, n, n)), ("arw2", (1, 3)), ("vrw2", (1, 3))):
         a[key] = a[key].sum(0, keepdims=True) if a[key].shape[0] else jnp.zeros(shape, DTYPE)
-    return run._replace(spec=run.spec._replace(n_truth_groups=1), arrays=a, groups=["total"])
+    noisy = (0,) if run.spec.noisy else ()
+    return run._replace(
+        spec=run.spec._replace(n_truth_groups=1, noisy=noisy), arrays=a, groups=["total"]
+    )
 
 
 def _plan_norm(truth, env, end, omega, constant, arrays, b_decay, n_nav) -> float:
