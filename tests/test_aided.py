@@ -252,3 +252,50 @@ def test_covariance_on_a_trajectory_converges_with_the_step():
     assert np.allclose(a.drms[::10], b.drms, rtol=1e-9)
     with pytest.raises(ValueError, match="uniform grid starting at 0"):
         covariance.covariance(FULL, np.array([0.0, 1.0, 3.0]), traj)
+
+
+def test_the_lever_arm_rows_are_the_swing_of_the_antenna():
+    """With an attitude error phi the computed antenna sits at (I - [phi x]) C l instead of
+    C l: the rows on the attitude are that difference, to first order, for any attitude."""
+    from inspro.local_level import dcm
+
+    arm = (1.2, -0.4, -1.5)
+    g = aided.GNSSPosition(lever_arm=arm)
+    euler = np.array([0.1, -0.2, 2.0])
+    env = {"lat": LAT, "alt": 0.0, "vel": np.zeros(3), "euler": euler}
+    h = np.asarray(g.rows(env, aided.lincov.WGS84, "free"))
+    phi = np.array([2e-4, -1e-4, 3e-4])
+    c = np.asarray(dcm(euler))
+    swing = -np.cross(phi, c @ np.array(arm))  # (C~ - C) l = -[phi x] C l
+    assert np.allclose(h[:, 6:9] @ phi, swing, rtol=1e-12, atol=1e-18)
+
+
+def test_land_vehicle_aids_and_their_own_states():
+    """A 90 s GNSS outage on the turning car: the non-holonomic constraint and an odometer
+    (whose scale factor the filter learns while driving) cut the drift; a filter that
+    models the aids' states exactly is consistent; a barometer bounds the height."""
+    g = aided.GNSSPosition(
+        sigma=2.0,
+        rate=1.0,
+        outages=[(60.0, 150.0)],
+        lever_arm=(1.0, 0.0, -1.5),
+        lever_arm_sigma=0.1,
+    )
+    nhc = aided.NonHolonomic(sigma=0.05, rate=1.0)
+    odo = aided.Odometer(sigma=0.05, rate=1.0, scale_factor=0.01)
+    kw = dict(duration=150.0, initial=INIT)
+    alone = aided.aided_covariance(TACTICAL, _turning(), measurements=[g], **kw)
+    both = aided.aided_covariance(TACTICAL, _turning(), measurements=[g, nhc, odo], **kw)
+    assert both.outages[0].r95 < 0.1 * alone.outages[0].r95
+    assert np.allclose(both.consistency[1:], 1.0, rtol=1e-8)
+    assert both.aid_sigma["odometer scale factor"][-1] < 0.5 * 0.01
+    assert set(both.aid_sigma) >= {"GNSS lever arm x", "GNSS lever arm y", "GNSS lever arm z"}
+    assert {"odometer scale factor", "GNSS lever arm"} <= set(both.contributions)
+    baro = aided.BaroAltitude(sigma=1.0, rate=1.0, bias=5.0, bias_time=600.0)
+    free = aided.aided_covariance(TACTICAL, _turning(), measurements=[g], vertical="free", **kw)
+    held = aided.aided_covariance(
+        TACTICAL, _turning(), measurements=[g, baro], vertical="free", **kw
+    )
+    assert np.sqrt(held.P[-1, 2, 2]) < 0.5 * np.sqrt(free.P[-1, 2, 2])
+    with pytest.raises(ValueError, match="BaroAltitude needs vertical='free'"):
+        aided.aided_covariance(TACTICAL, LAT, measurements=[baro], **kw)

@@ -67,13 +67,14 @@ def initial(p0s, p0_f, tmap):
 
 
 def report(carry, n_keep: int):
-    """(true (G, k, k), filter (k, k), true diagonal (m,)): the estimation error covariance
-    of the first ``n_keep`` filter states per group, the filter's own, and the diagonal of
-    the true one for every filter state (summed over groups)."""
+    """(true (G, k, k), filter (k, k), true diagonal (m,), filter diagonal (m,)): the
+    estimation error covariance of the first ``n_keep`` filter states per group, the
+    filter's own, and the diagonals of the true (summed over groups) and the filter's
+    covariance of every filter state."""
     py, pf = carry
     m = pf.shape[0]
     e = py[:, -m:, -m:]
-    return e[:, :n_keep, :n_keep], pf[:n_keep, :n_keep], jnp.diagonal(e.sum(0))
+    return e[:, :n_keep, :n_keep], pf[:n_keep, :n_keep], jnp.diagonal(e.sum(0)), jnp.diagonal(pf)
 
 
 def advance(carry, s: FilteredSteps, tmap, noisy: tuple[int, ...] | None = None):
@@ -115,8 +116,8 @@ def advance(carry, s: FilteredSteps, tmap, noisy: tuple[int, ...] | None = None)
 def filtered_covariance(steps: FilteredSteps, p0s, p0_f, tmap, n_keep: int):
     """Scan :func:`advance` over stacked steps (leading axis K).
 
-    Returns ``(true (K+1, G, k, k), filt (K+1, k, k), true_diag (K+1, m))`` after each
-    step's update (index 0: the start), as :func:`report`.
+    Returns the outputs of :func:`report` after each step's update, stacked (index 0: the
+    start).
     """
     carry = initial(p0s, p0_f, tmap)
 

@@ -15,18 +15,23 @@ from .lincov import AidedCovariance as AidedCovariance
 from .lincov import Outage as Outage
 from .lincov import aided_covariance as aided_covariance
 from .lincov import tuning_sensitivity as tuning_sensitivity
+from .measurements import AidState as AidState
+from .measurements import BaroAltitude as BaroAltitude
 from .measurements import GNSSPosition as GNSSPosition
 from .measurements import GNSSVelocity as GNSSVelocity
 from .measurements import Heading as Heading
 from .measurements import Measurement as Measurement
 from .measurements import NonHolonomic as NonHolonomic
+from .measurements import Odometer as Odometer
 from .measurements import ZeroVelocity as ZeroVelocity
 from .montecarlo import AidedMonteCarlo as AidedMonteCarlo
 from .montecarlo import aided_monte_carlo as aided_monte_carlo
 
 __all__ = [
+    "AidState",
     "AidedCovariance",
     "AidedMonteCarlo",
+    "BaroAltitude",
     "FilterDesign",
     "GNSSPosition",
     "GNSSVelocity",
@@ -34,6 +39,7 @@ __all__ = [
     "InitialUncertainty",
     "Measurement",
     "NonHolonomic",
+    "Odometer",
     "Outage",
     "ZeroVelocity",
     "aided_covariance",

@@ -33,7 +33,7 @@ from .._config import DTYPE, ensure_x64
 from ..covariance import InitialUncertainty, radial_quantile
 from ..earth import WGS84, Earth
 from ..local_level import Trajectory
-from ..local_level.augmented import AugmentedModel, SensorState
+from ..local_level.augmented import AugmentedModel, GroupNoise, SensorState
 from ..local_level.dynamics import STATE_INDEX
 from ..sensors import IMUSpec
 from .design import FilterDesign
@@ -50,7 +50,9 @@ class _Spec(NamedTuple):
     vertical: str
     sensors: tuple[SensorState, ...]
     correlation_time: tuple[float, ...]
-    measurements: tuple[type, ...]
+    measurements: tuple[tuple[type, tuple], ...]
+    aid_counts: tuple[int, ...]
+    aid_decay: tuple[float, ...]
     n_truth_groups: int
     noisy: tuple[int, ...]
     constant: bool
@@ -70,6 +72,7 @@ class _Prepared(NamedTuple):
     d_f: np.ndarray
     n_nav: int
     step: float
+    aid_names: tuple
 
 
 @dataclasses.dataclass(frozen=True)
@@ -104,6 +107,8 @@ class AidedCovariance:
         contributions: ``{group: (T, n, n)}`` per independent source group; they add to P.
         bias_sigma, bias_sigma_filter: (T, 6) true / filter 1-sigma of the bias states'
             estimation error (gyro x y z [rad/s], accel x y z [m/s^2]).
+        aid_sigma: ``{state: (T,)}`` true 1-sigma estimation error of the aids' own states
+            (odometer scale factor, baro bias [m], GNSS lever arm x y z [m]).
         drms, cep50, r95: (T,) horizontal error statistics (2-D correlated normal) [m];
         drms_filter: (T,) the filter's own DRMS [m].
         outages: the :class:`Outage` statistics, one per outage of the aids.
@@ -117,6 +122,7 @@ class AidedCovariance:
     contributions: dict
     bias_sigma: np.ndarray
     bias_sigma_filter: np.ndarray
+    aid_sigma: dict
     drms: np.ndarray
     cep50: np.ndarray
     r95: np.ndarray
@@ -217,9 +223,14 @@ def step_matrices(spec: _Spec, x, a):
     """The :class:`inspro._linear.FilteredSteps` of one step from its environment ``x`` and
     the run's arrays ``a`` (scaled coordinates)."""
     model = _truth_model(spec)
-    n_nav, n = model.n_nav, model.n
+    n_nav, n_core = model.n_nav, model.n
+    n_aid = len(spec.aid_decay)
+    n = n_core + n_aid
     env, end, omega, mask = x
-    f, gm = local_level.augmented_matrix(model, env, a["earth"], a["tau"], omega)
+    f_core, gm = local_level.augmented_matrix(model, env, a["earth"], a["tau"], omega)
+    aid = np.arange(n_core, n)
+    f = jnp.zeros((n, n), DTYPE).at[:n_core, :n_core].set(f_core)
+    f = f.at[aid, aid].set(-jnp.asarray(spec.aid_decay, DTYPE))
     d, df = a["d"], a["d_f"]
     fs = d[:, None] * f / d[None, :]
     g_gyro, g_acc = gm[:, 0:3], gm[:, 3:6]
@@ -229,9 +240,9 @@ def step_matrices(spec: _Spec, x, a):
     qc = a["qc"][idx].at[:, :n_nav, :n_nav].add(nav_q)
     qcs = d[None, :, None] * qc * d[None, None, :]
     phi, qd = _linear.discretize_series(fs, qcs, a["dt"], spec.squarings, spec.order)
-    m = n_nav + 6
+    m = n_nav + 6 + n_aid
     ff = jnp.zeros((m, m), DTYPE).at[:n_nav, :n_nav].set(f[:n_nav, :n_nav])
-    ff = ff.at[:n_nav, n_nav : n_nav + 3].set(g_gyro).at[:n_nav, n_nav + 3 :].set(g_acc)
+    ff = ff.at[:n_nav, n_nav : n_nav + 3].set(g_gyro).at[:n_nav, n_nav + 3 : n_nav + 6].set(g_acc)
     ff = ff.at[jnp.arange(n_nav, m), jnp.arange(n_nav, m)].set(-a["decay_f"])
     qf = (
         a["qc_f"]
@@ -242,19 +253,29 @@ def step_matrices(spec: _Spec, x, a):
     phi_f, qd_f = _linear.discretize_series(
         ffs, (df[:, None] * qf * df[None, :])[None], a["dt"], spec.squarings, spec.order
     )
-    rows = [cls().rows(end, a["earth"], spec.vertical) for cls in spec.measurements]
-    if rows:
-        h_full = jnp.concatenate(rows, axis=0)[:, jnp.array(STATE_INDEX[spec.vertical])]
-    else:
-        h_full = jnp.zeros((0, n_nav), DTYPE)
-    r = h_full.shape[0]
-    h = jnp.zeros((r, n), DTYPE).at[:, :n_nav].set(h_full) / d[None, :]
-    h_f = jnp.zeros((r, m), DTYPE).at[:, :n_nav].set(h_full) / df[None, :]
+    nav_cols = jnp.array(STATE_INDEX[spec.vertical])
+    blocks, col = [], 0
+    for (cls, geometry), count in zip(spec.measurements, spec.aid_counts, strict=True):
+        mz = cls(**dict(geometry))
+        h_nav = mz.rows(end, a["earth"], spec.vertical)[:, nav_cols]
+        h_aid = jnp.zeros((h_nav.shape[0], n_aid), DTYPE)
+        if count:
+            h_aid = h_aid.at[:, col : col + count].set(
+                mz.state_rows(end, a["earth"], spec.vertical)
+            )
+        col += count
+        blocks.append((h_nav, h_aid))
+    r = sum(b[0].shape[0] for b in blocks)
+    h_nav = jnp.concatenate([b[0] for b in blocks]) if blocks else jnp.zeros((0, n_nav), DTYPE)
+    h_aid = jnp.concatenate([b[1] for b in blocks]) if blocks else jnp.zeros((0, n_aid), DTYPE)
+    h = jnp.zeros((r, n), DTYPE).at[:, :n_nav].set(h_nav).at[:, n_core:].set(h_aid)
+    h_f = jnp.zeros((r, m), DTYPE).at[:, :n_nav].set(h_nav).at[:, n_nav + 6 :].set(h_aid)
+    h, h_f = h / d[None, :], h_f / df[None, :]
     return _linear.FilteredSteps(phi, qd, phi_f, qd_f[0], h, h_f, a["r"], a["r_f"], mask)
 
 
 def _run(spec: _Spec, xs, a, n_keep: int):
-    """Scan the steps; returns (true (T, G, k, k), filter (T, k, k), diag (T, m), gains)."""
+    """Scan the steps; returns :func:`inspro._linear.report`'s outputs stacked, and the gains."""
     carry = _linear.initial(a["p0"], a["p0_f"], a["tmap"])
     first = _linear.report(carry, n_keep)
 
@@ -396,7 +417,7 @@ def aided_covariance(
         run = _merged(run)
     spec, xs, arrays, t = run.spec, run.xs, run.arrays, run.t
     groups, measurements, d, d_f, n_nav = run.groups, run.measurements, run.d, run.d_f, run.n_nav
-    true, filt_p, diag, ks = _run_jit(spec, xs, arrays, n_keep=n_nav)
+    true, filt_p, diag, diag_f, ks = _run_jit(spec, xs, arrays, n_keep=n_nav)
     dn = d[:n_nav]
     unscale = 1.0 / (dn[:, None] * dn[None, :])
     true = np.asarray(true) * unscale
@@ -406,8 +427,10 @@ def aided_covariance(
             contributions[mz.name] = true[:, len(groups) + j]
     total = true.sum(axis=1)
     p_f = np.asarray(filt_p) * unscale
-    bias = np.sqrt(np.maximum(np.asarray(diag)[:, n_nav:], 0.0)) / d_f[n_nav:]
-    # the filter's own bias sigmas: its covariance's diagonal is not reported per state
+    sig = np.sqrt(np.maximum(np.asarray(diag)[:, n_nav:], 0.0)) / d_f[n_nav:]
+    sig_f = np.sqrt(np.maximum(np.asarray(diag_f)[:, n_nav:], 0.0)) / d_f[n_nav:]
+    bias, bias_f = sig[:, :6], sig_f[:, :6]
+    aid_sigma = {name: sig[:, 6 + k] for k, name in enumerate(run.aid_names)}
     cov2 = total[:, :2, :2]
     drms = np.sqrt(np.maximum(total[:, 0, 0] + total[:, 1, 1], 0.0))
     cep50 = np.asarray(radial_quantile(cov2, 0.5))
@@ -428,8 +451,8 @@ def aided_covariance(
             )
         )
     return AidedCovariance(
-        t, run.names, total, p_f, contributions, bias, np.full_like(bias, np.nan), drms,
-        cep50, r95, drms_f, tuple(outages), np.asarray(ks),
+        t, run.names, total, p_f, contributions, bias, bias_f, aid_sigma, drms, cep50, r95,
+        drms_f, tuple(outages), np.asarray(ks),
     )  # fmt: skip
 
 
@@ -485,7 +508,7 @@ def tuning_sensitivity(
                                 jnp.full((3,), s2[j + 3], DTYPE)])  # fmt: skip
         a["p0_f"] = a["p0_f"] * jnp.sqrt(bias[:, None] * bias[None, :])
         a["qc_f"] = a["qc_f"] * jnp.sqrt(bias[:, None] * bias[None, :])
-        true, _f, _d, _k = _run(run.spec, run.xs, a, n_nav)
+        true, _f, _d, _df, _k = _run(run.spec, run.xs, a, n_nav)
         p = true[k].sum(0)[:2, :2] / (dn[:2, None] * dn[None, :2])
         if statistic == "drms":
             return jnp.sqrt(p[0, 0] + p[1, 1])
@@ -539,8 +562,11 @@ def prepare_run(
     truth = local_level.augmented_model(imu, init, vertical, earth)
     f_imu = filt.imu or imu
     f_init = filt.initial or init
-    n_nav, n = truth.n_nav, truth.n
-    m = n_nav + 6
+    aid = [st for mz in measurements for st in mz.aid_states(earth)]
+    n_nav, n_core = truth.n_nav, truth.n
+    n_aid = len(aid)
+    n = n_core + n_aid
+    m = n_nav + 6 + n_aid
     # --- groups: the truth's, then one per aid's measurement noise
     sig_true = [mz.sigmas(vertical) for mz in measurements]
     assumed = filt.measurement_sigma or {}
@@ -554,11 +580,20 @@ def prepare_run(
         for mz in measurements
     ]
     r_rows = sum(len(s) for s in sig_true)
-    groups = list(truth.groups.items())
+    groups = [(name, _padded(grp, n)) for name, grp in truth.groups.items()]
+    for label in dict.fromkeys(st.label for st in aid):  # the aids' own error states
+        p0_a, qc_a = np.zeros((n, n)), np.zeros((n, n))
+        for k, st in enumerate(aid):
+            if st.label == label:
+                j = n_core + k
+                p0_a[j, j] = st.sigma**2
+                if math.isfinite(st.tau):
+                    qc_a[j, j] = 2 * st.sigma**2 / st.tau
+        groups.append((label, GroupNoise(p0_a, qc_a, np.zeros(3), np.zeros(3))))
     n_groups = len(groups) + len(measurements)
     if n_groups == 0:
         raise ValueError("nothing to analyse: the IMU spec, initial errors and aids are all zero")
-    d = truth.scale
+    d = np.concatenate([truth.scale, [st.scale for st in aid]])
     e64 = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), earth)
     p0 = np.zeros((n_groups, n, n))
     qc = np.zeros((n_groups - len(measurements), n, n))
@@ -576,8 +611,14 @@ def prepare_run(
     r_f = np.diag(np.concatenate(sig_filt) ** 2) if measurements else np.zeros((0, 0))
     # --- the filter
     b_p0, b_decay, b_q = FilterDesign.bias_model(f_imu)
+    aid_decay = np.array([1 / st.tau if math.isfinite(st.tau) else 0.0 for st in aid])
+    b_p0 = np.concatenate([b_p0, [st.sigma**2 for st in aid]])
+    b_q = np.concatenate(
+        [b_q, [2 * st.sigma**2 * dk for st, dk in zip(aid, aid_decay, strict=True)]]
+    )
+    b_decay = np.concatenate([b_decay, aid_decay])
     w0, gr = float(earth.schuler_frequency), float(earth.gravity)
-    d_f = np.concatenate([d[:n_nav], [1 / w0] * 3, [1 / gr] * 3])
+    d_f = np.concatenate([d[:n_nav], [1 / w0] * 3, [1 / gr] * 3, [st.scale for st in aid]])
     nav_init = local_level.augmented_model(IMUSpec(), f_init, vertical, earth).groups
     p0_f = np.zeros((m, m))
     for grp in nav_init.values():
@@ -593,6 +634,8 @@ def prepare_run(
         if s.process in ("bias", "instability", "rate_random_walk"):
             i = n_nav + (0 if s.triad == "gyro" else 3) + s.axis
             tmap[i, n_nav + j] = d_f[i] / d[n_nav + j]
+    for k in range(n_aid):  # the filter carries the aids' states as they are
+        tmap[n_nav + 6 + k, n_core + k] = 1.0
     # --- the environment and the exact-discretisation plan
     constant, env, end, omega = _environment(trajectory_or_latitude, t, attitude, earth)
     masks = _schedule(measurements, t, vertical)
@@ -611,7 +654,9 @@ def prepare_run(
         vertical,
         truth.sensors,
         tuple(float(x) for x in truth.correlation_time),
-        tuple(type(mz) for mz in measurements),
+        tuple((type(mz), mz.geometry()) for mz in measurements),
+        tuple(len(mz.aid_states(earth)) for mz in measurements),
+        tuple(float(x) for x in aid_decay),
         len(groups),
         tuple(
             g
@@ -625,8 +670,28 @@ def prepare_run(
     xs = (env, end, omega, jnp.asarray(masks, DTYPE))
     return _Prepared(
         spec, xs, arrays, t, truth.names, [name for name, _ in groups], measurements, d, d_f,
-        n_nav, step,
+        n_nav, step, _aid_names(aid),
     )  # fmt: skip
+
+
+def _aid_names(aid) -> tuple[str, ...]:
+    """Labels of the aids' states, with x / y / z where a label has three."""
+    counts = {lb: sum(st.label == lb for st in aid) for lb in {st.label for st in aid}}
+    seen: dict[str, int] = {}
+    out = []
+    for st in aid:
+        k = seen.get(st.label, 0)
+        seen[st.label] = k + 1
+        out.append(f"{st.label} {'xyz'[k]}" if counts[st.label] == 3 else st.label)
+    return tuple(out)
+
+
+def _padded(grp: GroupNoise, n: int) -> GroupNoise:
+    """A truth group widened to n states (the aids' states after the IMU's)."""
+    k = grp.p0.shape[0]
+    p0, qc = np.zeros((n, n)), np.zeros((n, n))
+    p0[:k, :k], qc[:k, :k] = grp.p0, grp.qc
+    return GroupNoise(p0, qc, grp.arw2, grp.vrw2)
 
 
 def _merged(run: _Prepared) -> _Prepared:
@@ -648,7 +713,7 @@ def _plan_norm(truth, env, end, omega, constant, arrays, b_decay, n_nav) -> floa
 
     def norm_at(e, w):
         f, _ = local_level.augmented_matrix(truth, e, arrays["earth"], arrays["tau"], w)
-        d = arrays["d"]
+        d = arrays["d"][: f.shape[0]]
         return jnp.max(jnp.sum(jnp.abs(d[:, None] * f / d[None, :]), axis=0))
 
     if constant:

@@ -13,7 +13,12 @@ velocity v, attitude C (body to NED) and delta theta = D dr = (dr_E, -dr_N, -dr_
   error C^T dv_n - C^T [v x] phi = C^T dv - C^T [v x] psi (the delta theta terms cancel),
   rows y and z;
 - heading (magnetometer, dual antenna): the heading error of :func:`local_level.euler_errors`,
-  linear in phi = psi + D dr.
+  linear in phi = psi + D dr;
+- odometer: the forward body speed error minus its scale factor times the speed;
+- barometric altitude: -dr_D minus the barometer's bias.
+
+Aids may bring error states of their own (:class:`AidState`: an odometer's scale factor, a
+barometer's bias, a GNSS lever arm's error) that the truth and the filter both carry.
 
 With the vertical channel aided (``vertical="none"``) only the horizontal rows exist, and the
 held computer-frame vertical velocity error (dr_N v_N + dr_E v_E) / r enters where dv_D does.
@@ -23,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -33,13 +39,32 @@ from .._linear import skew
 from ..local_level import dcm, euler_errors
 
 __all__ = [
+    "AidState",
+    "BaroAltitude",
     "GNSSPosition",
     "GNSSVelocity",
     "Heading",
     "Measurement",
     "NonHolonomic",
+    "Odometer",
     "ZeroVelocity",
 ]
+
+
+class AidState(NamedTuple):
+    """An error state an aid brings (truth and filter carry it): an odometer's scale factor,
+    a barometer's bias, a lever arm's error.
+
+    Attributes:
+        label: its source group in the budget; sigma: initial 1-sigma [SI];
+        tau: correlation time [s] (inf: a random constant); scale: scaling to radian-like
+        coordinates (1 / R for a length, 1 for a dimensionless factor).
+    """
+
+    label: str
+    sigma: float
+    tau: float
+    scale: float
 
 
 def _windows(value, name: str) -> tuple[tuple[float, float], ...]:
@@ -113,6 +138,20 @@ class Measurement:
         """(rows, 10) H on the full navigation state (dr, dv, psi, baro) [JAX]."""
         raise NotImplementedError
 
+    def aid_states(self, earth) -> tuple[AidState, ...]:
+        """The error states this aid brings (none by default)."""
+        return ()
+
+    def state_rows(self, env: dict, earth, vertical: str):
+        """(rows, k) H on the aid's own states [JAX], whether or not they are uncertain (the
+        analysis keeps the columns of the states :meth:`aid_states` gives)."""
+        return jnp.zeros((self.row_count(vertical), 0), DTYPE)
+
+    def geometry(self) -> tuple:
+        """What, besides the class, the rows depend on (hashable: part of a compiled run's
+        key, so noise values can change without a recompilation)."""
+        return ()
+
 
 def _d_theta(lat, r):
     """D with delta theta = D dr."""
@@ -143,17 +182,52 @@ def _hold_vertical(h, vel, r):
 
 @dataclasses.dataclass(frozen=True)
 class GNSSPosition(Measurement):
-    """GNSS position (antenna at the IMU): rows N, E (and D with a vertical channel), sigma
-    [m]."""
+    """GNSS position of the antenna: rows N, E (and D with a vertical channel), sigma [m].
 
+    The antenna sits at ``lever_arm`` (body x, y, z [m]) from the IMU; the INS's value of it
+    is wrong by ``lever_arm_sigma`` [m] per axis (random constants, the budget's "GNSS lever
+    arm"). The antenna's position error is dr + [(C l) x] phi + C dl (the attitude error
+    swings the lever arm)."""
+
+    lever_arm: tuple = (0.0, 0.0, 0.0)
+    lever_arm_sigma: float | tuple = 0.0
     default_name = "GNSS position noise"
+
+    def __post_init__(self):
+        arm = np.asarray(self.lever_arm, dtype=float)
+        if arm.shape != (3,) or not np.all(np.isfinite(arm)):
+            raise ValueError(f"lever_arm={self.lever_arm!r} must be 3 finite lengths [m]")
+        object.__setattr__(self, "lever_arm", tuple(float(x) for x in arm))
+        sig = np.broadcast_to(np.asarray(self.lever_arm_sigma, dtype=float), (3,))
+        if not np.all(np.isfinite(sig)) or np.any(sig < 0):
+            raise ValueError(f"lever_arm_sigma={self.lever_arm_sigma!r} must be >= 0 [m]")
+        super().__post_init__()
 
     def row_count(self, vertical: str) -> int:
         return 2 if vertical == "none" else 3
 
+    def geometry(self) -> tuple:
+        return (("lever_arm", self.lever_arm),)
+
     def rows(self, env, earth, vertical):
-        h = jnp.zeros((3, 10), DTYPE).at[:, 0:3].set(jnp.eye(3, dtype=DTYPE))
+        r = earth.radius + env["alt"]
+        arm_n = dcm(env["euler"]) @ jnp.asarray(self.lever_arm, DTYPE)
+        swing = skew(arm_n)
+        h = jnp.zeros((3, 10), DTYPE)
+        h = h.at[:, 0:3].set(jnp.eye(3, dtype=DTYPE) + swing @ _d_theta(env["lat"], r))
+        h = h.at[:, 6:9].set(swing)  # phi = psi + D dr
         return h[: self.row_count(vertical)]
+
+    def aid_states(self, earth) -> tuple[AidState, ...]:
+        sig = np.broadcast_to(np.asarray(self.lever_arm_sigma, dtype=float), (3,))
+        if not np.any(sig > 0):
+            return ()
+        return tuple(
+            AidState("GNSS lever arm", float(x), math.inf, 1 / float(earth.radius)) for x in sig
+        )
+
+    def state_rows(self, env, earth, vertical):
+        return dcm(env["euler"])[: self.row_count(vertical)]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -187,7 +261,8 @@ class NonHolonomic(Measurement):
     def row_count(self, vertical: str) -> int:
         return 2
 
-    def rows(self, env, earth, vertical):
+    def full_rows(self, env, earth, vertical):
+        """(3, 10) the body-frame velocity error C^T dv - C^T [v x] psi, rows x, y, z."""
         c = dcm(env["euler"])
         vel = env["vel"]
         h = jnp.zeros((3, 10), DTYPE)
@@ -195,7 +270,10 @@ class NonHolonomic(Measurement):
         h = h.at[:, 6:9].set(-c.T @ skew(vel))
         if vertical == "none":
             h = _hold_vertical(h, vel, earth.radius + env["alt"])
-        return h[1:3]
+        return h
+
+    def rows(self, env, earth, vertical):
+        return self.full_rows(env, earth, vertical)[1:3]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -214,3 +292,72 @@ class Heading(Measurement):
         h = jnp.zeros((1, 10), DTYPE)
         h = h.at[0, 6:9].set(row)
         return h.at[0, 0:3].set(row @ _d_theta(env["lat"], r))
+
+
+@dataclasses.dataclass(frozen=True)
+class Odometer(Measurement):
+    """Wheel odometer: the forward body speed, sigma [m/s], with a scale-factor error of
+    1-sigma ``scale_factor`` (dimensionless; a random constant both truth and filter carry).
+    Residual: the INS's forward speed minus the odometer's, d v_bx - k v_fwd."""
+
+    scale_factor: float = 0.0
+    default_name = "odometer noise"
+
+    def __post_init__(self):
+        if not (math.isfinite(self.scale_factor) and self.scale_factor >= 0):
+            raise ValueError(f"Odometer.scale_factor={self.scale_factor!r} must be >= 0")
+        super().__post_init__()
+
+    def row_count(self, vertical: str) -> int:
+        return 1
+
+    def rows(self, env, earth, vertical):
+        return NonHolonomic().full_rows(env, earth, vertical)[0:1]
+
+    def aid_states(self, earth) -> tuple[AidState, ...]:
+        if self.scale_factor <= 0:
+            return ()
+        return (AidState("odometer scale factor", float(self.scale_factor), math.inf, 1.0),)
+
+    def state_rows(self, env, earth, vertical):
+        forward = (dcm(env["euler"]).T @ env["vel"])[0]
+        return jnp.reshape(-forward, (1, 1))
+
+
+@dataclasses.dataclass(frozen=True)
+class BaroAltitude(Measurement):
+    """Barometric altitude, sigma [m], with a bias of 1-sigma ``bias`` [m] (a Gauss-Markov
+    state of correlation time ``bias_time`` [s]; inf: a random constant). Needs the free
+    vertical channel (``vertical="free"``). Residual: the INS's altitude minus the
+    barometer's, -dr_D - b."""
+
+    bias: float = 0.0
+    bias_time: float = math.inf
+    default_name = "baro noise"
+
+    def __post_init__(self):
+        if not (math.isfinite(self.bias) and self.bias >= 0):
+            raise ValueError(f"BaroAltitude.bias={self.bias!r} m must be >= 0")
+        if not self.bias_time > 0:
+            raise ValueError(f"BaroAltitude.bias_time={self.bias_time!r} s must be positive")
+        super().__post_init__()
+
+    def row_count(self, vertical: str) -> int:
+        if vertical == "none":
+            raise ValueError(
+                "BaroAltitude needs vertical='free' (with 'none' the altitude is held)"
+            )
+        return 1
+
+    def rows(self, env, earth, vertical):
+        return jnp.zeros((1, 10), DTYPE).at[0, 2].set(-1.0)
+
+    def aid_states(self, earth) -> tuple[AidState, ...]:
+        if self.bias <= 0:
+            return ()
+        return (
+            AidState("baro bias", float(self.bias), float(self.bias_time), 1 / float(earth.radius)),
+        )
+
+    def state_rows(self, env, earth, vertical):
+        return jnp.full((1, 1), -1.0, DTYPE)
