@@ -43,6 +43,7 @@ bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/bench_local_level.py
 	cd benchmarks && ../$(BIN)/python bench_budget.py
 	$(BIN)/python benchmarks/bench_stochastic.py
+	$(BIN)/python benchmarks/bench_aided.py
 
 clean:
 	rm -rf $(VENV) demo-drift.png demo-budget.png .pytest_cache
