@@ -14,7 +14,6 @@ from .design import FilterDesign as FilterDesign
 from .lincov import AidedCovariance as AidedCovariance
 from .lincov import Outage as Outage
 from .lincov import aided_covariance as aided_covariance
-from .lincov import tuning_sensitivity as tuning_sensitivity
 from .measurements import AidState as AidState
 from .measurements import BaroAltitude as BaroAltitude
 from .measurements import GNSSPosition as GNSSPosition
@@ -26,6 +25,7 @@ from .measurements import Odometer as Odometer
 from .measurements import ZeroVelocity as ZeroVelocity
 from .montecarlo import AidedMonteCarlo as AidedMonteCarlo
 from .montecarlo import aided_monte_carlo as aided_monte_carlo
+from .tuning import tuning_sensitivity as tuning_sensitivity
 
 __all__ = [
     "AidState",

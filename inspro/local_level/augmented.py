@@ -204,7 +204,10 @@ def augmented_matrix(model: AugmentedModel, env: dict, earth: Earth, tau, omega_
 def group_noise(model: AugmentedModel, gm):
     """(P0s (G, n, n), Q_cs (G, n, n)) of the groups at a segment with input map ``gm``
     (n_nav, 7) from :func:`augmented_matrix` [SI, JAX]."""
-    n_nav = model.n_nav
+    n_nav, n = model.n_nav, model.n
+    if not model.groups:
+        empty = jnp.zeros((0, n, n), gm.dtype)
+        return empty, empty
     g_gyro, g_acc = gm[:, 0:3], gm[:, 3:6]
     p0s, qcs = [], []
     for grp in model.groups.values():
