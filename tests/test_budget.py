@@ -466,3 +466,42 @@ def test_local_level_cost_derivative_against_finite_differences():
         return budget.allocate(mm, req, sources()).cost
 
     assert d["latitude"] == pytest.approx((cost(0.7 + h) - cost(0.7 - h)) / (2 * h), rel=1e-2)
+
+
+def test_feasible_means_the_bound_holds_everywhere_by_an_independent_model():
+    """Issue 11's case: a 3D self-aligned ship, 24 h at 60 deg N, 1 nmi/day from t = 0 at
+    95 %, gyros free, accelerometers fixed at 10 ug. It used to report 'feasible' with the
+    bound 0.57 % exceeded between constraint times (and a raw solver warning). Now the
+    allocation is re-checked and refined; the public 3D propagator with self-alignment, on
+    a grid of its own, finds the bound met to 1e-6 everywhere."""
+    import warnings
+
+    m = Mission(duration=24 * units.HOUR, latitude=60 * units.DEG, points=241,
+                alignment="self", model="local-level")  # fmt: skip
+    req = Requirement(rate=1 * units.NMI / units.DAY, grace=0.0, statistic="95%")
+    src = {
+        "eps_g": SourceBudget(0.01 * DEG_H, 30e3, lower=1e-4 * DEG_H, upper=10 * DEG_H),
+        "eps_gz": SourceBudget(0.01 * DEG_H, 20e3, lower=1e-4 * DEG_H, upper=10 * DEG_H),
+        "eps_a": SourceBudget(fixed=10 * units.MICRO_G),
+    }
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no raw solver warning reaches the user
+        a = budget.Allocator(m, req, src)
+        alloc = a.solve()
+    assert alloc.feasible and alloc.max_ratio <= 1 + budget.FEASIBILITY_TOLERANCE
+    assert len(a.times) > m.points  # the constraint set was refined where it was violated
+    units3 = []
+    for s, v in alloc.specs.items():
+        field, axes = budget.SOURCES_3D[s]
+        for ax in axes:
+            vec = np.zeros(3)
+            vec[ax] = v
+            units3.append({field: vec})
+    e = local_level.INSErrors(
+        gyro_bias=np.array([u.get("gyro_bias", np.zeros(3)) for u in units3]),
+        accel_bias=np.array([u.get("accel_bias", np.zeros(3)) for u in units3]),
+    )
+    t = np.linspace(a.times[0], m.duration, 7919)  # not the re-check's grid
+    nav = local_level.propagate(e, t, m.latitude, alignment="self")
+    err = budget.STATISTICS_RADIAL["95%"] * np.sqrt(np.sum(np.asarray(nav.horizontal) ** 2, axis=0))
+    assert np.max(err / req.bound_at(t)) <= 1 + 1e-6

@@ -49,8 +49,8 @@ def test_report_of_a_3d_self_aligned_study_plots_the_allocations_curve(result):
     assert at.sum() == alloc.times.size
     assert np.allclose(y[at], alloc.achieved, rtol=1e-9)
     # the old report drew the single-channel, unaligned response here: 2.75 nmi at 24 h beside
-    # a table meeting 1 nmi. (1e-5: the interior-point solver's tolerance, see issue 11.)
-    assert np.all(y <= 1 * units.NMI * (1 + 1e-5))
+    # a table meeting 1 nmi; and the allocation is now re-checked between constraint times
+    assert np.all(y <= 1 * units.NMI * (1 + budget.FEASIBILITY_TOLERANCE))
 
 
 def test_the_curve_is_the_3d_self_aligned_forward_model(result):

@@ -43,6 +43,8 @@ cancellations are single-channel, stationary results: on a manoeuvring vehicle, 
 
 from __future__ import annotations
 
+from .allocate import CHECK_POINTS as CHECK_POINTS
+from .allocate import FEASIBILITY_TOLERANCE as FEASIBILITY_TOLERANCE
 from .allocate import Allocation as Allocation
 from .allocate import Allocator as Allocator
 from .allocate import allocate as allocate
@@ -74,7 +76,9 @@ from .study import load_study as load_study
 
 __all__ = [
     "ALIGNMENTS",
+    "CHECK_POINTS",
     "DEFAULT_STUDY",
+    "FEASIBILITY_TOLERANCE",
     "MODELS",
     "NOISE_GROUPS",
     "SOURCES_3D",

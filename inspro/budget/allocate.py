@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 import cvxpy as cp
 import jax
@@ -26,6 +27,15 @@ from .specs import (
 )
 
 _CLARABEL_TOLERANCES = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}
+
+#: Relative tolerance to which an allocation must meet its bound, at every constraint time
+#: and between them (the forward model re-evaluated on :data:`CHECK_POINTS` times and at
+#: the interpolated peak of every local maximum of error / bound).
+FEASIBILITY_TOLERANCE = 1e-6
+#: Uniform times of the dense re-check of a mission-based allocation.
+CHECK_POINTS = 2001
+_REFINEMENTS = 4
+_PEAKS = 16
 
 
 @dataclasses.dataclass(frozen=True)
@@ -50,6 +60,9 @@ class Allocation:
         diagnosis: when infeasible, why (None otherwise).
         best_achievable: when infeasible, the error [m] with every free source at its
             best available spec.
+        max_ratio: the largest achieved / bound found by the re-check (constraint times,
+            the dense grid and the peaks between; <= 1 + FEASIBILITY_TOLERANCE when feasible).
+        checked_times: how many times the re-check evaluated.
     """
 
     feasible: bool
@@ -70,6 +83,8 @@ class Allocation:
     statistic: str
     diagnosis: str | None = None
     best_achievable: np.ndarray | None = None
+    max_ratio: float = math.nan
+    checked_times: int = 0
     # (specs, duals, bound) of this solve, for Allocator.cost_derivative (not part of the
     # result's value: a later solve of the same allocator must not change this one's)
     _solution: tuple | None = dataclasses.field(default=None, repr=False, compare=False)
@@ -185,6 +200,7 @@ class Allocator:
         self.free = tuple(s for s in names if s in sources and sources[s].fixed is None)
         self.fixed = tuple(s for s in names if s in sources and sources[s].fixed is not None)
         self.assumed_zero = tuple(s for s in names if s not in sources)
+        self._radial = radial
         self.k = (STATISTICS_RADIAL if radial else STATISTICS)[requirement.statistic]
         self.statistical = self.k is not None
         self.times = times
@@ -264,9 +280,167 @@ class Allocator:
 
     def solve(self, bound_scale: float = 1.0) -> Allocation:
         """Solve with the requirement's bound multiplied by ``bound_scale`` (re-uses the
-        compiled problem: only Parameter values change)."""
+        compiled problem: only Parameter values change), then re-check the answer.
+
+        The allocation is reported feasible only when its specs, re-evaluated by the forward
+        model, meet the bound to :data:`FEASIBILITY_TOLERANCE` at every constraint time and
+        between them: on a dense grid of the whole interval and at the interpolated peak of
+        every local maximum of error / bound (mission-based allocators; one built from
+        sensitivities is checked at its times). Where the bound is violated between the
+        constraint times those times join the constraint set and the problem is solved
+        again; what the solver leaves (its tolerance) is removed by scaling the free specs
+        down until the bound holds (a cost increase of the order of the tolerance). If it
+        still cannot be met the allocation is infeasible with the reason."""
         if not (math.isfinite(bound_scale) and bound_scale > 0):
             raise ValueError(f"bound_scale={bound_scale!r} must be a finite positive number")
+        for _ in range(_REFINEMENTS):
+            alloc = self._solve_here(bound_scale)
+            if not alloc.feasible:
+                return alloc
+            peaks = self._violations(alloc.specs, bound_scale)
+            if peaks.size == 0 or not self._refine(peaks):
+                break  # met, or violated only where constrained (the solver's tolerance)
+        else:
+            alloc = self._solve_here(bound_scale)
+            if not alloc.feasible:
+                return alloc
+        return self._polished(alloc, bound_scale)
+
+    # --- the re-check ---------------------------------------------------------------------
+
+    def _check_rows(self):
+        """(times, {source: rows}) of the dense re-check (computed once)."""
+        if self.mission is None:
+            return None
+        if getattr(self, "_check", None) is None:
+            t = np.linspace(float(self.times[0]), float(self.times[-1]), CHECK_POINTS)
+            self._check = (t, self._rows_at(t))
+        return self._check
+
+    def _rows_at(self, times) -> dict:
+        """Rows at ``times``, evaluated on a grid padded to a multiple of 64 times (so the
+        refinements reuse one compiled shape)."""
+        assert self.mission is not None
+        times = np.asarray(times, dtype=float)
+        padded = np.concatenate([times, np.full(-len(times) % 64, times[-1])])
+        rows = np.asarray(
+            rows_at(self.mission, padded, self.mission.latitude, statistical=self.statistical)
+        )[: len(times)]
+        return {s: rows[:, self._budget_names.index(s)] for s in self.free + self.fixed}
+
+    def _ratio(self, sens, times, specs, bound_scale):
+        err, _ = self._combine(sens, specs)
+        bound = bound_scale * np.asarray(self.requirement.bound_at(times), dtype=float)
+        return err / bound
+
+    def _violations(self, specs, bound_scale) -> np.ndarray:
+        """Times to add to the constraint set: the interpolated peaks of error / bound where
+        the dense re-check finds the bound violated (beyond the tolerance)."""
+        check = self._check_rows()
+        if check is None:
+            return np.zeros(0)
+        t, sens = check
+        ratio = self._ratio(sens, t, specs, bound_scale)
+        over = ratio > 1 + FEASIBILITY_TOLERANCE
+        if not np.any(over):
+            return np.zeros(0)
+        inner = np.arange(1, len(t) - 1)
+        peak = inner[(ratio[inner] >= ratio[inner - 1]) & (ratio[inner] >= ratio[inner + 1])]
+        peak = peak[over[peak]]
+        peak = peak[np.argsort(-ratio[peak])][:_PEAKS]
+        # the parabola through the three grid values puts each peak between grid points
+        y0, y1, y2 = ratio[peak - 1], ratio[peak], ratio[peak + 1]
+        den = y0 - 2 * y1 + y2
+        frac = np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
+        dt = t[1] - t[0]
+        out = t[peak] + np.clip(frac, -0.5, 0.5) * dt
+        ends = [t[i] for i in (0, len(t) - 1) if over[i]]
+        return np.unique(np.concatenate([out, ends]))
+
+    def _refine(self, times) -> bool:
+        """Add ``times`` [s] to the constraint set and rebuild the compiled problem; False
+        when they are all constraint times already."""
+        times = np.setdiff1d(times, self.times)
+        if times.size == 0:
+            return False
+        new = np.union1d(self.times, times)
+        order = np.argsort(np.concatenate([self.times, times]), kind="stable")
+        extra = self._rows_at(times)
+        sens = {}
+        for s in self.sens:
+            add = extra[s] if s in extra else np.zeros(len(times))
+            sens[s] = np.concatenate([self.sens[s], add])[order]
+        self._setup(new, sens, self.requirement, self.sources, radial=self._radial)
+        return True
+
+    def _polished(self, alloc: Allocation, bound_scale: float) -> Allocation:
+        """Scale the free specs down (if needed) so the bound holds to the round-off at the
+        constraint times, the dense grid and the peaks, and record the re-check."""
+        grids = [(self.sens, self.times)]
+        check = self._check_rows()
+        if check is not None:
+            grids.append((check[1], check[0]))
+        specs = dict(alloc.specs)
+
+        def worst(sp):
+            return max(float(np.max(self._ratio(sens, t, sp, bound_scale))) for sens, t in grids)
+
+        ratio = worst(specs)
+        if ratio > 1 + 1e-12 and self.free:
+            alpha = 1.0
+            for sens, t in grids:
+                bound = bound_scale * np.asarray(self.requirement.bound_at(t), dtype=float)
+                fixed = {s: specs[s] for s in self.fixed}
+                free = {s: specs[s] for s in self.free}
+                f_err, _ = self._combine(sens, {**{s: 0.0 for s in self.free}, **fixed})
+                v_err, _ = self._combine(sens, {**free, **{s: 0.0 for s in self.fixed}})
+                k = self.k or 1.0
+                room = (bound / k) ** 2 - (f_err / k) ** 2 if self.statistical else bound - f_err
+                need = (v_err / k) ** 2 if self.statistical else v_err
+                ok = need > 0
+                if np.any(ok):
+                    a = np.min(room[ok] / need[ok])
+                    alpha = min(alpha, math.sqrt(max(a, 0.0)) if self.statistical else max(a, 0.0))
+            alpha *= 1 - 1e-12
+            for s in self.free:
+                specs[s] = max(specs[s] * alpha, self.sources[s].limits[0])
+            ratio = worst(specs)
+        n_checked = sum(len(t) for _s, t in grids)
+        if ratio > 1 + FEASIBILITY_TOLERANCE:
+            bound = bound_scale * np.asarray(self.requirement.bound_at(self.times), dtype=float)
+            err, contrib = self.achieved(specs)
+            return dataclasses.replace(
+                self._infeasible(bound, specs, err, contrib),
+                diagnosis=(
+                    f"infeasible: the allocation could not be made to meet the bound to "
+                    f"{FEASIBILITY_TOLERANCE:g} everywhere (the re-check found error / bound = "
+                    f"{ratio:.8g}); the solver reached its limits"
+                ),
+                max_ratio=ratio,
+                checked_times=n_checked,
+            )
+        if specs == alloc.specs:
+            return dataclasses.replace(alloc, max_ratio=ratio, checked_times=n_checked)
+        bound = alloc.bound
+        achieved, contrib = self.achieved(specs)
+        costs = {s: self.sources[s].cost_of(specs[s]) for s in self.free}
+        costs |= {s: 0.0 for s in self.fixed}
+        return dataclasses.replace(
+            alloc,
+            specs=specs,
+            specs_display={s: display_spec(s, v) for s, v in specs.items()},
+            cost=float(sum(costs.values())),
+            cost_by_source=costs,
+            achieved=achieved,
+            contributions=contrib,
+            margin=float(np.min(bound - achieved)),
+            max_ratio=ratio,
+            checked_times=n_checked,
+            _solution=(specs, alloc._solution[1], bound) if alloc._solution else None,
+        )
+
+    def _solve_here(self, bound_scale: float) -> Allocation:
+        """One solve of the compiled problem at the current constraint times."""
         bound = bound_scale * np.asarray(self.requirement.bound_at(self.times), dtype=float)
         w, rhs, _scale = self._weights(bound)
         fixed_specs = {s: self.sources[s].fixed for s in self.fixed}
@@ -275,9 +449,20 @@ class Allocator:
         if np.any(best_err > bound * (1 + 1e-9)):
             return self._infeasible(bound, best, best_err, best_contrib)
         self._a.value, self._rhs.value = w, rhs
-        self._problem.solve(solver=cp.CLARABEL, **_CLARABEL_TOLERANCES)
+        with warnings.catch_warnings():  # an inaccurate solve is polished and re-checked
+            warnings.simplefilter("ignore", UserWarning)
+            try:
+                self._problem.solve(solver=cp.CLARABEL, **_CLARABEL_TOLERANCES)
+            except cp.error.SolverError as err:
+                return dataclasses.replace(
+                    self._infeasible(bound, best, best_err, best_contrib),
+                    diagnosis=f"infeasible: the solver failed ({err})",
+                )
         if self._problem.status not in ("optimal", "optimal_inaccurate"):
-            raise RuntimeError(f"solver ended with status {self._problem.status!r}")
+            return dataclasses.replace(
+                self._infeasible(bound, best, best_err, best_contrib),
+                diagnosis=f"infeasible: the solver ended with status {self._problem.status!r}",
+            )
         u = np.clip(np.asarray(self._u.value), self._lo, self._hi)
         ref = self._ref
         spec = ref * (np.sqrt(u) if self.statistical else u)
@@ -406,9 +591,18 @@ class Allocator:
             bound[-1] / np.asarray(self.requirement.bound_at(self.times[-1]))
         )
 
+        # the constraint times move with the duration as constraint_times() does (refined
+        # times keep their relative place between the first time and the end)
+        mission = self.mission
+        first0 = float(self.times[0])
+        u = (self.times - first0) / (mission.duration - first0)
+        start = self.requirement.start(float(mission.duration))
+
         def g(theta):
             lat, dur = theta[0], theta[1]
-            t, sb = sensitivity_rows(self.mission, self.requirement, lat, dur)
+            first = jnp.maximum(start, dur / mission.points)
+            t = first + (dur - first) * jnp.asarray(u, DTYPE)
+            sb = rows_at(mission, t, lat, statistical=self.statistical)
             b = scale_b * self.requirement.bound_at(t)
             if self.statistical:
                 err2 = (sb[:, idx_free] ** 2) @ (s_free**2)

@@ -136,7 +136,8 @@ def _budget_text(name, study, alloc, derivative, cat) -> str:
     lines += [
         "",
         f"total cost: {_money(alloc.cost)}",
-        "active constraints at: " + ", ".join(fmt_time(t) for t in alloc.critical_times),
+        "active constraints at: "
+        + ", ".join(dict.fromkeys(fmt_time(t) for t in alloc.critical_times)),
         f"margin: {_margin(alloc.margin)} (min over t of bound - achieved)",
         f"shadow price: {alloc.shadow_price * units.NMI:,.0f} per nmi of uniform relaxation of the bound",
     ]
