@@ -357,6 +357,13 @@ class Allocator:
         ends = [t[i] for i in (0, len(t) - 1) if over[i]]
         return np.unique(np.concatenate([out, ends]))
 
+    def refine_where_violated(self, specs: dict, bound_scale: float = 1.0) -> bool:
+        """Re-check ``specs`` between the constraint times (mission-based allocators) and add
+        the peaks where the bound is exceeded to the constraint set; True if any was added
+        (then solve again: :meth:`solve` does this itself, the catalog choice calls it)."""
+        peaks = self._violations(specs, bound_scale)
+        return bool(peaks.size) and self._refine(peaks)
+
     def _refine(self, times) -> bool:
         """Add ``times`` [s] to the constraint set and rebuild the compiled problem; False
         when they are all constraint times already."""

@@ -69,7 +69,13 @@ def allocate_catalog(
     for s in slotted:  # placeholder cost models: only the sensitivities are used
         budget[s] = SourceBudget(reference=1.0, cost=1.0)
     alloc = Allocator(mission, requirement, budget)
-    return catalog_milp(alloc, list(catalog.grades), slots, catalog.spec, catalog.cost, fixed)
+    args = (list(catalog.grades), slots, catalog.spec, catalog.cost, fixed)
+    choice = catalog_milp(alloc, *args)
+    for _ in range(4):  # re-checked between the constraint times, as the continuous one
+        if not choice.feasible or not alloc.refine_where_violated(choice.specs):
+            break
+        choice = catalog_milp(alloc, *args)
+    return choice
 
 
 def catalog_milp(
