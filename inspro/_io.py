@@ -20,6 +20,14 @@ def check_output_path(path: str | os.PathLike, suffixes: tuple[str, ...], flag: 
         raise ValueError(f"{flag} {str(path)!r}: directory {str(parent)!r} does not exist")
     if p.is_dir():
         raise ValueError(f"{flag} {str(path)!r} is a directory")
+    try:  # can a file be made there at all? (checked before any work is done)
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", dir=parent)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as err:
+        raise ValueError(
+            f"{flag} {str(path)!r}: cannot write in {str(parent)!r} ({err.strerror})"
+        ) from None
     return p
 
 

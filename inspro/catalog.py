@@ -20,7 +20,6 @@ Example:
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from importlib import resources
 from pathlib import Path
 
@@ -67,18 +66,15 @@ class Catalog:
 
 def load(path: str | Path | None = None) -> Catalog:
     """Read a catalog TOML file (default: the built-in one); values are checked and parsed."""
+    from ._files import check_keys, parse_toml, read_toml
+
     if path is None:
         text = resources.files("inspro").joinpath("data/catalog.toml").read_text()
         where = "built-in catalog"
+        raw = parse_toml(text, where)
     else:
-        p = Path(path)
-        if not p.is_file():
-            raise ValueError(f"catalog file {str(path)!r} does not exist")
-        text, where = p.read_text(), str(path)
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"{where}: not valid TOML: {err}") from None
+        raw, where = read_toml(path, "catalog"), str(path)
+    check_keys(raw, ("slots", "grades", "meta"), where, "table")
     slots_raw = raw.get("slots") or {}
     grades_raw = raw.get("grades") or {}
     if not slots_raw:
@@ -96,6 +92,9 @@ def load(path: str | Path | None = None) -> Catalog:
         slots[slot] = (tuple(body["sources"]), body["spec"])
     grades = {}
     for grade, body in grades_raw.items():
+        check_keys(
+            body, [*_DIMENSIONS, *(f"{slot}_cost" for slot in slots)], f"{where}: [grades.{grade}]"
+        )
         parsed = {}
         for key, value in body.items():
             if key.endswith("_cost"):

@@ -197,28 +197,16 @@ def load_imu(path) -> IMUSpec:
     """Read an IMU spec TOML file: tables ``[gyro]`` and ``[accel]`` with the fields of
     :class:`SensorSpec` as datasheet strings (``bias = "0.01 deg/h"``, ``random_walk =
     "0.002 deg/sqrt(h)"``, ...); a field may be a list of three strings (per axis)."""
-    import tomllib
-    from pathlib import Path
+    from ._files import check_keys, read_toml
 
-    p = Path(path)
-    if not p.is_file():
-        raise ValueError(f"IMU file {str(path)!r} does not exist")
-    try:
-        raw = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"{path}: not valid TOML: {err}") from None
-    unknown = set(raw) - {"gyro", "accel", "meta"}
-    if unknown:
-        raise ValueError(f"{path}: unknown tables {sorted(unknown)}; expected [gyro] and [accel]")
+    raw = read_toml(path, "IMU")
+    check_keys(raw, ("gyro", "accel", "meta"), str(path), "table")
     triads = {}
     for k, triad in enumerate(("gyro", "accel")):
         body = raw.get(triad, {})
+        check_keys(body, _TRIAD_FIELDS, f"{path}: [{triad}]", "field")
         kw: dict[str, float | np.ndarray] = {}
         for name, value in body.items():
-            if name not in _TRIAD_FIELDS:
-                raise ValueError(
-                    f"{path}: unknown field {triad}.{name}; expected one of {', '.join(_TRIAD_FIELDS)}"
-                )
             dim = _TRIAD_FIELDS[name][k]
             try:
                 if isinstance(value, list):

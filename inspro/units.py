@@ -320,8 +320,16 @@ def parse(text: str, expected: str | None = None, *, default_unit: str | None = 
     unit_text = text[m.end() :]
     want = _expected_dim(expected) if expected is not None else None
     if not unit_text.strip():
+        if number == 0.0:
+            return 0.0  # zero needs no unit, whatever the dimension
         if default_unit is not None:
             unit_text = default_unit
+        elif want == _NONE and abs(number) >= 0.1:
+            raise ValueError(
+                f"{text!r} has no unit; a dimensionless value such as a scale factor needs one "
+                f"('{number:g} ppm' or '{number:g} %'): a bare {number:g} would mean "
+                f"{100 * number:g} %"
+            )
         elif want not in (None, _NONE):
             example = {"angular rate": "deg/h", "acceleration": "ug", "angle": "arcsec"}.get(
                 _describe(want), "a unit"

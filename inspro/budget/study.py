@@ -3,12 +3,19 @@
 from __future__ import annotations
 
 import dataclasses
-import tomllib
+import math
 from pathlib import Path
 
 from .. import catalog as catalog_module
 from .. import units
+from .._files import check_keys, parse_toml, read_toml
 from .specs import Mission, Requirement, SourceBudget
+
+_TABLES = ("mission", "requirement", "sources", "catalog")
+_MISSION_KEYS = ("duration", "latitude", "points", "alignment", "model")
+_REQUIREMENT_KEYS = ("statistic", "bound", "rate", "grace", "profile")
+_SOURCE_KEYS = ("fixed", "reference", "cost", "exponent", "lower", "upper")
+_CATALOG_KEYS = ("file", "slots")
 
 SOURCE_DIMENSION = {
     "psi0": "angle",
@@ -85,27 +92,32 @@ def _parse(table: dict, key: str, dimension: str, where: str, default_unit: str 
 def load_study(path=None) -> Study:
     """Read a study TOML file (``None``: :data:`DEFAULT_STUDY`). Schema in the README."""
     if path is None:
-        text, where, base = DEFAULT_STUDY, "built-in study", Path(".")
+        raw, where, base = parse_toml(DEFAULT_STUDY, "built-in study"), "built-in study", Path(".")
     else:
-        p = Path(path)
-        if not p.is_file():
-            raise ValueError(f"study file {str(path)!r} does not exist")
-        text, where, base = p.read_text(), str(path), p.parent
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"{where}: not valid TOML: {err}") from None
+        raw, where, base = read_toml(path, "study"), str(path), Path(path).parent
+    check_keys(raw, _TABLES, where, "table")
     for section in ("mission", "requirement", "sources"):
         if section not in raw:
             raise ValueError(f"{where}: missing [{section}] table")
     m, r = raw["mission"], raw["requirement"]
+    check_keys(m, _MISSION_KEYS, f"{where}: [mission]")
+    check_keys(r, _REQUIREMENT_KEYS, f"{where}: [requirement]")
     for key in ("duration", "latitude"):
         if key not in m:
             raise ValueError(f"{where}: [mission] needs {key!r}")
+    duration = _parse(m, "duration", "time", "mission", "h")
+    if not duration > 0:
+        raise ValueError(f"{where}: mission.duration = {m['duration']!r} must be positive")
+    latitude = _parse(m, "latitude", "angle", "mission", "deg")
+    if abs(latitude) > math.pi / 2 * (1 + 1e-12):
+        raise ValueError(f"{where}: mission.latitude = {m['latitude']!r} is outside [-90, 90] deg")
+    points = m.get("points", 241)
+    if isinstance(points, bool) or not isinstance(points, int) or points < 2:
+        raise ValueError(f"{where}: mission.points = {points!r} must be an integer >= 2")
     mission = Mission(
-        duration=_parse(m, "duration", "time", "mission", "h"),
-        latitude=_parse(m, "latitude", "angle", "mission", "deg"),
-        points=int(m.get("points", 241)),
+        duration=duration,
+        latitude=latitude,
+        points=points,
         alignment=m.get("alignment", "given"),
         model=m.get("model", "single-channel"),
     )
@@ -116,6 +128,11 @@ def load_study(path=None) -> Study:
         kw["rate"] = _parse(r, "rate", "velocity", "requirement")
     if "grace" in r:
         kw["grace"] = _parse(r, "grace", "time", "requirement", "h")
+        if not 0 <= kw["grace"] < duration:
+            raise ValueError(
+                f"{where}: requirement.grace = {r['grace']!r} must lie within the mission "
+                f"({m['duration']!r})"
+            )
     if "profile" in r:
         try:
             kw["profile"] = tuple(
@@ -123,8 +140,21 @@ def load_study(path=None) -> Study:
                 for tt, bb in r["profile"]
             )
         except (ValueError, TypeError) as err:
-            raise ValueError(f"requirement.profile: {err}") from None
-    requirement = Requirement(**kw)
+            raise ValueError(f"{where}: requirement.profile: {err}") from None
+        beyond = [
+            tt
+            for (tt, _b), (t_si, _) in zip(r["profile"], kw["profile"], strict=True)
+            if t_si > duration
+        ]
+        if beyond:
+            raise ValueError(
+                f"{where}: requirement.profile time {beyond[0]!r} is beyond the mission "
+                f"({m['duration']!r})"
+            )
+    try:
+        requirement = Requirement(**kw)
+    except ValueError as err:
+        raise ValueError(f"{where}: [requirement]: {err}") from None
     sources = {}
     for name, body in raw["sources"].items():
         if name not in SOURCE_DIMENSION:
@@ -133,12 +163,22 @@ def load_study(path=None) -> Study:
                 f"{', '.join(SOURCE_DIMENSION)}"
             )
         dim, here = SOURCE_DIMENSION[name], f"sources.{name}"
+        check_keys(body, _SOURCE_KEYS, f"{where}: [{here}]")
+        if "fixed" in body and len(body) > 1:
+            others = ", ".join(k for k in body if k != "fixed")
+            raise ValueError(
+                f"{where}: [{here}] has 'fixed' and {others}: a fixed spec has no cost model"
+            )
         if "fixed" in body:
             sources[name] = SourceBudget(fixed=_parse(body, "fixed", dim, here))
             continue
         for key in ("reference", "cost"):
             if key not in body:
                 raise ValueError(f"{where}: [{here}] needs {key!r} (or 'fixed')")
+        for key in ("cost", "exponent"):
+            value = body.get(key, 1.0)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ValueError(f"{where}: {here}.{key} = {value!r} must be a number")
         sources[name] = SourceBudget(
             reference=_parse(body, "reference", dim, here),
             cost=float(body["cost"]),
@@ -149,6 +189,7 @@ def load_study(path=None) -> Study:
     cat, slots = None, None
     if "catalog" in raw:
         c = raw["catalog"]
+        check_keys(c, _CATALOG_KEYS, f"{where}: [catalog]")
         cat = catalog_module.load(base / c["file"] if "file" in c else None)
         names = c.get("slots", list(cat.slots))
         unknown = [s for s in names if s not in cat.slots]

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from .. import units
-from .common import UsageError, emit, fmt_time, plot_path
+from .common import UsageError, emit, ensure_finite, fmt_time, plot_path
 
 
 def add_budget_parser(sub) -> None:
@@ -58,6 +58,7 @@ def _run_budget(args) -> int:
     alloc, derivative, cat, pareto = (
         result.allocation, result.cost_derivative, result.catalog, result.pareto
     )  # fmt: skip
+    ensure_finite([alloc.achieved, alloc.bound, list(alloc.specs.values())])
     if plot is not None:
         from .. import plots
         from .._io import save_figure

@@ -29,13 +29,63 @@ def parse_flag(args, flag: str, expected: str, default_unit: str | None = None) 
         raise UsageError(f"{flag}: {err}") from None
 
 
+def ensure_finite(result) -> None:
+    """Refuse a result with NaN or inf anywhere (nested dicts, lists, arrays): say so, exit 2,
+    before any file is written."""
+    import numpy as np
+
+    def bad(x) -> bool:
+        if isinstance(x, dict):
+            return any(bad(v) for v in x.values())
+        if isinstance(x, list | tuple):
+            return any(bad(v) for v in x)
+        if isinstance(x, float | int | np.ndarray | np.generic) and not isinstance(x, bool):
+            return not bool(np.all(np.isfinite(np.asarray(x, dtype=float))))
+        return False
+
+    if bad(result):
+        raise UsageError(
+            "the result is not finite (NaN or inf): the errors grew beyond what the linear "
+            "model and float64 represent; shorten --duration or reduce the error sources"
+        )
+
+
+#: Where the linear (small-angle, small-error) models stop being trustworthy: an attitude
+#: error above this many degrees, a position error above this fraction of the Earth radius.
+ANGLE_LIMIT_DEG = 5.0
+POSITION_LIMIT = 0.01
+
+
+def warn_if_nonlinear(command: str, position_m: float, angle_rad: float = 0.0) -> None:
+    """One warning line on stderr when a result leaves the linear models' regime."""
+    import sys
+
+    from ..earth import WGS84
+
+    if abs(angle_rad) > math.radians(ANGLE_LIMIT_DEG):
+        print(
+            f"inspro {command}: warning: an attitude error of {math.degrees(abs(angle_rad)):.3g} deg "
+            f"exceeds {ANGLE_LIMIT_DEG:g} deg, where the small-angle error model holds; treat the "
+            "numbers as indicative",
+            file=sys.stderr,
+        )
+    limit = POSITION_LIMIT * WGS84.radius
+    if abs(position_m) > limit:
+        print(
+            f"inspro {command}: warning: a position error of {abs(position_m) / 1000:.4g} km exceeds "
+            f"{100 * POSITION_LIMIT:g} % of the Earth radius ({limit / 1000:.0f} km), where the linear "
+            "error model holds; treat the numbers as indicative",
+            file=sys.stderr,
+        )
+
+
 def emit(args, plot, make_json, make_text) -> None:
     """Print the command's result: JSON (with the plot's path) or the text and a plot line."""
     if args.json:
         out = make_json()
         if plot is not None:
             out["plot"] = str(plot)
-        print(json.dumps(out, indent=2))
+        print(json.dumps(out, indent=2, allow_nan=False))  # strict JSON: no NaN / Infinity
     else:
         print(make_text())
         if plot is not None:

@@ -13,11 +13,13 @@ from .common import (
     LENGTH_UNITS,
     UsageError,
     emit,
+    ensure_finite,
     fmt_time,
     mission_grid,
     parse_flag,
     plot_path,
     text_table,
+    warn_if_nonlinear,
 )
 
 # Source flags of `inspro drift`: (flag, field, expected dimension, default, help).
@@ -260,6 +262,8 @@ def _run_drift(args) -> int:
         raise UsageError("--vertical: applies to --model local-level only")
 
     table = schuler.drift_table(errors, duration, latitude, step=step, marks=marks, earth=earth)
+    ensure_finite(_drift_json(table))
+    warn_if_nonlinear("drift", table.total_max_abs, max(abs(errors.psi0), abs(errors.psi_z0)))
     if plot is not None:
         from .. import plots
         from .._io import save_figure
@@ -284,6 +288,10 @@ def _run_drift_3d(args, errors, latitude, duration, step, marks, earth, plot) ->
 
     table = local_level.drift_table(
         errors, duration, latitude, step=step, marks=marks, vertical=args.vertical, earth=earth
+    )
+    ensure_finite(_drift3d_json(table))
+    warn_if_nonlinear(
+        "drift", table.total_max_horizontal, max(abs(errors.psi0), abs(errors.psi_z0))
     )
     if plot is not None:
         from .. import plots

@@ -12,10 +12,12 @@ from .common import (
     LENGTH_UNITS,
     UsageError,
     emit,
+    ensure_finite,
     fmt_time,
     mission_grid,
     plot_path,
     text_table,
+    warn_if_nonlinear,
 )
 
 _IMU_FLAGS = (
@@ -150,6 +152,8 @@ def _run_covariance(args) -> int:
     except ValueError as err:
         raise UsageError(str(err)) from None
     scale = LENGTH_UNITS[args.unit]
+    ensure_finite([cov.drms, cov.cep50, cov.r95, cov.P])
+    warn_if_nonlinear("covariance", float(np.max(cov.r95)))
     if plot is not None:
         from .. import plots
         from .._io import save_figure
@@ -198,6 +202,8 @@ def _run_montecarlo(args) -> int:
     imu, latitude, t, plot = _stochastic_inputs(args)
     if not 2 <= args.samples <= 10**8:
         raise UsageError(f"--samples: {args.samples} must be between 2 and 1e8")
+    if not 0 <= args.seed < 2**63:
+        raise UsageError(f"--seed: {args.seed} must be an integer in [0, 2^63)")
     try:
         mc = montecarlo.monte_carlo(
             jax.random.PRNGKey(args.seed),
@@ -213,6 +219,8 @@ def _run_montecarlo(args) -> int:
         raise UsageError(str(err)) from None
     cov = mc.covariance  # the prediction the run is compared with (built once, in the run)
     scale = LENGTH_UNITS[args.unit]
+    ensure_finite([mc.drms, mc.cep50, mc.r95, cov.drms])
+    warn_if_nonlinear("montecarlo", float(np.max(mc.r95)))
     if plot is not None:
         from .. import plots
         from .._io import save_figure

@@ -1,0 +1,109 @@
+"""Every answer right or refused: a table of bad or unusual inputs, each with the exit status
+and the message it must give. Errors are one line on stderr, exit 2, nothing on stdout and
+nothing written; no row may raise (a traceback). The mechanism is shared (one reader of the
+files users write, one unit parser, one output check, one finiteness check), so the rows
+are examples of categories, not the only cases handled."""
+
+import contextlib
+import io
+
+import pytest
+
+from inspro import cli
+from inspro.budget import DEFAULT_STUDY
+
+STUDY = DEFAULT_STUDY
+IMU = '[gyro]\nbias = "0.01 deg/h"\n[accel]\nbias = "50 ug"\n'
+
+
+def _edit(old, new):
+    assert old in STUDY, old
+    return STUDY.replace(old, new)
+
+
+ROWS = [
+    # --- strict study, IMU and catalog files: unknown names, with the nearest valid one
+    ("typo in [requirement]", ["budget", "{s}"], {"s": _edit('statistic = "95%"', 'statistc = "95%"')},
+     2, "unknown key 'statistc'; did you mean 'statistic'?"),
+    ("typo in [mission]", ["budget", "{s}"], {"s": _edit('alignment = "given"', 'alignmnt = "given"')},
+     2, "unknown key 'alignmnt'; did you mean 'alignment'?"),
+    ("typo in [sources.*]", ["budget", "{s}"], {"s": _edit('exponent = 1.0\nlower = "0.0005', 'exponnt = 1.0\nlower = "0.0005')},
+     2, "unknown key 'exponnt'; did you mean 'exponent'?"),
+    ("unknown table", ["budget", "{s}"], {"s": STUDY + "\n[extra]\nx = 1\n"}, 2, "unknown table 'extra'"),
+    ("typo in [catalog]", ["budget", "{s}"], {"s": _edit('slots = ["gyro"', 'slot = ["gyro"')},
+     2, "unknown key 'slot'; did you mean 'slots'?"),
+    ("cost beside fixed", ["budget", "{s}"], {"s": _edit('fixed = "5 arcsec"', 'fixed = "5 arcsec"\ncost = 3')},
+     2, "has 'fixed' and cost: a fixed spec has no cost model"),
+    ("non-integer points", ["budget", "{s}"], {"s": _edit("points = 241", "points = 2.5")},
+     2, "mission.points = 2.5 must be an integer >= 2"),
+    ("grace beyond the mission", ["budget", "{s}"], {"s": _edit('grace = "1 h"', 'grace = "5 h"')},
+     2, "requirement.grace = '5 h' must lie within the mission ('4 h')"),
+    ("profile beyond the mission", ["budget", "{s}"],
+     {"s": _edit('rate = "1 nmi/h"\ngrace = "1 h"', 'profile = [["1 h", "1 nmi"], ["6 h", "3 nmi"]]')},
+     2, "requirement.profile time '6 h' is beyond the mission ('4 h')"),
+    ("a directory for a study", ["budget", "{dir}"], {}, 2, "is a directory, not a file"),
+    ("a missing study", ["budget", "{tmp}/nope.toml"], {}, 2, "does not exist"),
+    ("typo in an IMU file", ["covariance", "--imu", "{i}", "--duration", "10min"],
+     {"i": IMU.replace("bias =", "biass =", 1)}, 2, "unknown field 'biass'; did you mean 'bias'?"),
+    ("unknown IMU table", ["covariance", "--imu", "{i}"], {"i": IMU + "[magnetometer]\nx = 1\n"},
+     2, "unknown table 'magnetometer'"),
+    ("a directory for an IMU file", ["covariance", "--imu", "{dir}"], {}, 2, "is a directory"),
+    # --- ambiguous bare numbers; zero needs no unit
+    ("bare scale factor", ["covariance", "--gyro-scale-factor", "100", "--duration", "10min"], {},
+     2, "a bare 100 would mean 10000 %"),
+    ("bare scale factor in a file", ["covariance", "--imu", "{i}", "--duration", "10min"],
+     {"i": IMU + 'scale_factor = "300"\n'}, 2, "accel.scale_factor: '300' has no unit"),
+    ("zero without a unit", ["drift", "--tilt", "0", "--duration", "1h", "--step", "60s"], {}, 0, ""),
+    ("scale factor with a unit", ["covariance", "--gyro-scale-factor", "100 ppm", "--duration", "10min"],
+     {}, 0, ""),
+    # --- messages in the user's units, as written
+    ("latitude out of range", ["budget", "{s}"], {"s": _edit('latitude = "45 deg"', 'latitude = "91 deg"')},
+     2, "mission.latitude = '91 deg' is outside [-90, 90] deg"),
+    ("negative duration", ["budget", "{s}"], {"s": _edit('duration = "4 h"', 'duration = "-1 h"')},
+     2, "mission.duration = '-1 h' must be positive"),
+    ("latitude flag", ["drift", "--latitude", "91"], {}, 2, "--latitude: '91' is outside [-90, 90] deg"),
+    # --- out-of-range numbers on the command line
+    ("seed beyond 64 bits", ["montecarlo", "--seed", str(2**70), "--duration", "10min"], {},
+     2, "--seed: 1180591620717411303424 must be an integer in [0, 2^63)"),
+    ("negative seed", ["montecarlo", "--seed", "-1", "--duration", "10min"], {}, 2, "--seed: -1"),
+    # --- results that cannot be trusted are not printed as numbers
+    ("overflowing tilt", ["drift", "--tilt", "1e308 rad", "--duration", "1h", "--step", "60s"], {},
+     2, "the result is not finite (NaN or inf)"),
+    ("overflowing tilt, JSON", ["drift", "--tilt", "1e308 rad", "--duration", "1h", "--step", "60s",
+                                "--json"], {}, 2, "the result is not finite"),
+    ("overflow with a plot", ["drift", "--tilt", "1e308 rad", "--duration", "1h", "--step", "60s",
+                              "--plot", "{tmp}/d.png"], {}, 2, "the result is not finite"),
+    # --- outputs that cannot be written: refused before the work
+    ("plot into /proc", ["drift", "--plot", "/proc/x.png"], {}, 2, "--plot '/proc/x.png': cannot write in '/proc'"),
+    ("report into /proc", ["report", "-o", "/proc/r.html"], {}, 2, "--output '/proc/r.html': cannot write in '/proc'"),
+    ("plot onto a directory", ["drift", "--plot", "{dir}/x.png"], {"dir/x.png/": None}, 2, "is a directory"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("label", "argv", "files", "code", "message"), ROWS, ids=[r[0] for r in ROWS]
+)
+def test_bad_input(tmp_path, label, argv, files, code, message):
+    made = {}
+    (tmp_path / "dir").mkdir()
+    for name, text in files.items():
+        if name.endswith("/"):
+            (tmp_path / name).mkdir(parents=True)
+            continue
+        path = tmp_path / f"{name}.toml"
+        path.write_text(text)
+        made[name] = str(path)
+    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    args = [a.format(tmp=tmp_path, dir=tmp_path / "dir", **made) for a in argv]
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        got = cli.main(args)  # a traceback would fail the test here
+    assert got == code, (label, err.getvalue())
+    if code == 2:
+        assert out.getvalue() == ""
+        lines = err.getvalue().splitlines()
+        assert len(lines) == 1 and lines[0].startswith(f"inspro {args[0]}: error: "), lines
+        assert message in lines[0], lines[0]
+    else:
+        assert message in err.getvalue()
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before  # nothing written
