@@ -73,6 +73,10 @@ ROWS = [
                                 "--json"], {}, 2, "the result is not finite"),
     ("overflow with a plot", ["drift", "--tilt", "1e308 rad", "--duration", "1h", "--step", "60s",
                               "--plot", "{tmp}/d.png"], {}, 2, "the result is not finite"),
+    # --- runs that cannot fit in memory: refused up front with the estimate (test_memory.py
+    # runs more under a real limit)
+    ("ten million constraint times", ["budget", "{s}"], {"s": _edit("points = 241", "points = 10000000")},
+     2, "mission.points: this run needs about 200.0 GB"),
     # --- outputs that cannot be written: refused before the work
     ("plot into /proc", ["drift", "--plot", "/proc/x.png"], {}, 2, "--plot '/proc/x.png': cannot write in '/proc'"),
     ("report into /proc", ["report", "-o", "/proc/r.html"], {}, 2, "--output '/proc/r.html': cannot write in '/proc'"),

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from .. import units
-from .common import UsageError, emit, ensure_finite, fmt_time, plot_path
+from .common import UsageError, check_memory, emit, ensure_finite, fmt_time, plot_path
 
 
 def add_budget_parser(sub) -> None:
@@ -51,6 +51,7 @@ def _run_budget(args) -> int:
         study = budget.load_study(args.study)
     except ValueError as err:
         raise UsageError(str(err)) from None
+    check_memory("budget", study.mission.points, "mission.points", "use fewer constraint times")
     name = args.study or "built-in study"
     result = budget.run_study(
         study, name=name, pareto_points=args.pareto if plot is not None or args.json else None
@@ -251,6 +252,7 @@ def _run_report(args) -> int:
         study = budget.load_study(args.study)
     except ValueError as err:
         raise UsageError(str(err)) from None
+    check_memory("budget", study.mission.points, "mission.points", "use fewer constraint times")
     name = args.study or "built-in study"
     result = report.write_report(study, name, out)
     if args.json:

@@ -12,6 +12,7 @@ from ..earth import WGS84, Earth
 from .common import (
     LENGTH_UNITS,
     UsageError,
+    check_memory,
     emit,
     ensure_finite,
     fmt_time,
@@ -135,6 +136,12 @@ def _drift_inputs(args):
         field: parse_flag(args, flag, expected) for flag, field, expected, _d, _h in _SOURCE_FLAGS
     }
     latitude, duration, step = mission_grid(args, max_steps=5e6)
+    check_memory(
+        "drift-3d" if args.model == "local-level" else "drift",
+        duration / step,
+        "--duration / --step",
+        "use a coarser --step (the values at the marks are exact at any step)",
+    )
     marks = None
     if args.marks is not None:
         try:

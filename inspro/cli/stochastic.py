@@ -11,6 +11,7 @@ from .. import units
 from .common import (
     LENGTH_UNITS,
     UsageError,
+    check_memory,
     emit,
     ensure_finite,
     fmt_time,
@@ -110,6 +111,10 @@ def _imu_from_args(args):
 
 def _stochastic_inputs(args):
     latitude, duration, step = mission_grid(args, max_steps=2e6)
+    check_memory(
+        "covariance", duration / step, "--duration / --step",
+        "use a coarser --step (the discretisation is exact at any step)",
+    )  # fmt: skip
     n = round(duration / step)
     t = np.linspace(0.0, n * step, n + 1)
     return _imu_from_args(args), latitude, t, plot_path(args)
