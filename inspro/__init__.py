@@ -4,6 +4,20 @@ Importing inspro turns on JAX's float64 mode (see :mod:`inspro._config`). The bu
 (:mod:`inspro.budget`, which imports cvxpy) is loaded on first use.
 """
 
+import os as _os
+import sys as _sys
+
+if _os.path.basename((getattr(_sys, "argv", None) or [""])[0]) == "inspro":
+    # The `inspro` command: a Ctrl-C while the libraries load (before the command's own
+    # handling starts) ends it with one line and status 130, not a traceback.
+    import signal as _signal
+
+    def _interrupted_while_loading(_signum, _frame):
+        _os.write(2, b"inspro: interrupted\n")
+        _os._exit(130)
+
+    _signal.signal(_signal.SIGINT, _interrupted_while_loading)
+
 from . import _config  # noqa: F401  (float64 first, before any array is made)
 from . import catalog as catalog
 from . import earth as earth

@@ -9,6 +9,17 @@ from pathlib import Path
 
 FIGURE_FORMATS = (".png", ".pdf", ".svg")
 
+# Temporary files being written now: an interrupted command removes them before it exits.
+_IN_PROGRESS: set[str] = set()
+
+
+def remove_partial_files() -> None:
+    """Remove the temporary files of writes in progress (an interrupt's last act)."""
+    for tmp in list(_IN_PROGRESS):
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        _IN_PROGRESS.discard(tmp)
+
 
 def check_output_path(path: str | os.PathLike, suffixes: tuple[str, ...], flag: str) -> Path:
     """Validate an output path before any work is done (so bad input loses nothing)."""
@@ -36,6 +47,7 @@ def write_atomic(path: str | os.PathLike, write) -> None:
     p = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=p.suffix, dir=p.parent or ".")
     os.close(fd)
+    _IN_PROGRESS.add(tmp)
     try:
         write(tmp)
         umask = os.umask(0)
@@ -46,6 +58,8 @@ def write_atomic(path: str | os.PathLike, write) -> None:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+    finally:
+        _IN_PROGRESS.discard(tmp)
 
 
 def save_figure(fig, path: str | os.PathLike, **kwargs) -> None:

@@ -9,6 +9,7 @@ errors, output). Bad input prints one line on stderr, ``inspro <command>: error:
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from . import budget, drift, stochastic
@@ -34,23 +35,55 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``inspro`` command; returns the exit status."""
+    """Entry point of the ``inspro`` command; returns the exit status.
+
+    Ctrl-C at any point of a command prints one line and exits with status 130; files being
+    written are removed (they are written whole or not at all). Run as the program
+    (``argv`` None) the signal ends the process at once, from the handler: raising
+    KeyboardInterrupt would land in whatever Python code runs at that instant (a garbage-
+    collection callback of JAX ignores it and the run goes on), and tearing the interpreter
+    down under JAX's and the solvers' native threads is what made one in three interrupted
+    runs end in a segmentation fault. Called from Python, it returns 130 instead."""
+    if argv is None:
+        _stop_on_interrupt("inspro")
     parser = build_parser()
+    command = "?"
     try:
-        args = parser.parse_args(argv)
-    except SystemExit as exit_:  # --help, --version or a usage error (already printed)
-        return int(exit_.code or 0)
-    if args.command is None:
-        parser.print_help()
-        return 2
-    try:
-        return args.run(args)
-    except UsageError as err:
-        print(f"inspro {args.command}: error: {err}", file=sys.stderr)
-        return 2
-    except ValueError as err:  # the API's own boundary checks
-        print(f"inspro {args.command}: error: {err}", file=sys.stderr)
-        return 2
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exit_:  # --help, --version or a usage error (already printed)
+            return int(exit_.code or 0)
+        if args.command is None:
+            parser.print_help()
+            return 2
+        command = args.command
+        if argv is None:
+            _stop_on_interrupt(f"inspro {command}")
+        try:
+            return args.run(args)
+        except UsageError as err:
+            print(f"inspro {command}: error: {err}", file=sys.stderr)
+            return 2
+        except ValueError as err:  # the API's own boundary checks
+            print(f"inspro {command}: error: {err}", file=sys.stderr)
+            return 2
+    except KeyboardInterrupt:
+        print(f"inspro {command}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _stop_on_interrupt(name: str) -> None:
+    """SIGINT ends the program: one line, the partial files removed, status 130."""
+    import signal
+
+    from .._io import remove_partial_files
+
+    def stop(_signum, _frame):
+        remove_partial_files()
+        os.write(2, f"{name}: interrupted\n".encode())
+        os._exit(130)
+
+    signal.signal(signal.SIGINT, stop)
 
 
 if __name__ == "__main__":

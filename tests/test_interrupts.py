@@ -1,0 +1,39 @@
+"""Ctrl-C at any moment (while the libraries load, while compiling, solving, sampling) ends
+the command with one line on stderr and status 130, no traceback, no partial file, and no
+segmentation fault (one in three interrupted budget runs used to end with status 139)."""
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+INSPRO = Path(sys.executable).parent / "inspro"  # the installed command (make test's venv)
+
+CASES = [
+    (0.3, ["budget", str(ROOT / "examples" / "ship-24h.toml"), "--pareto", "300"]),
+    (1.5, ["budget", str(ROOT / "examples" / "ship-24h.toml"), "--pareto", "300"]),
+    (4.0, ["budget", str(ROOT / "examples" / "ship-24h.toml"), "--pareto", "300"]),
+    (5.0, ["montecarlo", "--duration", "1h", "--step", "1s", "--samples", "5000000"]),
+]
+
+
+@pytest.mark.parametrize(("delay", "argv"), CASES, ids=[f"{a[0]} at {d} s" for d, a in CASES])
+def test_ctrl_c_is_one_line_status_130_and_no_partial_file(delay, argv, tmp_path):
+    assert INSPRO.exists(), INSPRO
+    proc = subprocess.Popen(
+        [str(INSPRO), *argv, "--plot", str(tmp_path / "out.png")], stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+    )  # fmt: skip
+    time.sleep(delay)
+    assert proc.poll() is None, "the command ended before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    _out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, (proc.returncode, err[-2000:])
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].endswith("interrupted"), lines
+    assert list(tmp_path.iterdir()) == []  # neither the plot nor a temporary
