@@ -52,7 +52,7 @@ def _violations(source: str, module: str, is_package: bool) -> list[str]:
                 full = f"{src}.{a.name}"
                 if _is_module(full):
                     aliases[a.asname or a.name] = full
-                elif _private(a.name) and src != module:
+                elif _private(a.name) and src != module and src.startswith("inspro"):
                     found.append(f"{module}: from {src} import {a.name}")
         elif isinstance(node, ast.Import):
             for a in node.names:
@@ -62,6 +62,7 @@ def _violations(source: str, module: str, is_package: bool) -> list[str]:
             isinstance(node, ast.Attribute)
             and isinstance(node.value, ast.Name)
             and node.value.id in aliases
+            and aliases[node.value.id].startswith("inspro")  # not the standard library's
             and _private(node.attr)
             and not _is_module(f"{aliases[node.value.id]}.{node.attr}")
         ):
@@ -96,6 +97,7 @@ def test_no_module_reaches_into_another_modules_private_names():
         ("import inspro.schuler as s\ns._propagate_jit\n", ["inspro.x: s._propagate_jit"]),
         ("from ._config import DTYPE\n", []),
         ("from . import __version__\n", []),
+        ("import os\nos._exit(1)\n", []),  # the standard library's names are not ours
     ],
 )
 def test_the_check_finds_what_it_should(source, expected):
