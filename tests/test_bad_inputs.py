@@ -62,6 +62,13 @@ ROWS = [
     ("negative duration", ["budget", "{s}"], {"s": _edit('duration = "4 h"', 'duration = "-1 h"')},
      2, "mission.duration = '-1 h' must be positive"),
     ("latitude flag", ["drift", "--latitude", "91"], {}, 2, "--latitude: '91' is outside [-90, 90] deg"),
+    ("negative rate", ["budget", "{s}"], {"s": _edit('rate = "1 nmi/h"', 'rate = "-1 nmi/h"')},
+     2, "requirement.rate = '-1 nmi/h' must be positive"),
+    # --- a requirement that cannot be met: status 1 from budget and report alike, the reason
+    ("infeasible budget", ["budget", "{s}"], {"s": _edit('rate = "1 nmi/h"', 'rate = "0.001 nmi/h"')},
+     1, "infeasible"),
+    ("infeasible report", ["report", "{s}", "-o", "{tmp}/r.html"],
+     {"s": _edit('rate = "1 nmi/h"', 'rate = "0.001 nmi/h"')}, 1, "infeasible"),
     # --- out-of-range numbers on the command line
     ("seed beyond 64 bits", ["montecarlo", "--seed", str(2**70), "--duration", "10min"], {},
      2, "--seed: 1180591620717411303424 must be an integer in [0, 2^63)"),
@@ -108,6 +115,9 @@ def test_bad_input(tmp_path, label, argv, files, code, message):
         lines = err.getvalue().splitlines()
         assert len(lines) == 1 and lines[0].startswith(f"inspro {args[0]}: error: "), lines
         assert message in lines[0], lines[0]
+        assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
+    elif code == 1:  # a valid question without a feasible answer: the reason, on stdout
+        assert message in out.getvalue() and err.getvalue() == ""
     else:
         assert message in err.getvalue()
-    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before  # nothing written
+        assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before

@@ -124,8 +124,12 @@ def load_study(path=None) -> Study:
     kw = {"statistic": r.get("statistic", "95%")}
     if "bound" in r:
         kw["bound"] = _parse(r, "bound", "length", "requirement")
+        if not kw["bound"] > 0:
+            raise ValueError(f"{where}: requirement.bound = {r['bound']!r} must be positive")
     if "rate" in r:
         kw["rate"] = _parse(r, "rate", "velocity", "requirement")
+        if not kw["rate"] > 0:
+            raise ValueError(f"{where}: requirement.rate = {r['rate']!r} must be positive")
     if "grace" in r:
         kw["grace"] = _parse(r, "grace", "time", "requirement", "h")
         if not 0 <= kw["grace"] < duration:
