@@ -61,7 +61,9 @@ class MonteCarlo:
         mean: (T, 2) mean north / east (single channel: north, 0) error [m].
         rms: (T, 2) RMS north / east error [m]; drms: (T,) sqrt(rms_N^2 + rms_E^2).
         quantiles: ``{p: (T,) radial-error quantile [m]}``, including 0.5 (CEP50) and 0.95.
-        path: ``"linear"`` (random constants) or ``"simulation"`` (noise).
+        path: ``"linear"`` (random constants), ``"simulation"`` (noise) or
+            ``"trajectory"`` (a :class:`inspro.local_level.Trajectory`: every step's exact
+            transition and noise, sampled step by step).
         devices: how many devices shared the samples.
         covariance: the linear covariance analysis of the same system and times (the
             prediction the samples are compared with; it also sets the histogram ranges).
@@ -183,6 +185,91 @@ _start_jit = jax.jit(
 _segment_jit = jax.jit(_sim_segment, static_argnames=("horiz", "n_noise", "generator", "sharding"))
 
 
+def _trajectory_chunk(key, phis, lqs, s0, scale, r_max, n_chunk, sampler):
+    """One chunk of samples through the per-step exact transitions of a trajectory: the sums
+    of e and e^2 of the horizontal error and its radial histogram at every step."""
+    k0, key = jax.random.split(key)
+    z = _draws(k0, (n_chunk, s0.shape[1]), sampler) @ s0.T
+
+    def stats(z, r):
+        e = (z[:, :2] / scale)[:, :, None]  # (c, 2, 1) metres
+        return jnp.sum(e[:, :, 0], 0), jnp.sum(e[:, :, 0] ** 2, 0), _histogram(e, r)[0]
+
+    def body(z, inp):
+        phi, lq, k, r = inp
+        z = z @ phi.T + jax.random.normal(k, (n_chunk, lq.shape[1]), DTYPE) @ lq.T
+        return z, stats(z, r)
+
+    keys = jax.random.split(key, phis.shape[0])
+    first = stats(z, r_max[:1])
+    _, outs = lax.scan(body, z, (phis, lqs, keys, r_max[1:, None]))
+    return tuple(jnp.concatenate([f[None], o]) for f, o in zip(first, outs, strict=True))
+
+
+_trajectory_jit = jax.jit(_trajectory_chunk, static_argnames=("n_chunk", "sampler"))
+
+
+def _on_trajectory(key, imu, t, trajectory, n_samples, initial, sampler, chunk, qs, vertical,
+                   meter, earth, model) -> MonteCarlo:  # fmt: skip
+    """The Monte Carlo on a trajectory: each IMU step's exact transition and process noise
+    (the aided analysis's, without aids), sampled step by step."""
+    from .aided.lincov import prepare_run, step_matrices
+
+    if model != "local-level":
+        raise ValueError(
+            "a Trajectory needs model='local-level' (the single channel is stationary)"
+        )
+    if not isinstance(sampler, str):
+        raise ValueError("on a Trajectory the sampler must be 'normal' or 'uniform'")
+    cov = covariance.covariance(imu, t, trajectory, initial=initial, vertical=vertical, earth=earth)
+    flat = cov.t
+    step = float(flat[1] - flat[0])
+    run = prepare_run(
+        imu, trajectory, (), float(flat[-1]), step, None, initial, vertical, (0.0, 0.0, 0.0),
+        100.0, earth,
+    )  # fmt: skip
+    steps = jax.jit(jax.vmap(lambda x: step_matrices(run.spec, x, run.arrays)))(run.xs)
+    phis = steps.phi
+    if phis.ndim == 2:  # constant dynamics: one step, repeated
+        phis = jnp.broadcast_to(phis, (len(flat) - 1, *phis.shape))
+        qds = jnp.broadcast_to(steps.qd.sum(0), phis.shape)
+    else:
+        qds = steps.qd.sum(1)
+    w, v = jnp.linalg.eigh(0.5 * (qds + jnp.swapaxes(qds, 1, 2)))
+    lqs = v * jnp.sqrt(jnp.clip(w, 0.0, None))[:, None, :]
+    s0 = jnp.asarray(_linear.psd_factor(np.asarray(run.arrays["p0"]).sum(0)), DTYPE)
+    scale = jnp.asarray(run.d[:2], DTYPE)
+    r_max_np = np.maximum(_SPAN * cov.drms, 1e-9)
+    chunk = min(n_samples, 4096) if chunk is None else chunk
+    if not (isinstance(chunk, int) and chunk >= 1):
+        raise ValueError(f"chunk={chunk!r} must be a positive integer")
+    n_chunks = -(-n_samples // chunk)
+    s1 = np.zeros((len(flat), 2))
+    s2 = np.zeros((len(flat), 2))
+    counts = np.zeros((len(flat), _BINS), np.int64)
+    meter.start(n_chunks, "monte carlo")
+    try:
+        for i in range(n_chunks):
+            a, b, c = _trajectory_jit(
+                jax.random.fold_in(key, i), phis, lqs, s0, scale, jnp.asarray(r_max_np, DTYPE),
+                n_chunk=chunk, sampler=sampler,
+            )  # fmt: skip
+            s1 += np.asarray(a)
+            s2 += np.asarray(b)
+            counts += np.asarray(c)
+            meter.update(1)
+    finally:
+        meter.close()
+    total = n_chunks * chunk
+    rms = np.sqrt(s2 / total)
+    return MonteCarlo(
+        t=flat, n_samples=total, mean=s1 / total, rms=rms,
+        drms=np.sqrt(np.sum(rms**2, axis=-1)),
+        quantiles=_quantiles_from_hist(counts, r_max_np, qs, total), path="trajectory",
+        devices=1, covariance=cov,
+    )  # fmt: skip
+
+
 def _quantiles_from_hist(counts, r_max, qs, n):
     cum = np.cumsum(counts, axis=1) / n
     edges = np.linspace(0.0, 1.0, _BINS + 1)[1:]
@@ -221,7 +308,8 @@ def monte_carlo(
     Args:
         key: a ``jax.random`` key (the run is reproducible from it).
         imu, t, latitude, model, initial, attitude, vertical, earth: as
-            :func:`inspro.covariance.covariance`; with noise processes ``t`` must be uniform.
+            :func:`inspro.covariance.covariance` (``latitude`` may be a Trajectory, ``t`` then
+            a uniform grid from 0); with noise processes ``t`` must be uniform.
         n_samples: number of samples.
         sampler: ``"normal"``, ``"uniform"`` (same sigma), or ``f(key, shape) -> array`` of
             unit-variance draws (each source's sigma scales them).
@@ -260,6 +348,11 @@ def monte_carlo(
     if any(not 0 < q < 1 for q in qs):
         raise ValueError(f"quantiles={quantiles!r} must lie in (0, 1)")
     meter = as_meter(progress)
+    if isinstance(latitude, local_level.Trajectory):
+        return _on_trajectory(
+            key, imu, t, latitude, n_samples, initial, sampler, chunk, qs, vertical, meter,
+            earth, model,
+        )  # fmt: skip
     system = covariance.augmented_system(
         imu, latitude, model=model, initial=initial, attitude=attitude, vertical=vertical,
         earth=earth,

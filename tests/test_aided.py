@@ -299,3 +299,22 @@ def test_land_vehicle_aids_and_their_own_states():
     assert np.sqrt(held.P[-1, 2, 2]) < 0.5 * np.sqrt(free.P[-1, 2, 2])
     with pytest.raises(ValueError, match="BaroAltitude needs vertical='free'"):
         aided.aided_covariance(TACTICAL, LAT, measurements=[baro], **kw)
+
+
+def test_monte_carlo_on_a_trajectory_matches_the_covariance():
+    """montecarlo.monte_carlo takes a Trajectory: the free-inertial errors of the turning car
+    sampled step by step, against covariance.covariance on it (chi-square, 1e-6 each)."""
+    from inspro import montecarlo
+
+    n = 2000
+    t = np.arange(0.0, 151.0, 1.0)
+    mc = montecarlo.monte_carlo(
+        jax.random.PRNGKey(5), FULL, t, _turning(), n_samples=n, initial=INIT
+    )
+    assert mc.path == "trajectory" and mc.covariance.P.shape[0] == t.size
+    lo, hi = _chi2_band(n)
+    for k in (20, 80, 150):
+        for i in (0, 1):
+            ratio = mc.rms[k, i] ** 2 / mc.covariance.P[k, i, i]
+            assert lo < ratio < hi, (k, i, ratio)
+    assert mc.r95[150] == pytest.approx(mc.covariance.r95[150], rel=0.1)
