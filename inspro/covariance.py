@@ -40,6 +40,7 @@ import numpy as np
 from . import _checks, _linear, local_level, schuler
 from ._config import DTYPE, ensure_x64
 from .earth import WGS84, Earth
+from .local_level.augmented import LABELS as _LABELS
 from .sensors import IMUSpec
 
 __all__ = [
@@ -54,25 +55,6 @@ __all__ = [
 
 #: The error models the stochastic analyses run on.
 Model = Literal["single-channel", "local-level"]
-
-# Per-triad processes and the group name they carry in the budget.
-_PROCESSES = (
-    "bias",
-    "instability",
-    "random_walk",
-    "rate_random_walk",
-    "scale_factor",
-    "misalignment",
-)
-_LABELS = {
-    "bias": "turn-on bias",
-    "instability": "bias instability",
-    "random_walk": "random walk",
-    "rate_random_walk": "rate random walk",
-    "scale_factor": "scale factor",
-    "misalignment": "misalignment",
-}
-
 
 @dataclasses.dataclass(frozen=True)
 class InitialUncertainty:

@@ -490,18 +490,9 @@ def test_feasible_means_the_bound_holds_everywhere_by_an_independent_model():
         alloc = a.solve()
     assert alloc.feasible and alloc.max_ratio <= 1 + budget.FEASIBILITY_TOLERANCE
     assert len(a.times) > m.points  # the constraint set was refined where it was violated
-    units3 = []
-    for s, v in alloc.specs.items():
-        field, axes = budget.SOURCES_3D[s]
-        for ax in axes:
-            vec = np.zeros(3)
-            vec[ax] = v
-            units3.append({field: vec})
-    e = local_level.INSErrors(
-        gyro_bias=np.array([u.get("gyro_bias", np.zeros(3)) for u in units3]),
-        accel_bias=np.array([u.get("accel_bias", np.zeros(3)) for u in units3]),
-    )
+    from reference_3d import horizontal_at_specs
+
     t = np.linspace(a.times[0], m.duration, 7919)  # not the re-check's grid
-    nav = local_level.propagate(e, t, m.latitude, alignment="self")
-    err = budget.STATISTICS_RADIAL["95%"] * np.sqrt(np.sum(np.asarray(nav.horizontal) ** 2, axis=0))
+    drms = horizontal_at_specs(alloc.specs, t, m.latitude, "self")
+    err = budget.STATISTICS_RADIAL["95%"] * drms
     assert np.max(err / req.bound_at(t)) <= 1 + 1e-6

@@ -4,7 +4,7 @@ result, and the report's figures are drawn from it (model, alignment, achieved c
 import numpy as np
 import pytest
 
-from inspro import budget, local_level, report, units
+from inspro import budget, report, units
 from inspro.budget import Mission, Requirement, SourceBudget
 
 DEG_H = units.DEG_PER_HOUR
@@ -57,22 +57,11 @@ def test_the_curve_is_the_3d_self_aligned_forward_model(result):
     """Independent re-check between the constraint times: the public 3D propagator with
     self-alignment, one run per source axis at its allocated spec, combined by the DRMS rule
     (k = 1.96): the rows code is not used."""
-    specs = result.allocation.specs
-    units3 = []
-    for s, v in specs.items():
-        field, axes = budget.SOURCES_3D[s]
-        for a in axes:
-            vec = np.zeros(3)
-            vec[a] = v
-            units3.append({field: vec})
-    e = local_level.INSErrors(
-        gyro_bias=np.array([u.get("gyro_bias", np.zeros(3)) for u in units3]),
-        accel_bias=np.array([u.get("accel_bias", np.zeros(3)) for u in units3]),
-    )
+    from reference_3d import horizontal_at_specs
+
     t = result.curve_times
-    nav = local_level.propagate(e, t, SHIP.mission.latitude, alignment="self")
+    drms = horizontal_at_specs(result.allocation.specs, t, SHIP.mission.latitude, "self")
     k = budget.STATISTICS_RADIAL["95%"]
-    drms = np.sqrt(np.sum(np.asarray(nav.horizontal) ** 2, axis=0))
     assert np.allclose(k * drms, result.curve_achieved, rtol=1e-7)
 
 
