@@ -56,6 +56,7 @@ __all__ = [
 #: The error models the stochastic analyses run on.
 Model = Literal["single-channel", "local-level"]
 
+
 @dataclasses.dataclass(frozen=True)
 class InitialUncertainty:
     """1-sigma initial errors (SI): NED attitude [rad], velocity [m/s], position [m]

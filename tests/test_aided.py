@@ -318,3 +318,35 @@ def test_monte_carlo_on_a_trajectory_matches_the_covariance():
             ratio = mc.rms[k, i] ** 2 / mc.covariance.P[k, i, i]
             assert lo < ratio < hi, (k, i, ratio)
     assert mc.r95[150] == pytest.approx(mc.covariance.r95[150], rel=0.1)
+
+
+def test_the_filters_monte_carlo_does_not_depend_on_the_device_count():
+    import json
+    import subprocess
+    import sys
+    import textwrap
+
+    code = textwrap.dedent(
+        """
+        import json, jax, numpy as np
+        from inspro import aided, sensors, units
+        assert len(jax.devices()) == 4, jax.devices()
+        imu = sensors.IMUSpec.from_datasheet(gyro_bias="0.75 deg/h", arw="0.1 deg/sqrt(h)",
+                                             accel_bias="1 mg", vrw="0.05 m/s/sqrt(h)")
+        gnss = aided.GNSSPosition(sigma=2.0, rate=1.0, outages=[(20.0, 40.0)])
+        kw = dict(n_samples=400, chunk=200, measurements=[gnss], duration=40.0,
+                  initial=aided.InitialUncertainty(attitude=1e-3, velocity=0.1))
+        one = aided.aided_monte_carlo(jax.random.PRNGKey(2), imu, 0.7, devices=jax.devices()[:1], **kw)
+        four = aided.aided_monte_carlo(jax.random.PRNGKey(2), imu, 0.7, **kw)
+        print(json.dumps({"p": float(np.max(np.abs(one.P - four.P)) / np.max(one.P)),
+                          "nees": float(np.max(np.abs(one.nees - four.nees)) / np.max(one.nees))}))
+        """
+    )
+    env = {"XLA_FLAGS": "--xla_force_host_platform_device_count=4", "JAX_PLATFORMS": "cpu",
+           "PATH": "/usr/bin:/bin"}  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    assert res["p"] < 1e-12 and res["nees"] < 1e-12

@@ -7,7 +7,10 @@ true sigmas; the filter propagates its estimate with its own model, computes its
 its own covariance (the same Riccati recursion a real filter runs) and updates on the
 simulated residuals z - H_f x^. The statistics (sample covariance of the estimation error,
 its NEES against the filter's covariance) are accumulated chunk by chunk; samples are the
-leading axis of every array, so a chunk is one batched scan over the steps.
+leading axis of every array, so a chunk is one batched scan over the steps, split over the
+devices when there are several. The unit normals are inspro's counter-based generator
+(``inspro._rng``: float32-accurate variates, tails to 5.4 sigma), whose values do not depend
+on how the samples are split.
 """
 
 from __future__ import annotations
@@ -18,7 +21,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import lax
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
+from .. import _rng
 from .._config import DTYPE, ensure_x64
 from ..covariance import InitialUncertainty
 from ..earth import WGS84, Earth
@@ -58,37 +63,60 @@ def _psd_factor(m):
     return v * jnp.sqrt(jnp.clip(w, 0.0, None))[None, :]
 
 
-def _chunk(spec, xs, a, key, n_chunk: int, n_keep: int):
-    """Sums over one chunk of samples: (T, k, k) of e e^T and (T,) of the NEES."""
+def _noise_factors(spec, xs, a):
+    """The square roots of the true process and measurement noise and of P0: (steps or 1,
+    n, n), (steps or 1, r, r), (n, n). Computed once, outside the sharded run: the
+    eigenvectors of a degenerate eigenvalue are not unique, and a factor computed inside
+    each partitioned program could differ between device counts (the samples with it)."""
+    if spec.constant:
+        s = step_matrices(spec, (xs[0], xs[1], xs[2], xs[3][0]), a)
+        lq, lr = _psd_factor(s.qd.sum(0))[None], _psd_factor(s.r.sum(0))[None]
+    else:
+        steps = jax.vmap(lambda x: step_matrices(spec, x, a))(xs)
+        lq = jax.vmap(_psd_factor)(steps.qd.sum(1))
+        lr = jax.vmap(_psd_factor)(steps.r.sum(1))
+    return lq, lr, _psd_factor(a["p0"].sum(0))
+
+
+_factors_jit = jax.jit(_noise_factors, static_argnames=("spec",))
+
+
+def _chunk(spec, xs, a, factors, key, n_chunk: int, n_keep: int, sharding=None):
+    """Sums over one chunk of samples: (T, k, k) of e e^T and (T,) of the NEES. With a
+    ``sharding`` the sample axis is split over its devices."""
     n = a["p0"].shape[1]
     m = a["p0_f"].shape[0]
     tmap = a["tmap"]
+    lqs, lrs, s0 = factors
+
+    def shard(z):
+        return z if sharding is None else lax.with_sharding_constraint(z, sharding)
+
     k0, key = jax.random.split(key)
-    x = jax.random.normal(k0, (n_chunk, n), DTYPE) @ _psd_factor(a["p0"].sum(0)).T
+    x = shard(_rng.normal(k0, (n_chunk, n))) @ s0.T
     xh = jnp.zeros((n_chunk, m), DTYPE)
     pf = a["p0_f"]
 
     def stats(x, xh, pf):
         e = x @ tmap.T - xh
         en = e[:, :n_keep]
-        nees = jnp.sum(e * jnp.linalg.solve(pf, e.T).T, axis=1)
+        # e^T P_f^-1 e; a state the filter knows exactly (zero variance, at t = 0) has e = 0
+        # and is left out (its diagonal made 1)
+        safe = pf + jnp.diag(jnp.where(jnp.diagonal(pf) <= 0, 1.0, 0.0))
+        nees = jnp.sum(e * jnp.linalg.solve(safe, e.T).T, axis=1)
         return en.T @ en, jnp.sum(nees)
 
     fixed = step_matrices(spec, (xs[0], xs[1], xs[2], xs[3][0]), a) if spec.constant else None
-    lq_fixed = _psd_factor(fixed.qd.sum(0)) if fixed is not None else None
 
     def body(carry, inp):
         x, xh, pf = carry
-        kstep, xk = inp
+        kstep, xk, lq, lr = inp
         s = fixed._replace(mask=xk) if fixed is not None else step_matrices(spec, xk, a)
-        lq = lq_fixed if fixed is not None else _psd_factor(s.qd.sum(0))
         kw, kv = jax.random.split(kstep)
-        x = x @ s.phi.T + jax.random.normal(kw, (n_chunk, lq.shape[1]), DTYPE) @ lq.T
+        x = x @ s.phi.T + shard(_rng.normal(kw, (n_chunk, lq.shape[1]))) @ lq.T
         xh = xh @ s.phi_f.T
         pf = s.phi_f @ pf @ s.phi_f.T + s.qd_f
-        r_true = s.r.sum(0)
-        lr = _psd_factor(r_true)
-        v = jax.random.normal(kv, (n_chunk, lr.shape[1]), DTYPE) @ lr.T
+        v = shard(_rng.normal(kv, (n_chunk, lr.shape[1]))) @ lr.T
         mask = s.mask
         z = (x @ s.h.T + v) * mask[None, :]
         eye = jnp.eye(mask.shape[0], dtype=DTYPE)
@@ -108,11 +136,14 @@ def _chunk(spec, xs, a, key, n_chunk: int, n_keep: int):
     keys = jax.random.split(key, n_steps)
     first = stats(x, xh, pf)
     per_step = xs[3] if spec.constant else xs  # constant dynamics: only the masks change
-    _, (s2, nees) = lax.scan(body, (x, xh, pf), (keys, per_step))
+    if spec.constant:
+        lqs = jnp.broadcast_to(lqs, (n_steps, *lqs.shape[1:]))
+        lrs = jnp.broadcast_to(lrs, (n_steps, *lrs.shape[1:]))
+    _, (s2, nees) = lax.scan(body, (x, xh, pf), (keys, per_step, lqs, lrs))
     return jnp.concatenate([first[0][None], s2]), jnp.concatenate([first[1][None], nees])
 
 
-_chunk_jit = jax.jit(_chunk, static_argnames=("spec", "n_chunk", "n_keep"))
+_chunk_jit = jax.jit(_chunk, static_argnames=("spec", "n_chunk", "n_keep", "sharding"))
 
 
 def aided_monte_carlo(
@@ -132,10 +163,13 @@ def aided_monte_carlo(
     earth: Earth = WGS84,
     chunk: int | None = None,
     progress: ProgressMeter | bool | None = None,
+    devices=None,
 ) -> AidedMonteCarlo:
     """Run the filter on ``n_samples`` simulated missions; arguments as
     :func:`inspro.aided.aided_covariance` (``key`` a ``jax.random`` key; ``chunk`` samples
-    per batched run, default min(n_samples, 1000); ``progress`` a meter told of each chunk).
+    per batched run, default min(n_samples, 1000); ``progress`` a meter told of each chunk;
+    ``devices`` to split the samples over, default all of ``jax.devices()``: the numbers do
+    not depend on how many).
     """
     ensure_x64()
     if not (isinstance(n_samples, int) and n_samples >= 2):
@@ -153,7 +187,14 @@ def aided_monte_carlo(
         baro_time_constant=baro_time_constant, earth=earth,
     )  # fmt: skip
     run = prepare_run(*args)
+    devs = list(jax.devices() if devices is None else devices)
+    sharding = None
+    if len(devs) > 1:
+        mesh = Mesh(np.array(devs), ("samples",))
+        sharding = NamedSharding(mesh, PartitionSpec("samples", None))
+        chunk = max(len(devs), chunk - chunk % len(devs))
     n_chunks = -(-n_samples // chunk)
+    factors = _factors_jit(run.spec, run.xs, run.arrays)
     meter = as_meter(progress)
     meter.start(n_chunks, "aided monte carlo")
     s2 = np.zeros((len(run.t), run.n_nav, run.n_nav))
@@ -161,8 +202,8 @@ def aided_monte_carlo(
     try:
         for i in range(n_chunks):
             a, b = _chunk_jit(
-                run.spec, run.xs, run.arrays, jax.random.fold_in(key, i), n_chunk=chunk,
-                n_keep=run.n_nav,
+                run.spec, run.xs, run.arrays, factors, jax.random.fold_in(key, i),
+                n_chunk=chunk, n_keep=run.n_nav, sharding=sharding,
             )  # fmt: skip
             s2 += np.asarray(a)
             nees += np.asarray(b)
