@@ -44,6 +44,7 @@ bench: $(VENV)/.installed-test
 	cd benchmarks && ../$(BIN)/python bench_budget.py
 	$(BIN)/python benchmarks/bench_stochastic.py
 	$(BIN)/python benchmarks/bench_aided.py
+	$(BIN)/python benchmarks/bench_cli.py
 
 clean:
 	rm -rf $(VENV) demo-drift.png demo-budget.png .pytest_cache

@@ -46,6 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     runs end in a segmentation fault. Called from Python, it returns 130 instead."""
     if argv is None:
         _stop_on_interrupt("inspro")
+        _use_compilation_cache()
     parser = build_parser()
     command = "?"
     try:
@@ -70,6 +71,31 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"inspro {command}: interrupted", file=sys.stderr)
         return 130
+
+
+def _use_compilation_cache() -> None:
+    """The command's persistent JAX compilation cache, so a repeat run skips compiling:
+    ``$INSPRO_CACHE_DIR``, else ``$XDG_CACHE_HOME/inspro/jax`` (``~/.cache/inspro/jax``);
+    ``INSPRO_CACHE_DIR=""`` turns it off. A cache already configured (e.g. by
+    ``JAX_COMPILATION_CACHE_DIR``) is left as it is, and so is JAX's configuration whenever
+    :func:`main` is called from Python."""
+    import jax
+
+    if getattr(jax.config, "jax_compilation_cache_dir"):  # noqa: B009  (untyped flag)
+        return
+    where = os.environ.get("INSPRO_CACHE_DIR")
+    if where == "":
+        return
+    if where is None:
+        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        where = os.path.join(base, "inspro", "jax")
+    try:
+        os.makedirs(where, exist_ok=True)
+    except OSError:  # an unwritable home: run without the cache
+        return
+    jax.config.update("jax_compilation_cache_dir", where)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 
 def _stop_on_interrupt(name: str) -> None:
