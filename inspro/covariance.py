@@ -99,9 +99,15 @@ class Covariance:
     model: str
 
     def budget_table(self, time: float | None = None) -> list[tuple[str, float, float]]:
-        """[(group, horizontal sigma contribution [m], share of variance)] at ``time``
-        (default: the last), largest first."""
+        """[(group, horizontal sigma contribution [m], share of variance)] at ``time`` [s]
+        (default: the last), largest first. ``time`` must be one of the analysis's times
+        (a ValueError otherwise, rather than the nearest one)."""
         k = -1 if time is None else int(np.argmin(np.abs(self.t - time)))
+        if time is not None and abs(self.t[k] - time) > 1e-9 * max(1.0, abs(time)):
+            raise ValueError(
+                f"time={time!r} s is not a time of the analysis (it has {len(self.t)} times "
+                f"from {self.t[0]:g} to {self.t[-1]:g} s)"
+            )
         idx = self.horizontal_index
         total = sum(float(self.P[k, i, i]) for i in idx)
         rows = []

@@ -20,6 +20,9 @@ Conventions of navigation datasheets that differ from a general-purpose units li
 - ``g`` is standard gravity, 9.80665 m/s^2 (not the gram); ``mg``, ``ug`` are milli-/micro-g.
 - ``h`` is the hour; ``nmi`` the international nautical mile (1852 m); ``kn`` the knot.
 - ``ppm`` is a dimensionless 1e-6 (scale factor), ``%`` 1e-2.
+- What datasheets also write: ``dph`` (deg/h), ``deg/hr``, ``mG`` (milli-g), the Greek
+  ``μ`` as well as the micro sign ``µ`` (``μg``), ``min`` / ``minutes``, ``hrs``, and
+  g-sensitivities such as ``deg/h/g``.
 
 The grammar: a number, then a unit expression made of names, ``*``, ``/`` (left to right:
 ``deg/h/sqrt(Hz)`` is deg / (h sqrt(Hz))), powers ``^`` or ``**``, ``sqrt(...)`` (or ``√``)
@@ -127,9 +130,15 @@ _UNITS: dict[str, tuple[float, _Dim]] = {
     "sec": (1.0, _dim(time=1)),
     "ms": (1e-3, _dim(time=1)),
     "min": (MINUTE, _dim(time=1)),
+    "mins": (MINUTE, _dim(time=1)),
+    "minute": (MINUTE, _dim(time=1)),
+    "minutes": (MINUTE, _dim(time=1)),
+    "seconds": (1.0, _dim(time=1)),
     "h": (HOUR, _dim(time=1)),
     "hr": (HOUR, _dim(time=1)),
+    "hrs": (HOUR, _dim(time=1)),
     "hour": (HOUR, _dim(time=1)),
+    "hours": (HOUR, _dim(time=1)),
     "day": (DAY, _dim(time=1)),
     "d": (DAY, _dim(time=1)),
     "Hz": (1.0, _dim(time=-1)),
@@ -137,13 +146,17 @@ _UNITS: dict[str, tuple[float, _Dim]] = {
     "rad": (1.0, _dim(angle=1)),
     "mrad": (MRAD, _dim(angle=1)),
     "urad": (1e-6, _dim(angle=1)),
+    "µrad": (1e-6, _dim(angle=1)),
     "deg": (DEG, _dim(angle=1)),
     "°": (DEG, _dim(angle=1)),
     "arcmin": (ARCMIN, _dim(angle=1)),
     "arcsec": (ARCSEC, _dim(angle=1)),
+    # angular rate as datasheets write it
+    "dph": (DEG_PER_HOUR, _dim(time=-1, angle=1)),
     # acceleration (datasheet convention: g is standard gravity)
     "g": (G0, _dim(length=1, time=-2)),
     "mg": (MILLI_G, _dim(length=1, time=-2)),
+    "mG": (MILLI_G, _dim(length=1, time=-2)),
     "ug": (MICRO_G, _dim(length=1, time=-2)),
     "µg": (MICRO_G, _dim(length=1, time=-2)),
     # velocity
@@ -165,7 +178,7 @@ class _Parser:
         self.whole = whole
         self.tokens: list[str] = []
         pos = 0
-        text = text.rstrip()
+        text = text.rstrip().replace("\u03bc", "\u00b5")  # Greek mu reads as the micro sign
         while pos < len(text):
             m = _TOKEN.match(text, pos)
             if not m:

@@ -219,3 +219,13 @@ def test_from_allan_conversions():
 def test_bad_inputs(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def test_budget_table_refuses_a_time_not_analysed():
+    imu = IMUSpec.from_datasheet(gyro_bias="0.01 deg/h", accel_bias="50 ug")
+    cov = covariance.covariance(imu, np.arange(0.0, 3601.0, 600.0), LAT)
+    assert cov.budget_table(1200.0) == cov.budget_table(1200.0 + 1e-12)
+    with pytest.raises(ValueError, match=r"time=1300\.0 s is not a time of the analysis"):
+        cov.budget_table(1300.0)
+    with pytest.raises(ValueError, match="not a time of the analysis"):
+        cov.budget_table(7200.0)  # beyond the grid: no longer clamped to the last time

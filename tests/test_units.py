@@ -71,3 +71,24 @@ def test_parse_errors(text, expected, match):
 def test_parse_rejects_non_strings():
     with pytest.raises(ValueError, match=r"expected a string"):
         units.parse(0.01)
+
+
+@pytest.mark.parametrize(
+    ("text", "expected", "si"),
+    [
+        ("0.01 dph", "angular rate", 0.01 * units.DEG_PER_HOUR),
+        ("0.01 deg/hr", "angular rate", 0.01 * units.DEG_PER_HOUR),
+        ("1 mG", "acceleration", 1e-3 * units.G0),
+        ("50 μg", "acceleration", 50 * units.MICRO_G),  # Greek mu
+        ("50 µg", "acceleration", 50 * units.MICRO_G),  # micro sign
+        ("5 μrad", "angle", 5e-6),
+        ("10 minutes", "time", 600.0),
+        ("3 mins", "time", 180.0),
+        ("2 hrs", "time", 7200.0),
+        ("30 seconds", "time", 30.0),
+        ("300 %", "dimensionless", 3.0),
+        ("0.1 deg/h/g", None, 0.1 * units.DEG_PER_HOUR / units.G0),  # a g-sensitivity
+    ],
+)
+def test_what_datasheets_write(text, expected, si):
+    assert units.parse(text, expected) == pytest.approx(si, rel=1e-12)
