@@ -49,8 +49,10 @@ __all__ = [
     "Model",
     "augmented_system",
     "covariance",
+    "from_aided",
     "from_system",
     "radial_quantile",
+    "trajectory_step",
 ]
 
 #: The error models the stochastic analyses run on.
@@ -368,34 +370,46 @@ def covariance(
     return from_system(system, t_np, model=model)
 
 
-def _on_trajectory(imu, t, trajectory, model, initial, vertical, earth) -> Covariance:
-    """The free-inertial covariance on a trajectory: the aided analysis without aids."""
-    from .aided import aided_covariance
-
+def trajectory_step(t, model: str) -> float:
+    """The step [s] of a time grid used with a Trajectory (uniform, from 0), checked."""
     if model != "local-level":
         raise ValueError(
             "a Trajectory needs model='local-level' (the single channel is stationary)"
         )
-    flat = np.atleast_1d(t)
+    flat = np.atleast_1d(np.asarray(t, dtype=float))
     step = float(flat[1] - flat[0]) if flat.size > 1 else 0.0
     if flat.size < 2 or flat[0] != 0 or np.max(np.abs(np.diff(flat) - step)) > 1e-9 * step:
         raise ValueError("with a Trajectory, t must be a uniform grid starting at 0 s")
-    run = aided_covariance(
-        imu, trajectory, duration=float(flat[-1]), step=step, initial=initial,
-        vertical=vertical, earth=earth,
-    )  # fmt: skip
+    return step
+
+
+def from_aided(run) -> Covariance:
+    """The :class:`Covariance` of an aided analysis (an ``inspro.aided.AidedCovariance``),
+    e.g. the free-inertial one on a trajectory (no aids)."""
     total = run.P
     idx = [run.outputs.index(n) for n in ("position_N", "position_E")]
     down = (
         total[:, run.outputs.index("position_D"), run.outputs.index("position_D")]
         if "position_D" in run.outputs
-        else np.zeros(len(flat))
+        else np.zeros(len(run.t))
     )
     pos_var = np.stack([total[:, idx[0], idx[0]], total[:, idx[1], idx[1]], down], -1)
     return Covariance(
-        flat, run.outputs, total, run.contributions, np.sqrt(np.maximum(pos_var, 0.0)),
+        run.t, run.outputs, total, run.contributions, np.sqrt(np.maximum(pos_var, 0.0)),
         run.drms, run.cep50, run.r95, "local-level",
     )  # fmt: skip
+
+
+def _on_trajectory(imu, t, trajectory, model, initial, vertical, earth) -> Covariance:
+    """The free-inertial covariance on a trajectory: the aided analysis without aids."""
+    from .aided import aided_covariance
+
+    step = trajectory_step(t, model)
+    run = aided_covariance(
+        imu, trajectory, duration=float(np.atleast_1d(t)[-1]), step=step, initial=initial,
+        vertical=vertical, earth=earth,
+    )  # fmt: skip
+    return from_aided(run)
 
 
 def from_system(system: _linear.LinearSystem, t, *, model: Model = "local-level") -> Covariance:

@@ -213,21 +213,17 @@ def _on_trajectory(key, imu, t, trajectory, n_samples, initial, sampler, chunk, 
                    meter, earth, model) -> MonteCarlo:  # fmt: skip
     """The Monte Carlo on a trajectory: each IMU step's exact transition and process noise
     (the aided analysis's, without aids), sampled step by step."""
-    from .aided.lincov import prepare_run, step_matrices
+    from .aided.lincov import covariance_of, prepare_run, step_matrices
 
-    if model != "local-level":
-        raise ValueError(
-            "a Trajectory needs model='local-level' (the single channel is stationary)"
-        )
+    step = covariance.trajectory_step(t, model)
     if not isinstance(sampler, str):
         raise ValueError("on a Trajectory the sampler must be 'normal' or 'uniform'")
-    cov = covariance.covariance(imu, t, trajectory, initial=initial, vertical=vertical, earth=earth)
-    flat = cov.t
-    step = float(flat[1] - flat[0])
     run = prepare_run(
-        imu, trajectory, (), float(flat[-1]), step, None, initial, vertical, (0.0, 0.0, 0.0),
-        100.0, earth,
+        imu, trajectory, (), float(np.atleast_1d(t)[-1]), step, None, initial, vertical,
+        (0.0, 0.0, 0.0), 100.0, earth,
     )  # fmt: skip
+    cov = covariance.from_aided(covariance_of(run))  # the run prepared once, for both
+    flat = cov.t
     steps = jax.jit(jax.vmap(lambda x: step_matrices(run.spec, x, run.arrays)))(run.xs)
     phis = steps.phi
     if phis.ndim == 2:  # constant dynamics: one step, repeated

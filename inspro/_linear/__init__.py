@@ -22,8 +22,6 @@ here (``from ._linear import scan_uniform``), never a module's underscore names.
 
 from .filtered import FilteredSteps as FilteredSteps
 from .filtered import advance as advance
-from .filtered import filtered_covariance as filtered_covariance
-from .filtered import filtered_covariance_jit as filtered_covariance_jit
 from .filtered import initial as initial
 from .filtered import report as report
 from .propagation import Grid as Grid
@@ -59,8 +57,6 @@ __all__ = [
     "constant_group_covariances",
     "discretize_series",
     "doublings",
-    "filtered_covariance",
-    "filtered_covariance_jit",
     "grid_for",
     "initial",
     "interval_lengths",

@@ -22,12 +22,11 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jax import lax
 
 
 class FilteredSteps(NamedTuple):
-    """Inputs of one step of :func:`advance` (scaled coordinates; stacked with a leading
-    step axis for :func:`filtered_covariance`). Truth n states, filter m states, r
+    """Inputs of one step of :func:`advance` (scaled coordinates; a caller's ``lax.scan``
+    stacks them with a leading step axis). Truth n states, filter m states, r
     measurement rows, G source groups.
 
     Attributes:
@@ -111,23 +110,3 @@ def advance(carry, s: FilteredSteps, tmap, noisy: tuple[int, ...] | None = None)
     py = b @ py @ b.T + kz @ rg @ kz.T
     py = 0.5 * (py + jnp.swapaxes(py, -1, -2))
     return (py, pf), k
-
-
-def filtered_covariance(steps: FilteredSteps, p0s, p0_f, tmap, n_keep: int):
-    """Scan :func:`advance` over stacked steps (leading axis K).
-
-    Returns the outputs of :func:`report` after each step's update, stacked (index 0: the
-    start).
-    """
-    carry = initial(p0s, p0_f, tmap)
-
-    def step(c, s):
-        c, _k = advance(c, s, tmap)
-        return c, report(c, n_keep)
-
-    first = report(carry, n_keep)
-    _, outs = lax.scan(step, carry, steps)
-    return tuple(jnp.concatenate([f[None], o], axis=0) for f, o in zip(first, outs, strict=True))
-
-
-filtered_covariance_jit = jax.jit(filtered_covariance, static_argnames=("n_keep",))

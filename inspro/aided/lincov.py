@@ -41,8 +41,6 @@ from .measurements import Measurement
 
 __all__ = ["AidedCovariance", "Outage", "aided_covariance"]
 
-_BIAS_NAMES = tuple(f"{tr} bias {ax}" for tr in ("gyro", "accel") for ax in "xyz")
-
 
 class _Spec(NamedTuple):
     """The static part of a run (a jit static argument): structure, not numbers."""
@@ -413,8 +411,13 @@ def aided_covariance(
         imu, trajectory_or_latitude, measurements, duration, step, filter, initial, vertical,
         attitude, baro_time_constant, earth,
     )  # fmt: skip
-    if not budget:
-        run = _merged(run)
+    return covariance_of(run if budget else _merged(run), budget=budget)
+
+
+def covariance_of(run: _Prepared, *, budget: bool = True) -> AidedCovariance:
+    """:func:`aided_covariance` of a run already prepared (:func:`prepare_run`; merged into
+    one group when ``budget`` is False), so a caller that needs the run too (the Monte Carlo)
+    prepares it once."""
     spec, xs, arrays, t = run.spec, run.xs, run.arrays, run.t
     groups, measurements, d, d_f, n_nav = run.groups, run.measurements, run.d, run.d_f, run.n_nav
     true, filt_p, diag, diag_f, ks = _run_jit(spec, xs, arrays, n_keep=n_nav)
@@ -438,7 +441,7 @@ def aided_covariance(
     drms_f = np.sqrt(np.maximum(p_f[:, 0, 0] + p_f[:, 1, 1], 0.0))
     outages = []
     for a, b in _outage_windows(measurements, float(t[-1])):
-        ka, kb = round(a / step), round(b / step)
+        ka, kb = round(a / run.step), round(b / run.step)
         outages.append(
             Outage(
                 a,

@@ -30,7 +30,7 @@ from ..earth import WGS84, Earth
 from ..progress import ProgressMeter, as_meter
 from ..sensors import IMUSpec
 from .design import FilterDesign
-from .lincov import AidedCovariance, aided_covariance, prepare_run, step_matrices
+from .lincov import AidedCovariance, covariance_of, prepare_run, step_matrices
 
 __all__ = ["AidedMonteCarlo", "aided_monte_carlo"]
 
@@ -181,12 +181,8 @@ def aided_monte_carlo(
         imu, trajectory_or_latitude, measurements, duration, step, filter, initial, vertical,
         attitude, baro_time_constant, earth,
     )  # fmt: skip
-    cov = aided_covariance(
-        imu, trajectory_or_latitude, measurements=measurements, duration=duration, step=step,
-        filter=filter, initial=initial, vertical=vertical, attitude=attitude,
-        baro_time_constant=baro_time_constant, earth=earth,
-    )  # fmt: skip
     run = prepare_run(*args)
+    cov = covariance_of(run)
     devs = list(jax.devices() if devices is None else devices)
     sharding = None
     if len(devs) > 1:
