@@ -66,3 +66,27 @@ def save_figure(fig, path: str | os.PathLike, **kwargs) -> None:
     """Save a matplotlib Figure atomically; the format follows the file's suffix."""
     fmt = Path(path).suffix.lstrip(".").lower()
     write_atomic(path, lambda tmp: fig.savefig(tmp, format=fmt, **kwargs))
+
+
+def write_csv(path: str | os.PathLike, columns: dict) -> None:
+    """Write equal-length columns ``{header: values}`` as CSV, atomically; the headers name
+    the units (``time_s``, ``drms_m``), values in full float64 precision (``repr``); a
+    NaN (no value there, e.g. no bound yet) is an empty cell."""
+    import csv
+
+    import numpy as np
+
+    names = list(columns)
+    data = [np.atleast_1d(np.asarray(v, dtype=float)) for v in columns.values()]
+    lengths = {len(d) for d in data}
+    if len(lengths) != 1:
+        raise ValueError(f"CSV columns differ in length: {[len(d) for d in data]}")
+
+    def write(tmp):
+        with open(tmp, "w", newline="") as f:
+            out = csv.writer(f)
+            out.writerow(names)
+            for row in zip(*data, strict=True):
+                out.writerow([repr(float(x)) if np.isfinite(x) else "" for x in row])
+
+    write_atomic(path, write)

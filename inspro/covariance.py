@@ -241,8 +241,12 @@ def _local_level_system(
         "euler": jnp.asarray(attitude, DTYPE),
     }
     e64 = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), earth)
-    f, gm = local_level.augmented_matrix(model, env, e64, jnp.asarray(tau, DTYPE))
-    p0s, qcs = local_level.group_noise(model, gm)
+
+    def build(env, e64, tau):  # one compiled call, not a hundred small eager ones
+        f, gm = local_level.augmented_matrix(model, env, e64, tau)
+        return f, local_level.group_noise(model, gm)
+
+    f, (p0s, qcs) = jax.jit(build)(env, e64, jnp.asarray(tau, DTYPE))
     groups = {g: (np.asarray(p0s[k]), np.asarray(qcs[k])) for k, g in enumerate(model.groups)}
     return np.asarray(f), groups, model.scale, model.n_nav, model.names
 

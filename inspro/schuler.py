@@ -506,30 +506,45 @@ def growth(
     if output not in _OUTPUTS:
         raise ValueError(f"output={output!r}; expected one of {', '.join(_OUTPUTS)}")
     _checks.check_latitude(latitude)
-    m = np.asarray(_scaled_matrix(jnp.asarray(latitude, DTYPE), _as_f64(earth)))
-    z0 = np.asarray(_scaled_initial_state(_as_f64(errors), _as_f64(earth), ()))[0]
-    if unit_excitation:
-        z0 = np.where(z0 != 0, 1.0, 0.0)  # unit excitation in scaled coordinates
-    c = np.zeros(7)
-    c[_OUTPUTS.index(output)] = 1.0
-    return _growth.classify(m, c, z0)
+    m = _scaled_matrix_np(latitude, earth)
+    if unit_excitation:  # unit excitation in scaled coordinates
+        z0 = np.zeros(7)
+        z0[_STATE_INDEX[str(source)]] = 1.0
+    else:
+        z0 = np.asarray(_scaled_initial_state(_as_f64(errors), _as_f64(earth), ()))[0]
+    return _growth.classify(m, np.eye(7)[_OUTPUTS.index(output)], z0)
+
+
+#: Where each source enters the scaled augmented state (x, v, psi, psi_z, a, gg, gz).
+_STATE_INDEX = {"v0": 1, "psi0": 2, "psi_z0": 3, "eps_a": 4, "eps_g": 5, "eps_gz": 6}
+
+
+def _scaled_matrix_np(latitude, earth: Earth) -> np.ndarray:
+    """:func:`_scaled_matrix` as a NumPy array, built on the host (no device dispatch)."""
+    with jax.default_device(jax.devices("cpu")[0]), jax.ensure_compile_time_eval():
+        return np.asarray(_scaled_matrix(jnp.asarray(latitude, DTYPE), _as_f64(earth)))
 
 
 def growth_kinds(
     latitude, earth: Earth = WGS84, *, output: Output = "position"
 ) -> dict[str, _growth.Growth]:
-    """:func:`growth` for every source: ``{source: Growth}``."""
-    return {s: growth(s, latitude, earth, output=output) for s in SOURCES}
+    """:func:`growth` for every source: ``{source: Growth}`` (one system matrix for all)."""
+    if output not in _OUTPUTS:
+        raise ValueError(f"output={output!r}; expected one of {', '.join(_OUTPUTS)}")
+    _checks.check_latitude(latitude)
+    m, c = _scaled_matrix_np(latitude, earth), np.eye(7)[_OUTPUTS.index(output)]
+    return {s: _growth.classify(m, c, np.eye(7)[_STATE_INDEX[s]]) for s in SOURCES}
 
 
 # --- per-source breakdown -------------------------------------------------------------------
 
 
-def _split(errors: ChannelErrors) -> tuple[list[str], ChannelErrors]:
-    """One batch row per non-zero source (scalar errors only)."""
+def _split(errors: ChannelErrors, total: bool = False) -> tuple[list[str], ChannelErrors]:
+    """One batch row per non-zero source (scalar errors only), then (``total``) all of them."""
     values = {s: float(np.asarray(getattr(errors, s))) for s in SOURCES}
     active = [s for s in SOURCES if values[s] != 0.0]
-    rows = {s: np.array([values[s] if a == s else 0.0 for a in active]) for s in SOURCES}
+    cols = active + ([None] if total else [])
+    rows = {s: np.array([values[s] if a in (s, None) else 0.0 for a in cols]) for s in SOURCES}
     return active, ChannelErrors(**rows)
 
 
@@ -657,27 +672,25 @@ def drift_table(
     _checks.check_time_grid(marks, "marks")
     if marks[-1] > duration:
         raise ValueError(f"marks end at {marks[-1]!r} s, after the duration {duration!r} s")
-    at_marks = contributions(errors, marks, latitude, earth)
-    on_grid = contributions(errors, t, latitude, earth)
-    sources = tuple(at_marks)
-    pos = np.array([np.asarray(at_marks[s].position) for s in sources]).reshape(
-        len(sources), len(marks)
-    )
-    grid_pos = np.array([np.asarray(on_grid[s].position) for s in sources]).reshape(
-        len(sources), len(t)
-    )
-    total_grid = propagate(errors, t, latitude, earth).position
-    total = propagate(errors, marks, latitude, earth).position
+    _checks.check_finite_leaves(errors, "errors")
+    sources, batch = _split(errors, total=True)  # each source alone, then all together
+    grid_pos = np.asarray(propagate(batch, t, latitude, earth).position)
+    idx = _linear.grid_indices(t, marks)
+    if idx is not None:  # the marks are grid points: read them off
+        mark_pos = grid_pos[:, idx]
+    else:
+        mark_pos = np.asarray(propagate(batch, marks, latitude, earth).position)
+    pos, total = mark_pos[:-1], mark_pos[-1]
     kinds = growth_kinds(latitude, earth)
     return DriftTable(
-        sources=sources,
+        sources=tuple(sources),
         values=tuple(float(np.asarray(getattr(errors, s))) for s in sources),
         growth=tuple(kinds[s] for s in sources),
         marks=marks,
         position=pos,
-        max_abs=np.max(np.abs(grid_pos), axis=1) if sources else np.zeros(0),
-        total=np.asarray(total),
-        total_max_abs=float(np.max(np.abs(np.asarray(total_grid)))),
+        max_abs=np.max(np.abs(grid_pos[:-1]), axis=1) if sources else np.zeros(0),
+        total=total,
+        total_max_abs=float(np.max(np.abs(grid_pos[-1]))),
         rss=np.sqrt(np.sum(pos**2, axis=0)),
         latitude=float(latitude),
         duration=float(duration),

@@ -31,7 +31,17 @@ import numpy as np
 
 from . import units
 
-__all__ = ["IMUSpec", "SensorSpec", "allan_deviation", "from_allan", "from_grade", "load_imu"]
+__all__ = [
+    "DATASHEET_UNITS",
+    "IMUSpec",
+    "SensorSpec",
+    "allan_deviation",
+    "datasheet",
+    "describe",
+    "from_allan",
+    "from_grade",
+    "load_imu",
+]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -191,6 +201,61 @@ _TRIAD_FIELDS = {
     "scale_factor": ("dimensionless", "dimensionless"),
     "misalignment": ("angle", "angle"),
 }
+
+
+#: The unit a datasheet gives each field in, per triad (gyro, accel).
+DATASHEET_UNITS = {
+    "bias": ("deg/h", "ug"),
+    "instability": ("deg/h", "ug"),
+    "correlation_time": ("s", "s"),
+    "random_walk": ("deg/sqrt(h)", "m/s/sqrt(h)"),
+    "rate_random_walk": ("deg/h/sqrt(h)", "ug/sqrt(h)"),
+    "scale_factor": ("ppm", "ppm"),
+    "misalignment": ("arcsec", "arcsec"),
+}
+
+
+def datasheet(spec: IMUSpec) -> dict[str, dict[str, str]]:
+    """The non-zero fields of ``spec`` as datasheet strings, ``{"gyro": {"bias": "0.01
+    deg/h", ...}, "accel": {...}}`` (per-axis values as ``"[a, b, c] unit"``); a correlation
+    time is listed only beside a non-zero instability. Scalar fields are written as
+    :func:`load_imu` reads them.
+
+    Example:
+        >>> datasheet(IMUSpec.from_datasheet(gyro_bias="0.01 deg/h", vrw="0.005 m/s/sqrt(h)"))
+        {'gyro': {'bias': '0.01 deg/h'}, 'accel': {'random_walk': '0.005 m/s/sqrt(h)'}}
+    """
+    out: dict[str, dict[str, str]] = {}
+    for k, triad in enumerate(("gyro", "accel")):
+        sensor = getattr(spec, triad)
+        fields = {}
+        for name, unit_pair in DATASHEET_UNITS.items():
+            v = sensor.axes(name)
+            if name == "correlation_time":
+                if not np.any(sensor.axes("instability") > 0):
+                    continue
+            elif not np.any(v > 0):
+                continue
+            unit = unit_pair[k]
+            vals = [units.to(float(x), unit) for x in v]
+            text = (
+                f"{vals[0]:.4g}"
+                if np.all(v == v[0])
+                else "[" + ", ".join(f"{x:.4g}" for x in vals) + "]"
+            )
+            fields[name] = f"{text} {unit}"
+        out[triad] = fields
+    return out
+
+
+def describe(spec: IMUSpec) -> str:
+    """One line per triad in datasheet units, e.g. ``gyro: bias 0.01 deg/h, random walk
+    0.002 deg/sqrt(h)`` (``(none)`` for a triad without errors)."""
+    lines = []
+    for triad, fields in datasheet(spec).items():
+        body = ", ".join(f"{n.replace('_', ' ')} {v}" for n, v in fields.items()) or "(none)"
+        lines.append(f"{triad}: {body}")
+    return "\n".join(lines)
 
 
 def load_imu(path) -> IMUSpec:

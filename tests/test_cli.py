@@ -267,10 +267,12 @@ def test_covariance_json_matches_the_api(capsys, tmp_path):
     ref = covariance.covariance(sensors.load_imu(IMU_FILE), t, math.radians(45.0))
     assert np.allclose(data["drms_m"], ref.drms, rtol=1e-9)
     assert np.allclose(data["cep50_m"], ref.cep50, rtol=1e-9)
-    assert data["budget_at_end"][0]["source"] == ref.budget_table()[0][0]
+    assert data["marks"][-1]["budget"][0]["source"] == ref.budget_table()[0][0]
+    assert data["imu"]["gyro"]["bias"].endswith("deg/h")
     assert (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
     code, out, _ = run(capsys, "covariance", "--grade", "tactical", "--duration", "1 h")
-    assert code == 0 and "error budget at 1 h" in out and "CEP50" in out
+    assert code == 0 and "error budget" in out and "CEP50" in out
+    assert "IMU: --grade tactical" in out and "deg/sqrt(h)" in out
 
 
 def test_montecarlo_prints_mc_beside_covariance(capsys):

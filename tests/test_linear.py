@@ -81,3 +81,45 @@ def test_blocked_and_per_interval_propagation_agree():
     assert np.allclose(a, ref, rtol=1e-11, atol=1e-12) and np.allclose(
         b, ref, rtol=1e-11, atol=1e-12
     )
+
+
+@pytest.mark.parametrize("scale", [1e-8, 1e-2, 1.0, 30.0, 2e3])
+def test_expm_against_scipy_on_random_and_oscillatory_matrices(scale):
+    """The engine's LAPACK-free exponential (Taylor + squaring) matches SciPy's Pade to float64
+    round-off, from tiny norms to the ~1e3 of an 8-day Schuler / Earth-rate propagation, for
+    one matrix and a batch."""
+    rng = np.random.default_rng(11)
+    a = scale * rng.standard_normal((3, 6, 6)) / 6
+    got = np.asarray(_linear.expm(jnp.asarray(a)))
+    for k in range(3):
+        ref = linalg.expm(a[k])
+        # Squaring loses ~ ||A|| eps (relative to the result's size): SciPy's Pade does too.
+        tol = 1e-14 * max(1.0, float(np.linalg.norm(a[k], 1))) * 50
+        assert np.max(np.abs(got[k] - ref)) <= tol * np.max(np.abs(ref))
+        assert np.allclose(np.asarray(_linear.expm(jnp.asarray(a[k]))), got[k], rtol=0, atol=0)
+    w = 2 * np.pi / 5064.0  # a Schuler rotation over 3 days: exp of [[0, w], [-w, 0]] t
+    t = 3 * 86400.0
+    rot = np.asarray(_linear.expm(jnp.array([[0.0, w * t], [-w * t, 0.0]])))
+    ref = np.array([[np.cos(w * t), np.sin(w * t)], [-np.sin(w * t), np.cos(w * t)]])
+    assert np.max(np.abs(rot - ref)) < 1e-12
+
+
+def test_expm_is_differentiable_forward_and_in_reverse():
+    """d/dx exp(x J)[0, 1] = cos x for the rotation generator J, by grad and jacfwd."""
+    import jax
+
+    gen = jnp.array([[0.0, 1.0], [-1.0, 0.0]])
+
+    def f(x):
+        return _linear.expm(x * gen)[0, 1]
+
+    for x in (1e-3, 2.0, 40.0):
+        assert abs(float(jax.grad(f)(x)) - np.cos(x)) < 1e-12 * max(1.0, x)
+        assert abs(float(jax.jacfwd(f)(x)) - np.cos(x)) < 1e-12 * max(1.0, x)
+
+
+def test_grid_indices_reads_times_off_a_grid_or_says_none():
+    t = np.arange(0.0, 3601.0, 10.0)
+    assert list(_linear.grid_indices(t, np.array([600.0, 1800.0, 3600.0]))) == [60, 180, 360]
+    assert _linear.grid_indices(t, np.array([600.0, 605.0])) is None
+    assert _linear.grid_indices(t, np.array([3600.0 + 1e-7])) is not None  # round-off

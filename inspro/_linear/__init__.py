@@ -26,6 +26,7 @@ from .filtered import initial as initial
 from .filtered import report as report
 from .propagation import Grid as Grid
 from .propagation import grid_for as grid_for
+from .propagation import grid_indices as grid_indices
 from .propagation import interval_lengths as interval_lengths
 from .propagation import powers as powers
 from .propagation import propagate_outputs as propagate_outputs
@@ -36,6 +37,7 @@ from .recursion import noisy_group_covariance as noisy_group_covariance
 from .recursion import responses as responses
 from .recursion import source_covariances as source_covariances
 from .series import discretize_series as discretize_series
+from .series import expm as expm
 from .series import series_plan as series_plan
 from .simulation import block_matrix as block_matrix
 from .simulation import psd_factor as psd_factor
@@ -57,7 +59,9 @@ __all__ = [
     "constant_group_covariances",
     "discretize_series",
     "doublings",
+    "expm",
     "grid_for",
+    "grid_indices",
     "initial",
     "interval_lengths",
     "joseph_update",

@@ -22,9 +22,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import lax
-from jax.scipy.linalg import expm
 
 from .._config import DTYPE
+from .series import expm
 
 
 class Grid(NamedTuple):
@@ -107,3 +107,16 @@ def propagate_outputs(m, z0, tparams, grid: Grid, n_out: int):
     if grid.uniform:
         return scan_uniform(m, z0, tparams[0], tparams[1], grid, n_out)
     return scan_intervals(m, z0, interval_lengths(tparams[0]), n_out)
+
+
+def grid_indices(t: np.ndarray, times: np.ndarray, rtol: float = 1e-9) -> np.ndarray | None:
+    """Indices of ``times`` in the increasing grid ``t`` when every one is a grid point
+    (within ``rtol`` of the grid's span), else None: values wanted at times the grid already
+    holds are read from it instead of propagating again."""
+    t = np.asarray(t, dtype=float)
+    times = np.asarray(times, dtype=float)
+    idx = np.clip(np.searchsorted(t, times), 0, len(t) - 1)
+    lower = np.clip(idx - 1, 0, len(t) - 1)
+    idx = np.where(np.abs(t[lower] - times) < np.abs(t[idx] - times), lower, idx)
+    tol = rtol * max(float(t[-1] - t[0]), 1.0)
+    return idx if bool(np.all(np.abs(t[idx] - times) <= tol)) else None

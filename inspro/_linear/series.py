@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 
 import jax.numpy as jnp
+from jax import lax
 
 _NORM = 0.125
 _TOL = 1e-18
@@ -58,3 +59,35 @@ def discretize_series(f, qcs, dt, squarings: int, order: int):
         qd = phi @ qd @ phi.T + qd
         phi = phi @ phi
     return phi, 0.5 * (qd + jnp.swapaxes(qd, -1, -2))
+
+
+#: Squarings :func:`expm` can apply: ||A||_1 up to 2^60 / 8.
+_MAX_SQUARINGS = 60
+#: Taylor order of :func:`expm` at ||A / 2^s||_1 <= 1/8: the first dropped term is below
+#: 0.125^13 / 13! ~ 8e-22 of the sum, far under float64's resolution.
+_EXPM_ORDER = 12
+
+
+def expm(a):
+    """exp(A) of a (N, N) matrix (or a batch (..., N, N)) by Taylor series and squaring, with
+    the scaling chosen from the traced ||A||_1 (x = ||A||_1 / 2^s <= 1/8, order 12, relative
+    truncation below 1e-21). Unlike ``jax.scipy.linalg.expm`` it needs no LU solve (and so no
+    LAPACK call, whose lowering imports SciPy: ~0.3 s of a command's start-up) and no
+    ``lax.cond``; the squarings are a fixed-length masked ``lax.scan``, so it stays
+    differentiable forward and in reverse."""
+    a = jnp.asarray(a)
+    norm = jnp.max(jnp.sum(jnp.abs(a), axis=-2), axis=-1)  # ||A||_1, per matrix
+    s = jnp.clip(jnp.ceil(jnp.log2(jnp.maximum(norm, 1e-300) / _NORM)), 0, _MAX_SQUARINGS)
+    s = lax.stop_gradient(s)  # the scaling is a choice, not a function of A
+    ah = a / (2.0**s)[..., None, None]
+    eye = jnp.broadcast_to(jnp.eye(a.shape[-1], dtype=a.dtype), a.shape)
+    phi, term = eye, eye
+    for k in range(1, _EXPM_ORDER + 1):
+        term = term @ ah / k
+        phi = phi + term
+
+    def square(p, k):
+        return jnp.where((k < s)[..., None, None], p @ p, p), None
+
+    phi, _ = lax.scan(square, phi, jnp.arange(_MAX_SQUARINGS, dtype=a.dtype))
+    return phi

@@ -14,9 +14,9 @@ from __future__ import annotations
 import math
 
 import jax.numpy as jnp
-from jax.scipy.linalg import expm
 
 from .._config import DTYPE
+from .series import expm
 
 
 def van_loan(f, qc, dt, doublings: int = 0):

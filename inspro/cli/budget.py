@@ -5,11 +5,22 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 
 import numpy as np
 
 from .. import units
-from .common import UsageError, check_memory, emit, ensure_finite, fmt_time, plot_path
+from .common import (
+    UsageError,
+    add_csv_flag,
+    check_memory,
+    csv_path,
+    emit,
+    ensure_finite,
+    fmt_time,
+    plot_path,
+    write_csv,
+)
 
 
 def add_budget_parser(sub) -> None:
@@ -38,6 +49,7 @@ def add_budget_parser(sub) -> None:
         metavar="N",
         help="points of the Pareto front [default 25]",
     )
+    add_csv_flag(p)
     p.set_defaults(run=_run_budget)
 
 
@@ -45,6 +57,7 @@ def _run_budget(args) -> int:
     from .. import budget
 
     plot = plot_path(args)
+    csv = csv_path(args)
     if not 2 <= args.pareto <= 500:
         raise UsageError(f"--pareto: {args.pareto} must be between 2 and 500")
     try:
@@ -54,7 +67,10 @@ def _run_budget(args) -> int:
     check_memory("budget", study.mission.points, "mission.points", "use fewer constraint times")
     name = args.study or "built-in study"
     result = budget.run_study(
-        study, name=name, pareto_points=args.pareto if plot is not None or args.json else None
+        study,
+        name=name,
+        pareto_points=args.pareto if plot is not None or args.json else None,
+        curve_points=CSV_POINTS if csv is not None else None,
     )
     alloc, derivative, cat, pareto = (
         result.allocation, result.cost_derivative, result.catalog, result.pareto
@@ -68,13 +84,38 @@ def _run_budget(args) -> int:
             alloc, pareto, title=f"Budget: {study.requirement.describe()}"
         )
         save_figure(fig, plot, dpi=120)
+    csv = _study_csv(csv, result)
     emit(
         args,
         plot,
         lambda: _budget_json(name, study, alloc, derivative, cat, pareto),
         lambda: _budget_text(name, study, alloc, derivative, cat),
+        csv=csv,
     )
     return 0 if alloc.feasible else 1
+
+
+#: Times of the --csv curve through the mission (the constraint times are added to them).
+CSV_POINTS = 400
+
+
+def _study_csv(path, result):
+    """The allocation through the whole mission as CSV (bound, achieved error at the
+    statistic, each source's contribution [m]); nothing when the study is infeasible."""
+    if path is None or result.curve_times is None:
+        if path is not None:
+            print(
+                f"inspro: note: --csv {path}: not written (no feasible allocation)", file=sys.stderr
+            )
+        return None
+    req = result.study.requirement
+    start = req.start(result.study.mission.duration)
+    bound = np.where(result.curve_times >= start, req.bound_at(result.curve_times), np.nan)
+    cols = {"time_s": result.curve_times, "bound_m": bound, "achieved_m": result.curve_achieved}
+    for s, c in (result.curve_contributions or {}).items():
+        cols[f"{s} contribution_m"] = c
+    write_csv(path, cols)
+    return path
 
 
 def _margin(m: float) -> str:
@@ -240,6 +281,7 @@ def add_report_parser(sub) -> None:
     )
     p.add_argument("-o", "--output", required=True, metavar="FILE.html", help="the report to write")
     p.add_argument("--json", action="store_true", help="print {report, study} as JSON")
+    add_csv_flag(p)
     p.set_defaults(run=_run_report)
 
 
@@ -253,12 +295,17 @@ def _run_report(args) -> int:
     except ValueError as err:
         raise UsageError(str(err)) from None
     check_memory("budget", study.mission.points, "mission.points", "use fewer constraint times")
+    csv = csv_path(args)
     name = args.study or "built-in study"
     result = report.write_report(study, name, out)
+    csv = _study_csv(csv, result)
     if args.json:
-        print(json.dumps({"report": str(out), "study": name, "feasible": result.feasible}))
+        info = {"report": str(out), "study": name, "feasible": result.feasible}
+        print(json.dumps(info | ({"csv": str(csv)} if csv is not None else {})))
     else:
         print(f"report written to {out}")
+        if csv is not None:
+            print(f"CSV written to {csv}")
         if not result.feasible:
             print(result.allocation.diagnosis)
     return 0 if result.feasible else 1  # as `inspro budget`

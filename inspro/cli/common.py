@@ -122,17 +122,49 @@ def check_memory(kind: str, count: float, what: str, fix: str) -> None:
         )
 
 
-def emit(args, plot, make_json, make_text) -> None:
-    """Print the command's result: JSON (with the plot's path) or the text and a plot line."""
+def emit(args, plot, make_json, make_text, csv=None) -> None:
+    """Print the command's result: JSON (with the plot's and CSV's paths) or the text and a
+    line per file written."""
     if args.json:
         out = make_json()
         if plot is not None:
             out["plot"] = str(plot)
+        if csv is not None:
+            out["csv"] = str(csv)
         print(json.dumps(out, indent=2, allow_nan=False))  # strict JSON: no NaN / Infinity
     else:
         print(make_text())
         if plot is not None:
             print(f"\nplot written to {plot}")
+        if csv is not None:
+            print(f"{'' if plot is not None else chr(10)}CSV written to {csv}")
+
+
+def add_csv_flag(p) -> None:
+    p.add_argument(
+        "--csv",
+        default=None,
+        metavar="FILE",
+        help="write the time series (and each source's contribution) as CSV, units in the header",
+    )
+
+
+def csv_path(args):
+    """The --csv target, checked before any work is done (None when not asked for)."""
+    if getattr(args, "csv", None) is None:
+        return None
+    from .._io import check_output_path
+
+    try:
+        return check_output_path(args.csv, (".csv",), "--csv")
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+
+
+def write_csv(path, columns: dict) -> None:
+    from .._io import write_csv as write
+
+    write(path, columns)
 
 
 def mission_grid(args, max_steps: float) -> tuple[float, float, float]:
@@ -169,11 +201,41 @@ def plot_path(args):
 
 
 def fmt_time(seconds: float) -> str:
-    if seconds < units.HOUR and abs(seconds / 60 - round(seconds / 60)) < 1e-9:
-        return f"{seconds / 60:g} min"
+    """A time as an engineer writes it: "30 s", "10 min", "1.5 h"."""
+    if seconds < units.MINUTE or (
+        seconds < 10 * units.MINUTE and abs(seconds / 60 - round(seconds / 60)) > 1e-9
+    ):
+        return f"{seconds:.4g} s"
+    if seconds < units.HOUR:
+        return f"{seconds / 60:.4g} min"
     if abs(seconds / units.HOUR - round(seconds / units.HOUR)) < 1e-9:
         return f"{seconds / units.HOUR:g} h"
     return f"{seconds / units.HOUR:.3g} h"
+
+
+def parse_marks(args, duration: float, default) -> tuple[list[float], list[str]]:
+    """--marks (comma-separated times; a bare number is hours) -> (times [s], labels as the
+    user wrote them); without the flag ``default`` (times [s]) labelled by :func:`fmt_time`."""
+    import itertools
+
+    if args.marks is None:
+        times = [float(m) for m in default]
+        return times, [fmt_time(m) for m in times]
+    texts = [m.strip() for m in args.marks.split(",")]
+    try:
+        times = [units.parse(m, "time", default_unit="h") for m in texts]
+    except ValueError as err:
+        raise UsageError(f"--marks: {err}") from None
+    if (
+        any(b <= a for a, b in itertools.pairwise(times))
+        or times[0] <= 0
+        or times[-1] > duration * (1 + 1e-12)
+    ):
+        raise UsageError(
+            f"--marks: {args.marks!r} must be increasing, positive and within the duration"
+        )
+    labels = [m if any(c.isalpha() for c in m) else f"{m} h" for m in texts]
+    return times, labels
 
 
 def text_table(heads, rows, left: int) -> list[str]:

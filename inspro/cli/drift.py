@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import itertools
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -12,15 +12,19 @@ from ..earth import WGS84, Earth
 from .common import (
     LENGTH_UNITS,
     UsageError,
+    add_csv_flag,
     check_memory,
+    csv_path,
     emit,
     ensure_finite,
     fmt_time,
     mission_grid,
     parse_flag,
+    parse_marks,
     plot_path,
     text_table,
     warn_if_nonlinear,
+    write_csv,
 )
 
 # Source flags of `inspro drift`: (flag, field, expected dimension, default, help).
@@ -53,8 +57,14 @@ def add_parser(sub) -> None:
     )
     for flag, _field, expected, default, text in _SOURCE_FLAGS:
         p.add_argument(
-            flag, default=default, metavar="VALUE", help=f"{text} [{expected}; default {default!r}]"
+            flag, default=None, metavar="VALUE", help=f"{text} [{expected}; default {default!r}]"
         )
+    p.add_argument(
+        "--only-given",
+        action="store_true",
+        help="analyse only the sources given on the command line (the others zero) instead of "
+        "filling them with the navigation-grade defaults",
+    )
     p.add_argument(
         "--latitude",
         default="45 deg",
@@ -126,15 +136,21 @@ def add_parser(sub) -> None:
         metavar="FILE",
         help="write tilt / velocity / position vs time (.png, .pdf or .svg)",
     )
+    add_csv_flag(p)
     p.set_defaults(run=_run_drift)
 
 
 def _drift_inputs(args):
     from .. import schuler
 
-    values = {
-        field: parse_flag(args, flag, expected) for flag, field, expected, _d, _h in _SOURCE_FLAGS
-    }
+    values, defaulted = {}, []
+    for flag, field, expected, default, _h in _SOURCE_FLAGS:
+        if getattr(args, field_attr(flag)) is not None:
+            values[field] = parse_flag(args, flag, expected)
+        elif not args.only_given:
+            values[field] = units.parse(default, expected)
+            if values[field] != 0.0:
+                defaulted.append(flag)
     latitude, duration, step = mission_grid(args, max_steps=5e6)
     check_memory(
         "drift-3d" if args.model == "local-level" else "drift",
@@ -142,20 +158,7 @@ def _drift_inputs(args):
         "--duration / --step",
         "use a coarser --step (the values at the marks are exact at any step)",
     )
-    marks = None
-    if args.marks is not None:
-        try:
-            marks = [units.parse(m, "time", default_unit="h") for m in args.marks.split(",")]
-        except ValueError as err:
-            raise UsageError(f"--marks: {err}") from None
-        if (
-            any(b <= a for a, b in itertools.pairwise(marks))
-            or marks[0] <= 0
-            or marks[-1] > duration
-        ):
-            raise UsageError(
-                f"--marks: {args.marks!r} must be increasing, positive and within the duration"
-            )
+    marks, labels = parse_marks(args, duration, schuler.default_marks(duration))
     try:
         earth = Earth(
             radius=parse_flag(args, "--earth-radius", "length"),
@@ -165,7 +168,33 @@ def _drift_inputs(args):
     except ValueError as err:
         raise UsageError(str(err)) from None
     plot = plot_path(args)
-    return schuler.ChannelErrors(**values), latitude, duration, step, marks, earth, plot
+    csv_path(args)  # checked before any work is done
+    inputs = DriftInputs(defaulted, labels, np.asarray(marks))
+    return schuler.ChannelErrors(**values), latitude, duration, step, inputs, earth, plot
+
+
+def field_attr(flag: str) -> str:
+    return flag.lstrip("-").replace("-", "_")
+
+
+class DriftInputs(NamedTuple):
+    """What the command line chose beyond the sources: the flags filled with defaults, the
+    marks' labels as typed and the marks [s]."""
+
+    defaulted: list[str]
+    labels: list[str]
+    marks: np.ndarray
+
+
+def _defaults_line(inputs: DriftInputs) -> list[str]:
+    if not inputs.defaulted:
+        return []
+    given = {flag: default for flag, _f, _e, default, _h in _SOURCE_FLAGS}
+    listed = ", ".join(f"{flag} {given[flag]}" for flag in inputs.defaulted)
+    return [
+        f"defaults (navigation grade) for the sources not given: {listed}; --only-given "
+        "analyses only the given ones"
+    ]
 
 
 def _fmt_source_value(field: str, value: float) -> str:
@@ -174,7 +203,7 @@ def _fmt_source_value(field: str, value: float) -> str:
     return f"{units.to(value, DISPLAY_UNITS[field]):.4g} {DISPLAY_UNITS[field]}"
 
 
-def _drift_text(table, length_unit: str) -> str:
+def _drift_text(table, length_unit: str, inputs: DriftInputs) -> str:
     from .. import schuler
 
     scale = LENGTH_UNITS[length_unit]
@@ -185,9 +214,10 @@ def _drift_text(table, length_unit: str) -> str:
         f"Omega = {float(table.earth.rate):.8g} rad/s; Schuler period "
         f"{float(table.earth.schuler_period) / 60:.2f} min",
         f"position error [{length_unit}] of each source alone; maxima over a {table.step:g} s grid",
+        *_defaults_line(inputs),
         "",
     ]
-    heads = ["source", "value", "growth"] + [fmt_time(m) for m in table.marks] + ["max |x|"]
+    heads = ["source", "value", "growth", *inputs.labels, "max |x|"]
     rows = []
     for i, s in enumerate(table.sources):
         desc = schuler.SOURCE_INFO[s][0]
@@ -235,13 +265,15 @@ def _drift_source(table, i: int, s: str) -> dict:
     }
 
 
-def _drift_json(table) -> dict:
+def _drift_json(table, inputs: DriftInputs) -> dict:
 
     return {
         "model": "single-channel",
         **_drift_header(table),
         "schuler_period_s": float(table.earth.schuler_period),
         "marks_s": [float(m) for m in table.marks],
+        "mark_labels": inputs.labels,
+        "defaults_used": inputs.defaulted,
         "sources": [
             {
                 **_drift_source(table, i, s),
@@ -260,24 +292,34 @@ def _drift_json(table) -> dict:
 
 
 def _run_drift(args) -> int:
-    errors, latitude, duration, step, marks, earth, plot = _drift_inputs(args)
+    errors, latitude, duration, step, inputs, earth, plot = _drift_inputs(args)
     from .. import schuler
 
     if args.model == "local-level":
-        return _run_drift_3d(args, errors, latitude, duration, step, marks, earth, plot)
+        return _run_drift_3d(args, errors, latitude, duration, step, inputs, earth, plot)
     if args.vertical != "none":
         raise UsageError("--vertical: applies to --model local-level only")
 
+    marks = inputs.marks
     table = schuler.drift_table(errors, duration, latitude, step=step, marks=marks, earth=earth)
-    ensure_finite(_drift_json(table))
+    ensure_finite(_drift_json(table, inputs))
     warn_if_nonlinear("drift", table.total_max_abs, max(abs(errors.psi0), abs(errors.psi_z0)))
+    csv = csv_path(args)
+    if plot is not None or csv is not None:
+        t = schuler.time_grid(duration, step)
+        states = schuler.contributions(errors, t, latitude, earth)
+        states["total"] = schuler.propagate(errors, t, latitude, earth)
+    if csv is not None:
+        cols = {"time_s": t}
+        for s, st in states.items():
+            for field in ("position", "velocity", "tilt"):
+                unit = {"position": "m", "velocity": "m_s", "tilt": "rad"}[field]
+                cols[f"{s} {field}_{unit}"] = np.asarray(getattr(st, field))
+        write_csv(csv, cols)
     if plot is not None:
         from .. import plots
         from .._io import save_figure
 
-        t = schuler.time_grid(duration, step)
-        states = schuler.contributions(errors, t, latitude, earth)
-        states["total"] = schuler.propagate(errors, t, latitude, earth)
         fig = plots.channel_responses(
             t,
             states,
@@ -286,24 +328,29 @@ def _run_drift(args) -> int:
             title=f"Single-channel Schuler errors, latitude {math.degrees(latitude):.3g} deg",
         )
         save_figure(fig, plot, dpi=120)
-    emit(args, plot, lambda: _drift_json(table), lambda: _drift_text(table, args.unit))
+    emit(
+        args,
+        plot,
+        lambda: _drift_json(table, inputs),
+        lambda: _drift_text(table, args.unit, inputs),
+        csv=csv,
+    )
     return 0
 
 
-def _run_drift_3d(args, errors, latitude, duration, step, marks, earth, plot) -> int:
+def _run_drift_3d(args, errors, latitude, duration, step, inputs, earth, plot) -> int:
     from .. import local_level, schuler
 
     table = local_level.drift_table(
-        errors, duration, latitude, step=step, marks=marks, vertical=args.vertical, earth=earth
-    )
-    ensure_finite(_drift3d_json(table))
+        errors, duration, latitude, step=step, marks=inputs.marks, vertical=args.vertical,
+        earth=earth,
+    )  # fmt: skip
+    ensure_finite(_drift3d_json(table, inputs))
     warn_if_nonlinear(
         "drift", table.total_max_horizontal, max(abs(errors.psi0), abs(errors.psi_z0))
     )
-    if plot is not None:
-        from .. import plots
-        from .._io import save_figure
-
+    csv = csv_path(args)
+    if plot is not None or csv is not None:
         t = schuler.time_grid(duration, step)
         curves = {}
         for s in table.sources:
@@ -314,6 +361,18 @@ def _run_drift_3d(args, errors, latitude, duration, step, marks, earth, plot) ->
         curves["total"] = local_level.propagate(
             local_level.to_ins_errors(errors), t, latitude, vertical=args.vertical, earth=earth
         )
+    if csv is not None:
+        cols = {"time_s": t}
+        for s, st in curves.items():
+            pos = np.asarray(st.position)
+            for k, axis in enumerate(("north", "east", "down")):
+                cols[f"{s} {axis}_m"] = pos[:, k]
+            cols[f"{s} horizontal_m"] = np.asarray(st.horizontal)
+        write_csv(csv, cols)
+    if plot is not None:
+        from .. import plots
+        from .._io import save_figure
+
         fig = plots.ned_errors(
             t,
             curves,
@@ -323,11 +382,14 @@ def _run_drift_3d(args, errors, latitude, duration, step, marks, earth, plot) ->
             f"vertical {args.vertical}",
         )
         save_figure(fig, plot, dpi=120)
-    emit(args, plot, lambda: _drift3d_json(table), lambda: _drift3d_text(table, args.unit))
+    emit(
+        args, plot, lambda: _drift3d_json(table, inputs),
+        lambda: _drift3d_text(table, args.unit, inputs), csv=csv,
+    )  # fmt: skip
     return 0
 
 
-def _drift3d_text(table, length_unit: str) -> str:
+def _drift3d_text(table, length_unit: str, inputs: DriftInputs) -> str:
     from .. import schuler
 
     scale = LENGTH_UNITS[length_unit]
@@ -339,9 +401,10 @@ def _drift3d_text(table, length_unit: str) -> str:
         f"m/s^2, Omega = {float(table.earth.rate):.8g} rad/s",
         f"horizontal position error [{length_unit}] of each source alone, then north / east / "
         f"down at {end}; maxima over a {table.step:g} s grid",
+        *_defaults_line(inputs),
         "",
     ]
-    heads = ["source", "value", "growth (3D)"] + [fmt_time(m) for m in table.marks]
+    heads = ["source", "value", "growth (3D)", *inputs.labels]
     heads += ["max", f"N {end}", f"E {end}", f"D {end}"]
     rows = []
     for i, s in enumerate(table.sources):
@@ -365,13 +428,15 @@ def _drift3d_text(table, length_unit: str) -> str:
     return "\n".join(lines)
 
 
-def _drift3d_json(table) -> dict:
+def _drift3d_json(table, inputs: DriftInputs) -> dict:
 
     return {
         "model": "local-level",
         "vertical": table.vertical,
         **_drift_header(table),
         "marks_s": [float(m) for m in table.marks],
+        "mark_labels": inputs.labels,
+        "defaults_used": inputs.defaulted,
         "sources": [
             {
                 **_drift_source(table, i, s),

@@ -11,14 +11,18 @@ from .. import units
 from .common import (
     LENGTH_UNITS,
     UsageError,
+    add_csv_flag,
     check_memory,
+    csv_path,
     emit,
     ensure_finite,
     fmt_time,
     mission_grid,
+    parse_marks,
     plot_path,
     text_table,
     warn_if_nonlinear,
+    write_csv,
 )
 
 _IMU_FLAGS = (
@@ -74,8 +78,16 @@ def _stochastic_parser(sub, name: str, helptext: str, run) -> argparse.ArgumentP
     p.add_argument(
         "--unit", default="nmi", choices=sorted(LENGTH_UNITS), help="length unit [default nmi]"
     )
+    p.add_argument(
+        "--marks",
+        default=None,
+        metavar="TIMES",
+        help="comma-separated table columns (times of the --step grid), e.g. '1 h,4 h,8 h' "
+        "[default: round times up to the duration]; the budget is printed at each",
+    )
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.add_argument("--plot", default=None, metavar="FILE", help="write a figure (.png, .pdf, .svg)")
+    add_csv_flag(p)
     p.set_defaults(run=run)
     return p
 
@@ -103,10 +115,30 @@ def _imu_from_args(args):
                 (gyro if triad == "gyro" else accel)[field] = units.parse(text, dim)
             except ValueError as err:
                 raise UsageError(f"{flag}: {err}") from None
+    given = [flag for flag, *_ in _IMU_FLAGS if getattr(args, flag.lstrip("-").replace("-", "_"))]
+    origin = f"--imu {args.imu}" if args.imu else f"--grade {args.grade or 'navigation'}"
+    if not (args.imu or args.grade):
+        origin += " (the default)"
+    if given:
+        origin += " with " + ", ".join(given)
     try:
-        return sensors.IMUSpec(gyro=sensors.SensorSpec(**gyro), accel=sensors.SensorSpec(**accel))
+        imu = sensors.IMUSpec(gyro=sensors.SensorSpec(**gyro), accel=sensors.SensorSpec(**accel))
     except ValueError as err:
         raise UsageError(str(err)) from None
+    return imu, origin
+
+
+def _imu_lines(imu, origin: str) -> list[str]:
+    """The IMU analysed, in datasheet units, at the top of every text output."""
+    from .. import sensors
+
+    return [f"IMU: {origin}"] + [f"  {line}" for line in sensors.describe(imu).splitlines()]
+
+
+def _imu_json(imu, origin: str) -> dict:
+    from .. import sensors
+
+    return {"origin": origin, **sensors.datasheet(imu)}
 
 
 def _stochastic_inputs(args):
@@ -117,31 +149,65 @@ def _stochastic_inputs(args):
     )  # fmt: skip
     n = round(duration / step)
     t = np.linspace(0.0, n * step, n + 1)
-    return _imu_from_args(args), latitude, t, plot_path(args)
+    imu, origin = _imu_from_args(args)
+    return imu, origin, latitude, t, plot_path(args)
 
 
-def _covariance_lines(args, cov, rows, latitude, scale) -> list:
+def _marks(args, t) -> tuple[list[int], list[str]]:
+    """Indices into the output grid ``t`` of --marks (default: round times up to the end)
+    and their labels; a mark must be a time of the grid (a multiple of --step)."""
+    from .. import schuler
+
+    default = [m for m in schuler.default_marks(float(t[-1])) if np.min(np.abs(t - m)) < 1e-6]
+    times, labels = parse_marks(args, float(t[-1]), default)  # default: those on the grid
+    idx = []
+    for m, label in zip(times, labels, strict=True):
+        k = int(np.argmin(np.abs(t - m)))
+        if abs(t[k] - m) > 1e-9 * max(1.0, m):
+            raise UsageError(
+                f"--marks: {label!r} is not a time of the --step {args.step!r} grid; use "
+                "multiples of the step"
+            )
+        idx.append(k)
+    return idx, labels
+
+
+def _budget_rows(cov, idx) -> tuple[list[str], list[list[tuple[float, float]]]]:
+    """Groups (largest at the last mark first) and, per group, (sigma [m], share) per mark."""
+    tables = [{g: (sg, f) for g, sg, f in cov.budget_table(float(cov.t[k]))} for k in idx]
+    order = [g for g, _s, _f in cov.budget_table(float(cov.t[idx[-1]]))]
+    return order, [[tab[g] for tab in tables] for g in order]
+
+
+def _covariance_lines(args, cov, imu_lines, idx, labels, latitude, scale) -> list:
     """The text output of ``inspro covariance``."""
     lines = [
         f"inspro covariance: {args.model} model, latitude {math.degrees(latitude):.4g} deg, "
         f"{fmt_time(float(cov.t[-1]))}, exact (Van Loan) discretisation",
+        *imu_lines,
         "",
-        f"error budget at {fmt_time(float(cov.t[-1]))} (horizontal; contributions' variances add)",
+        f"horizontal error [{args.unit}] (2-D distribution of the correlated N/E error)",
     ]
     lines += text_table(
-        ["source", f"1-sigma [{args.unit}]", "share of variance"],
-        [[g, f"{sg / scale:.4g}", f"{100 * f:.1f} %"] for g, sg, f in rows],
-        1,
-    )
-    marks = schuler_marks(float(cov.t[-1]))
-    idx = [int(np.argmin(np.abs(cov.t - m))) for m in marks]
-    lines += ["", f"horizontal error [{args.unit}] (2-D distribution of the correlated N/E error)"]
-    lines += text_table(
-        ["", *[fmt_time(float(cov.t[i])) for i in idx]],
+        ["", *labels],
         [
             ["DRMS", *[f"{cov.drms[i] / scale:.4g}" for i in idx]],
             ["CEP50", *[f"{cov.cep50[i] / scale:.4g}" for i in idx]],
             ["R95", *[f"{cov.r95[i] / scale:.4g}" for i in idx]],
+        ],
+        1,
+    )
+    order, cells = _budget_rows(cov, idx)
+    lines += [
+        "",
+        f"error budget: horizontal 1-sigma [{args.unit}] of each source (share of the variance; "
+        "contributions' variances add)",
+    ]
+    lines += text_table(
+        ["source", *labels],
+        [
+            [g, *[f"{sg / scale:.4g} ({100 * f:.0f} %)" for sg, f in row]]
+            for g, row in zip(order, cells, strict=True)
         ],
         1,
     )
@@ -151,7 +217,8 @@ def _covariance_lines(args, cov, rows, latitude, scale) -> list:
 def _run_covariance(args) -> int:
     from .. import covariance
 
-    imu, latitude, t, plot = _stochastic_inputs(args)
+    imu, origin, latitude, t, plot = _stochastic_inputs(args)
+    idx, labels = _marks(args, t)
     try:
         cov = covariance.covariance(imu, t, latitude, model=args.model)
     except ValueError as err:
@@ -159,6 +226,7 @@ def _run_covariance(args) -> int:
     scale = LENGTH_UNITS[args.unit]
     ensure_finite([cov.drms, cov.cep50, cov.r95, cov.P])
     warn_if_nonlinear("covariance", float(np.max(cov.r95)))
+    csv = csv_path(args)
     if plot is not None:
         from .. import plots
         from .._io import save_figure
@@ -172,30 +240,64 @@ def _run_covariance(args) -> int:
             plot,
             dpi=120,
         )
-    rows = cov.budget_table()
+    if csv is not None:
+        _covariance_csv(csv, cov)
+    order, cells = _budget_rows(cov, idx)
 
     def as_json():
         return {
             "model": args.model,
             "latitude_deg": math.degrees(latitude),
+            "imu": _imu_json(imu, origin),
             "times_s": [float(x) for x in cov.t],
             "drms_m": [float(x) for x in cov.drms],
             "cep50_m": [float(x) for x in cov.cep50],
             "r95_m": [float(x) for x in cov.r95],
             "position_sigma_m": [[float(v) for v in r] for r in cov.position_sigma],
-            "budget_at_end": [{"source": g, "sigma_m": s, "variance_share": f} for g, s, f in rows],
+            "marks": [
+                {
+                    "label": label,
+                    "time_s": float(cov.t[k]),
+                    "drms_m": float(cov.drms[k]),
+                    "r95_m": float(cov.r95[k]),
+                    "budget": [
+                        {"source": g, "sigma_m": row[j][0], "variance_share": row[j][1]}
+                        for g, row in zip(order, cells, strict=True)
+                    ],
+                }
+                for j, (k, label) in enumerate(zip(idx, labels, strict=True))
+            ],
         }
 
     emit(
-        args, plot, as_json, lambda: "\n".join(_covariance_lines(args, cov, rows, latitude, scale))
+        args,
+        plot,
+        as_json,
+        lambda: "\n".join(
+            _covariance_lines(args, cov, _imu_lines(imu, origin), idx, labels, latitude, scale)
+        ),
+        csv=csv,
     )
     return 0
 
 
-def schuler_marks(duration: float):
-    from ..schuler import default_marks
-
-    return default_marks(duration)
+def _covariance_csv(path, cov) -> None:
+    """Time series of the covariance analysis: DRMS, CEP50, R95, N/E/D sigmas and each
+    source's horizontal 1-sigma [m]."""
+    idx = cov.horizontal_index
+    cols = {
+        "time_s": cov.t,
+        "drms_m": cov.drms,
+        "cep50_m": cov.cep50,
+        "r95_m": cov.r95,
+        "sigma_north_m": cov.position_sigma[:, 0],
+        "sigma_east_m": cov.position_sigma[:, 1],
+        "sigma_down_m": cov.position_sigma[:, 2],
+    }
+    for g, c in cov.contributions.items():
+        var = sum(np.asarray(c)[:, i, i] for i in idx)
+        cols[f"{g} horizontal sigma_m"] = np.sqrt(np.maximum(var, 0.0))
+    write_csv(path, cols)
 
 
 def _run_montecarlo(args) -> int:
@@ -204,7 +306,9 @@ def _run_montecarlo(args) -> int:
     from .. import montecarlo
     from ..progress import TqdmProgress
 
-    imu, latitude, t, plot = _stochastic_inputs(args)
+    imu, origin, latitude, t, plot = _stochastic_inputs(args)
+    idx, labels = _marks(args, t)
+    csv = csv_path(args)
     if not 2 <= args.samples <= 10**8:
         raise UsageError(f"--samples: {args.samples} must be between 2 and 1e8")
     if not 0 <= args.seed < 2**63:
@@ -244,10 +348,25 @@ def _run_montecarlo(args) -> int:
             title=f"Monte Carlo ({mc.n_samples:,} samples) vs covariance",
         )
         save_figure(fig, plot, dpi=120)
+    if csv is not None:
+        write_csv(
+            csv,
+            {
+                "time_s": t,
+                "mc_drms_m": mc.drms,
+                "mc_cep50_m": mc.cep50,
+                "mc_r95_m": mc.r95,
+                "covariance_drms_m": cov.drms,
+                "covariance_cep50_m": cov.cep50,
+                "covariance_r95_m": cov.r95,
+            },
+        )
+    order, cells = _budget_rows(cov, idx)
 
     def as_json():
         return {
             "model": args.model,
+            "imu": _imu_json(imu, origin),
             "samples": mc.n_samples,
             "path": mc.path,
             "devices": mc.devices,
@@ -258,14 +377,24 @@ def _run_montecarlo(args) -> int:
             "covariance_drms_m": [float(x) for x in cov.drms],
             "covariance_cep50_m": [float(x) for x in cov.cep50],
             "covariance_r95_m": [float(x) for x in cov.r95],
+            "marks": [
+                {
+                    "label": label,
+                    "time_s": float(t[k]),
+                    "budget": [
+                        {"source": g, "sigma_m": row[j][0], "variance_share": row[j][1]}
+                        for g, row in zip(order, cells, strict=True)
+                    ],
+                }
+                for j, (k, label) in enumerate(zip(idx, labels, strict=True))
+            ],
         }
 
     def as_text():
-        marks = schuler_marks(float(t[-1]))
-        idx = [int(np.argmin(np.abs(t - m))) for m in marks]
         lines = [
             f"inspro montecarlo: {mc.n_samples:,} samples ({mc.path} path, {mc.devices} device(s)), "
             f"{args.model} model, latitude {math.degrees(latitude):.4g} deg",
+            *_imu_lines(imu, origin),
             "",
         ]
         rows = []
@@ -276,10 +405,20 @@ def _run_montecarlo(args) -> int:
         ):
             rows.append([f"{name} Monte Carlo", *[f"{a[i] / scale:.4g}" for i in idx]])
             rows.append([f"{name} covariance", *[f"{b[i] / scale:.4g}" for i in idx]])
-        head = [f"horizontal [{args.unit}]", *[fmt_time(float(t[i])) for i in idx]]
-        return "\n".join(lines + text_table(head, rows, 1))
+        head = [f"horizontal [{args.unit}]", *labels]
+        lines += text_table(head, rows, 1)
+        lines += ["", f"error budget (covariance): horizontal 1-sigma [{args.unit}] of each source"]
+        lines += text_table(
+            ["source", *labels],
+            [
+                [g, *[f"{sg / scale:.4g} ({100 * f:.0f} %)" for sg, f in row]]
+                for g, row in zip(order, cells, strict=True)
+            ],
+            1,
+        )
+        return "\n".join(lines)
 
-    emit(args, plot, as_json, as_text)
+    emit(args, plot, as_json, as_text, csv=csv)
     return 0
 
 

@@ -9,7 +9,7 @@ import math
 import jax.numpy as jnp
 import numpy as np
 
-from .. import _checks, _growth, schuler
+from .. import _checks, _growth, _linear, schuler
 from .._config import DTYPE
 from ..earth import WGS84, Earth
 from .dynamics import VERTICAL, INSErrors, Vertical, augmented, rates, system_matrix
@@ -300,10 +300,15 @@ def drift_table(
         }
     )
     e3 = to_ins_errors(rows)
-    at = propagate(e3, marks, latitude, vertical=vertical, earth=earth)
     grid = propagate(e3, t, latitude, vertical=vertical, earth=earth)
-    pos = np.asarray(at.position)
-    hor = np.asarray(at.horizontal)
+    idx = _linear.grid_indices(t, marks)
+    if idx is not None:  # the marks are grid points: read them off
+        pos = np.asarray(grid.position)[:, idx]
+        hor = np.asarray(grid.horizontal)[:, idx]
+    else:
+        at = propagate(e3, marks, latitude, vertical=vertical, earth=earth)
+        pos = np.asarray(at.position)
+        hor = np.asarray(at.horizontal)
     gmax = np.max(np.asarray(grid.horizontal), axis=1)
     kinds = tuple(growth(s, latitude, vertical=vertical, earth=earth) for s in names)
     return DriftTable(
