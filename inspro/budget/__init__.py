@@ -55,11 +55,15 @@ from .pipeline import StudyResult as StudyResult
 from .pipeline import run_study as run_study
 from .rows import NOISE_GROUPS as NOISE_GROUPS
 from .rows import SOURCES_3D as SOURCES_3D
+from .rows import combine_tied as combine_tied
 from .rows import covariance_sensitivities as covariance_sensitivities
+from .rows import noise_rows as noise_rows
 from .rows import rows_at as rows_at
 from .rows import sensitivity_rows as sensitivity_rows
 from .specs import ALIGNMENTS as ALIGNMENTS
 from .specs import MODELS as MODELS
+from .specs import NOISE_SOURCES as NOISE_SOURCES
+from .specs import SPEC_UNITS as SPEC_UNITS
 from .specs import STATISTICS as STATISTICS
 from .specs import STATISTICS_RADIAL as STATISTICS_RADIAL
 from .specs import Alignment as Alignment
@@ -81,7 +85,9 @@ __all__ = [
     "FEASIBILITY_TOLERANCE",
     "MODELS",
     "NOISE_GROUPS",
+    "NOISE_SOURCES",
     "SOURCES_3D",
+    "SPEC_UNITS",
     "STATISTICS",
     "STATISTICS_RADIAL",
     "Alignment",
@@ -99,9 +105,11 @@ __all__ = [
     "allocate_catalog",
     "budget_sources",
     "catalog_milp",
+    "combine_tied",
     "covariance_sensitivities",
     "display_spec",
     "load_study",
+    "noise_rows",
     "rows_at",
     "run_study",
     "sensitivity_rows",

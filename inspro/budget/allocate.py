@@ -15,8 +15,9 @@ import numpy as np
 
 from .. import schuler, units
 from .._config import DTYPE
-from .rows import rows_at, sensitivity_rows
+from .rows import combine_tied, noise_rows, rows_at, sensitivity_rows
 from .specs import (
+    NOISE_SOURCES,
     STATISTICS,
     STATISTICS_RADIAL,
     Mission,
@@ -90,18 +91,41 @@ class Allocation:
     _solution: tuple | None = dataclasses.field(default=None, repr=False, compare=False)
 
 
-def _check_sources(mission: Mission, sources: dict) -> None:
+def _check_sources(mission: Mission, sources: dict, statistical: bool) -> None:
     if not isinstance(sources, dict) or not sources:
         raise ValueError("sources must be a non-empty dict {source name: SourceBudget}")
     valid = mission.sources
+    tied: dict[str, str] = {}
     for name, sb in sources.items():
+        if not isinstance(sb, SourceBudget):
+            raise ValueError(f"sources[{name!r}] must be a SourceBudget, got {type(sb).__name__}")
+        if sb.tie is not None:
+            for m in sb.tie:
+                if m not in valid:
+                    raise ValueError(
+                        f"sources[{name!r}].tie names {m!r}; expected sources of the mission "
+                        f"({', '.join(valid)})"
+                    )
+                if m in sources or m in tied:
+                    where = "has its own entry" if m in sources else f"is tied in {tied[m]!r}"
+                    raise ValueError(f"sources[{name!r}].tie: {m!r} {where} already")
+                tied[m] = name
+            continue
+        if name in NOISE_SOURCES:
+            if not statistical:
+                raise ValueError(
+                    f"sources[{name!r}]: a noise term needs a statistical requirement (1-sigma, "
+                    "95%, CEP50); its worst case is unbounded"
+                )
+            continue
         if name not in valid:
             extra = ""
             if name in schuler.SOURCES:
                 extra = f" (alignment={mission.alignment!r} determines it)"
-            raise ValueError(f"unknown source {name!r}{extra}; expected one of {', '.join(valid)}")
-        if not isinstance(sb, SourceBudget):
-            raise ValueError(f"sources[{name!r}] must be a SourceBudget, got {type(sb).__name__}")
+            raise ValueError(
+                f"unknown source {name!r}{extra}; expected one of {', '.join(valid)}, a noise "
+                f"term ({', '.join(NOISE_SOURCES)}) or a part with tie = [...]"
+            )
     if all(sb.fixed is not None for sb in sources.values()):
         raise ValueError("every source is fixed: there is nothing to allocate")
 
@@ -127,20 +151,40 @@ class Allocator:
     """
 
     def __init__(self, mission: Mission, requirement: Requirement, sources: dict):
-        _check_sources(mission, sources)
+        _check_sources(mission, sources, requirement.k is not None)
         t, s_budget = sensitivity_rows(
             mission,
             requirement,
             jnp.asarray(mission.latitude, DTYPE),
             jnp.asarray(mission.duration, DTYPE),
         )
-        budget_names = budget_sources(mission.alignment)
-        sens = {s: np.asarray(s_budget[:, budget_names.index(s)]) for s in mission.sources}
         self.mission: Mission | None = mission
-        self._budget_names = budget_names
+        self.requirement_statistical = requirement.k is not None
+        self._budget_names = budget_sources(mission.alignment)
+        self._ties = {n: sb.tie for n, sb in sources.items() if sb.tie is not None}
+        self._noise = {n: sb for n, sb in sources.items() if n in NOISE_SOURCES}
+        self._unit_of = {n: tie[0] for n, tie in self._ties.items()}
+        sens = self._mission_rows(np.asarray(t), np.asarray(s_budget))
         self._setup(
             np.asarray(t), sens, requirement, sources, radial=mission.model == "local-level"
         )
+
+    def _mission_rows(self, times, s_budget) -> dict:
+        """``{name: (T,)}`` rows of every allocator entry from the mission's (T, n_budget)
+        sensitivities at ``times``: the noise terms' from the covariance analysis, the tied
+        parts' combined (:func:`~.rows.combine_tied`)."""
+        assert self.mission is not None
+        cols = {s: s_budget[:, i] for i, s in enumerate(self._budget_names)}
+        cols = {s: cols[s] for s in self.mission.sources}
+        if self._noise:
+            cols |= noise_rows(self.mission, self._noise, times)
+        return combine_tied(cols, self._ties, self.requirement_statistical)
+
+    @property
+    def differentiable(self) -> bool:
+        """Whether :meth:`cost_derivative` applies (a mission, and no noise terms: their
+        covariance rows are not traced through latitude and duration)."""
+        return self.mission is not None and not self._noise
 
     @classmethod
     def from_sensitivities(
@@ -185,6 +229,8 @@ class Allocator:
         self = cls.__new__(cls)
         self.mission = None
         self._budget_names = tuple(sensitivities)
+        self._ties, self._noise, self._unit_of = {}, {}, {}
+        self.requirement_statistical = requirement.k is not None
         self._setup(
             times,
             {k: np.asarray(v, dtype=float) for k, v in sensitivities.items()},
@@ -265,8 +311,11 @@ class Allocator:
         rows = np.asarray(
             rows_at(self.mission, times, self.mission.latitude, statistical=self.statistical)
         )
-        sens = {s: rows[:, self._budget_names.index(s)] for s in self.free + self.fixed}
-        return self._combine(sens, specs)
+        return self._combine(self._mission_rows(times, rows), specs)
+
+    def _show(self, name: str, value: float) -> str:
+        """A spec in its datasheet unit (a tied part's: its sources')."""
+        return display_spec(self._unit_of.get(name, name), value)
 
     def _combine(self, sens: dict, specs: dict) -> tuple[np.ndarray, dict]:
         names = self.free + self.fixed
@@ -326,7 +375,7 @@ class Allocator:
         rows = np.asarray(
             rows_at(self.mission, padded, self.mission.latitude, statistical=self.statistical)
         )[: len(times)]
-        return {s: rows[:, self._budget_names.index(s)] for s in self.free + self.fixed}
+        return self._mission_rows(times, rows)
 
     def _ratio(self, sens, times, specs, bound_scale):
         err, _ = self._combine(sens, specs)
@@ -435,7 +484,7 @@ class Allocator:
         return dataclasses.replace(
             alloc,
             specs=specs,
-            specs_display={s: display_spec(s, v) for s, v in specs.items()},
+            specs_display={s: self._show(s, v) for s, v in specs.items()},
             cost=float(sum(costs.values())),
             cost_by_source=costs,
             achieved=achieved,
@@ -491,7 +540,7 @@ class Allocator:
         return Allocation(
             feasible=True,
             specs=specs,
-            specs_display={s: display_spec(s, v) for s, v in specs.items()},
+            specs_display={s: self._show(s, v) for s, v in specs.items()},
             cost=float(sum(costs.values())),
             cost_by_source=costs,
             times=self.times,
@@ -526,7 +575,7 @@ class Allocator:
                 f"infeasible: {where}, but the fixed sources alone give "
                 f"{units.to(fixed_err[i], 'nmi'):.4g} nmi ("
                 + ", ".join(
-                    f"{s} = {display_spec(s, best[s])}: {units.to(best_contrib[s][i], 'nmi'):.3g} nmi"
+                    f"{s} = {self._show(s, best[s])}: {units.to(best_contrib[s][i], 'nmi'):.3g} nmi"
                     for s in shares
                 )
                 + ")"
@@ -538,7 +587,7 @@ class Allocator:
                 f"spec (its lower limit) the error is {units.to(best_err[i], 'nmi'):.4g} nmi; "
                 "largest contributions: "
                 + ", ".join(
-                    f"{s} ({'fixed' if s in self.fixed else 'at limit'} {display_spec(s, best[s])}): "
+                    f"{s} ({'fixed' if s in self.fixed else 'at limit'} {self._show(s, best[s])}): "
                     f"{units.to(best_contrib[s][i], 'nmi'):.3g} nmi"
                     for s in order[:3]
                 )
@@ -588,11 +637,13 @@ class Allocator:
             )
         if allocation._solution is None:
             raise ValueError("the allocation carries no dual solution (it was not made by solve)")
+        if self._noise:
+            raise ValueError(
+                "cost_derivative is not available with noise terms (their covariance rows "
+                "are not differentiated through latitude and duration)"
+            )
         specs, lam, bound = allocation._solution
-        s_free = np.array([specs[s] for s in self.free])
-        s_fixed = np.array([specs[s] for s in self.fixed])
-        idx_free = [self._budget_names.index(s) for s in self.free]
-        idx_fixed = [self._budget_names.index(s) for s in self.fixed]
+        names = self.free + self.fixed
         k = self.k
         scale_b = float(  # the bound_scale of the last solve
             bound[-1] / np.asarray(self.requirement.bound_at(self.times[-1]))
@@ -610,16 +661,12 @@ class Allocator:
             first = jnp.maximum(start, dur / mission.points)
             t = first + (dur - first) * jnp.asarray(u, DTYPE)
             sb = rows_at(mission, t, lat, statistical=self.statistical)
+            cols = {s: sb[:, i] for i, s in enumerate(self._budget_names)}
+            cols = combine_tied(cols, self._ties, self.statistical)
             b = scale_b * self.requirement.bound_at(t)
             if self.statistical:
-                err2 = (sb[:, idx_free] ** 2) @ (s_free**2)
-                if idx_fixed:
-                    err2 = err2 + (sb[:, idx_fixed] ** 2) @ (s_fixed**2)
-                return err2 - (b / k) ** 2
-            err = jnp.abs(sb[:, idx_free]) @ s_free
-            if idx_fixed:
-                err = err + jnp.abs(sb[:, idx_fixed]) @ s_fixed
-            return err - b
+                return sum(cols[s] ** 2 * specs[s] ** 2 for s in names) - (b / k) ** 2
+            return sum(jnp.abs(cols[s]) * specs[s] for s in names) - b
 
         theta = jnp.array([self.mission.latitude, self.mission.duration], DTYPE)
         jac = np.asarray(jax.jacfwd(g)(theta))  # (T, 2)

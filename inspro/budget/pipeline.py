@@ -22,7 +22,7 @@ class StudyResult:
         allocator: the compiled problem (re-solve it for what-ifs).
         allocation: the continuous allocation.
         cost_derivative: ``{"latitude": per rad, "duration": per s}`` of the optimal cost
-            (None when infeasible).
+            (None when infeasible, or with noise terms: see ``Allocator.differentiable``).
         catalog: the catalog choice (None when the study has no catalog).
         pareto: ``(bound_scales, costs)`` (None unless asked for).
         curve_times: (K,) times [s] through the whole mission (the constraint times
@@ -77,7 +77,9 @@ def run_study(
     m, r = study.mission, study.requirement
     allocator = Allocator(m, r, study.sources)
     alloc = allocator.solve()
-    derivative = allocator.cost_derivative(alloc) if alloc.feasible else None
+    derivative = (
+        allocator.cost_derivative(alloc) if alloc.feasible and allocator.differentiable else None
+    )
     cat = None
     if study.catalog is not None:
         fixed = {s: sb.fixed for s, sb in study.sources.items() if sb.fixed is not None}

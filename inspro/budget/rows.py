@@ -165,3 +165,44 @@ def covariance_sensitivities(cov, imu) -> dict:
         var = sum(np.asarray(cov.contributions[group])[:, i, i] for i in idx)
         out[group] = np.sqrt(np.maximum(var, 0.0)) / spec[0]
     return out
+
+
+def combine_tied(columns: dict, ties: dict, statistical: bool) -> dict:
+    """Rows with each tied part in place of its sources: ``ties`` maps a part to the sources
+    its one spec s applies to (independent errors of that sigma or bound), so the part's row
+    is sqrt(sum S_m^2) (statistical: the variances k^2 S_m^2 s^2 add) or sum |S_m| (worst
+    case: each error at +-s). NumPy or JAX rows; the tied sources leave the dict."""
+    tied = {m for members in ties.values() for m in members}
+    out = {name: row for name, row in columns.items() if name not in tied}
+    for part, members in ties.items():
+        if statistical:
+            out[part] = sum(columns[m] ** 2 for m in members) ** 0.5
+        else:
+            out[part] = sum(abs(columns[m]) for m in members)
+    return out
+
+
+def noise_rows(mission: Mission, noise: dict, times) -> dict:
+    """Exact rows of noise terms at ``times`` [s] from the covariance analysis of the
+    mission's model (stationary, level, heading north): ``noise`` maps names of
+    :data:`~.specs.NOISE_SOURCES` to their :class:`~.specs.SourceBudget`; each term is
+    analysed at its reference (or fixed) spec, its row is sigma(t) / spec (exact: the
+    variance is proportional to the spec squared). ``{name: (T,)}`` [m per SI unit]."""
+    from .. import covariance, sensors
+    from .specs import NOISE_SOURCES
+
+    fields: dict[str, dict] = {"gyro": {}, "accel": {}}
+    for name, sb in noise.items():
+        triad, field, _dim, _group = NOISE_SOURCES[name]
+        fields[triad][field] = sb.fixed if sb.fixed is not None else sb.reference
+        if field == "instability":
+            fields[triad]["correlation_time"] = sb.correlation_time or 3600.0
+    imu = sensors.IMUSpec(
+        gyro=sensors.SensorSpec(**fields["gyro"]), accel=sensors.SensorSpec(**fields["accel"])
+    )
+    cov = covariance.covariance(
+        imu, np.asarray(times, dtype=float), mission.latitude, model=mission.model,
+        initial=covariance.InitialUncertainty(), earth=mission.earth,
+    )  # fmt: skip
+    rows = covariance_sensitivities(cov, imu)
+    return {name: rows[NOISE_SOURCES[name][3]] for name in noise}

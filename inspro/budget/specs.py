@@ -195,6 +195,12 @@ class SourceBudget:
         upper: worst acceptable spec [SI]; default reference x 1e3.
         fixed: a given spec [SI] (e.g. a chosen accelerometer): not allocated, but it
             consumes part of the budget.
+        tie: the sources this one spec applies to, for a part that carries several (e.g.
+            ``("eps_g", "eps_gz")``: one gyro-triad spec for the level and azimuth gyros);
+            the entry's key is then the part's name, and the tied sources are independent
+            errors of that one sigma (or bound).
+        correlation_time: [s] of a bias-instability source (``gyro_instability``,
+            ``accel_instability``; Gauss-Markov); default 1 h.
     """
 
     reference: float = 1.0
@@ -203,8 +209,18 @@ class SourceBudget:
     lower: float | None = None
     upper: float | None = None
     fixed: float | None = None
+    tie: tuple[str, ...] | None = None
+    correlation_time: float | None = None
 
     def __post_init__(self):
+        if self.tie is not None and (
+            isinstance(self.tie, str) or len(self.tie) < 2 or len(set(self.tie)) != len(self.tie)
+        ):
+            raise ValueError(f"tie={self.tie!r} must name two or more different sources")
+        if self.correlation_time is not None and not (
+            math.isfinite(self.correlation_time) and self.correlation_time > 0
+        ):
+            raise ValueError(f"correlation_time={self.correlation_time!r} s must be positive")
         if self.fixed is not None:
             if not (math.isfinite(self.fixed) and self.fixed >= 0):
                 raise ValueError(f"fixed={self.fixed!r} must be a finite spec >= 0")
@@ -229,12 +245,38 @@ class SourceBudget:
         return self.cost * (self.reference / spec) ** self.exponent
 
 
-GUESS_UNITS = {"gyro": "deg/h", "accel": "ug", "att0": "arcsec", "vel0": "m/s"}
+#: Noise terms a budget can allocate (statistical requirements only; their rows come from
+#: the covariance analysis): name -> (triad, SensorSpec field, dimension, covariance group).
+NOISE_SOURCES = {
+    "arw": ("gyro", "random_walk", "angle random walk", "gyro random walk"),
+    "vrw": ("accel", "random_walk", "velocity random walk", "accel random walk"),
+    "gyro_instability": ("gyro", "instability", "angular rate", "gyro bias instability"),
+    "accel_instability": ("accel", "instability", "acceleration", "accel bias instability"),
+    "gyro_rrw": ("gyro", "rate_random_walk", "rate random walk", "gyro rate random walk"),
+    "accel_rrw": (
+        "accel", "rate_random_walk", "acceleration random walk", "accel rate random walk",
+    ),
+}  # fmt: skip
+
+_NOISE_UNITS = {
+    "random_walk": ("deg/sqrt(h)", "m/s/sqrt(h)"),
+    "instability": ("deg/h", "ug"),
+    "rate_random_walk": ("deg/h/sqrt(h)", "ug/sqrt(h)"),
+    "bias": ("deg/h", "ug"),
+}
+
+#: The datasheet unit of every spec a budget prints: the single-channel sources, the noise
+#: terms (by their budget names and by their covariance groups' names).
+SPEC_UNITS = dict(schuler.DISPLAY_UNITS)
+for _name, (_triad, _field, _dim, _group) in NOISE_SOURCES.items():
+    SPEC_UNITS[_name] = SPEC_UNITS[_group] = _NOISE_UNITS[_field][_triad == "accel"]
+SPEC_UNITS["gyro turn-on bias"], SPEC_UNITS["accel turn-on bias"] = _NOISE_UNITS["bias"]
 
 
 def display_spec(source: str, value: float) -> str:
-    """A spec in its engineering unit (``"0.0042 deg/h"``); ``(SI)`` when none is known."""
-    unit = schuler.DISPLAY_UNITS.get(source) or GUESS_UNITS.get(source.split("_")[0])
+    """A spec in its datasheet unit (``"0.0042 deg/h"``); ``(SI)`` only for a name no table
+    knows."""
+    unit = SPEC_UNITS.get(source)
     if unit is None:
         return f"{value:.4g} (SI)"
     return f"{units.to(value, unit):.4g} {unit}"

@@ -9,12 +9,21 @@ from pathlib import Path
 from .. import catalog as catalog_module
 from .. import units
 from .._files import check_keys, parse_toml, read_toml
-from .specs import Mission, Requirement, SourceBudget
+from .specs import NOISE_SOURCES, Mission, Requirement, SourceBudget
 
 _TABLES = ("mission", "requirement", "sources", "catalog")
 _MISSION_KEYS = ("duration", "latitude", "points", "alignment", "model")
 _REQUIREMENT_KEYS = ("statistic", "bound", "rate", "grace", "profile")
-_SOURCE_KEYS = ("fixed", "reference", "cost", "exponent", "lower", "upper")
+_SOURCE_KEYS = (
+    "fixed",
+    "reference",
+    "cost",
+    "exponent",
+    "lower",
+    "upper",
+    "tie",
+    "correlation_time",
+)
 _CATALOG_KEYS = ("file", "slots")
 
 SOURCE_DIMENSION = {
@@ -161,20 +170,28 @@ def load_study(path=None) -> Study:
         raise ValueError(f"{where}: [requirement]: {err}") from None
     sources = {}
     for name, body in raw["sources"].items():
-        if name not in SOURCE_DIMENSION:
-            raise ValueError(
-                f"{where}: unknown source [sources.{name}]; expected one of "
-                f"{', '.join(SOURCE_DIMENSION)}"
-            )
-        dim, here = SOURCE_DIMENSION[name], f"sources.{name}"
+        here = f"sources.{name}"
         check_keys(body, _SOURCE_KEYS, f"{where}: [{here}]")
+        tie = _tie(body, name, where)
+        dim = _dimension(name, tie, where)
+        extra: dict = {}
+        if tie is not None:
+            extra["tie"] = tie
+        if "correlation_time" in body:
+            if NOISE_SOURCES.get(name, ("", ""))[1] != "instability":
+                raise ValueError(
+                    f"{where}: [{here}] correlation_time applies to gyro_instability and "
+                    "accel_instability only"
+                )
+            extra["correlation_time"] = _parse(body, "correlation_time", "time", here, "h")
+        body = {k: v for k, v in body.items() if k not in ("tie", "correlation_time")}
         if "fixed" in body and len(body) > 1:
             others = ", ".join(k for k in body if k != "fixed")
             raise ValueError(
                 f"{where}: [{here}] has 'fixed' and {others}: a fixed spec has no cost model"
             )
         if "fixed" in body:
-            sources[name] = SourceBudget(fixed=_parse(body, "fixed", dim, here))
+            sources[name] = SourceBudget(fixed=_parse(body, "fixed", dim, here), **extra)
             continue
         for key in ("reference", "cost"):
             if key not in body:
@@ -189,6 +206,7 @@ def load_study(path=None) -> Study:
             exponent=float(body.get("exponent", 1.0)),
             lower=_parse(body, "lower", dim, here) if "lower" in body else None,
             upper=_parse(body, "upper", dim, here) if "upper" in body else None,
+            **extra,
         )
     cat, slots = None, None
     if "catalog" in raw:
@@ -203,3 +221,48 @@ def load_study(path=None) -> Study:
             )
         slots = {s: cat.slots[s][0] for s in names}
     return Study(mission, requirement, sources, cat, slots)
+
+
+def _tie(body: dict, name: str, where: str) -> tuple[str, ...] | None:
+    if "tie" not in body:
+        return None
+    tie = body["tie"]
+    if not (isinstance(tie, list) and len(tie) >= 2 and all(isinstance(m, str) for m in tie)):
+        raise ValueError(
+            f"{where}: sources.{name}.tie = {tie!r} must list two or more sources, e.g. "
+            '["eps_g", "eps_gz"]'
+        )
+    if name in SOURCE_DIMENSION or name in NOISE_SOURCES:
+        raise ValueError(
+            f"{where}: [sources.{name}] ties sources: give the part its own name (e.g. "
+            "[sources.gyro]), not a source's"
+        )
+    for m in tie:
+        if m not in SOURCE_DIMENSION:
+            raise ValueError(
+                f"{where}: sources.{name}.tie: unknown source {m!r}; expected "
+                f"{', '.join(SOURCE_DIMENSION)}"
+            )
+    return tuple(tie)
+
+
+def _dimension(name: str, tie, where: str) -> str:
+    """The dimension of a source's values: its own, a noise term's, or a tied part's (its
+    sources must share one)."""
+    if tie is not None:
+        dims = {SOURCE_DIMENSION[m] for m in tie}
+        if len(dims) > 1:
+            raise ValueError(
+                f"{where}: sources.{name}.tie mixes dimensions ({', '.join(sorted(dims))}): "
+                "one spec needs one unit"
+            )
+        return dims.pop()
+    if name in SOURCE_DIMENSION:
+        return SOURCE_DIMENSION[name]
+    if name in NOISE_SOURCES:
+        return NOISE_SOURCES[name][2]
+    raise ValueError(
+        f"{where}: unknown source [sources.{name}]; expected one of "
+        f"{', '.join(SOURCE_DIMENSION)}, a noise term ({', '.join(NOISE_SOURCES)}) or a part "
+        "with tie = [...]"
+    )

@@ -163,9 +163,10 @@ def _budget_text(name, study, alloc, derivative, cat) -> str:
     rows = []
     for s in alloc.specs:
         fixed = s in alloc.fixed
+        tie = study.sources[s].tie if s in study.sources else None
         rows.append(
             [
-                s,
+                f"{s} ({' + '.join(tie)})" if tie else s,
                 alloc.specs_display[s] + (" (fixed)" if fixed else ""),
                 "-" if fixed else _money(alloc.cost_by_source[s]),
                 f"{100 * shares[s]:.1f} %",
@@ -234,6 +235,7 @@ def _budget_json(name, study, alloc, derivative, cat, pareto) -> dict:
         "sources": [
             {
                 "name": s,
+                "tie": list(study.sources[s].tie or ()) if s in study.sources else [],
                 "spec_si": alloc.specs[s],
                 "spec": alloc.specs_display[s],
                 "fixed": s in alloc.fixed,
