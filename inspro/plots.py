@@ -10,6 +10,7 @@ drawn (:func:`time_axis`); legends stand beside the axes, never over the curves.
 
 from __future__ import annotations
 
+import math
 import zlib
 
 import numpy as np
@@ -23,6 +24,7 @@ __all__ = [
     "channel_responses",
     "error_budget",
     "model_comparison",
+    "monte_carlo_check",
     "ned_errors",
     "position_errors",
     "source_color",
@@ -82,11 +84,17 @@ def time_axis(t):
 _TIME_SCALE = {"s": 1.0, "min": 60.0, "h": units.HOUR}
 
 
-def _mark_schuler(ax, t_end: float, earth: Earth, unit: str = "h") -> None:
-    """Dotted lines at multiples of the Schuler period (``t_end`` in ``unit``)."""
+_SCHULER_CAPTION = "   (dotted: multiples of the Schuler period)"
+
+
+def _mark_schuler(ax, t_end: float, earth: Earth, unit: str = "h") -> str:
+    """Dotted lines at multiples of the Schuler period (``t_end`` in ``unit``); returns the
+    caption for the time axis, empty when the run is shorter than one period (nothing drawn)."""
     period = float(earth.schuler_period) / _TIME_SCALE[unit]
-    for k in range(1, int(t_end / period) + 1):
+    count = int(t_end / period)
+    for k in range(1, count + 1):
         ax.axvline(k * period, color="0.6", lw=0.8, ls=":", zorder=0)
+    return _SCHULER_CAPTION if count else ""
 
 
 def _legend_beside(fig, ax) -> None:
@@ -137,11 +145,11 @@ def channel_responses(
             else:
                 ax.plot(th, y, lw=1.2, color=source_color(name), label=_label(name))
         ax.axhline(0.0, color="0.3", lw=0.5)
-        _mark_schuler(ax, th[-1], earth, tunit)
+        caption = _mark_schuler(ax, th[-1], earth, tunit)
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
     _legend_beside(fig, axes[0])
-    axes[-1].set_xlabel(f"time [{tunit}]   (dotted: multiples of the Schuler period)")
+    axes[-1].set_xlabel(f"time [{tunit}]{caption}")
     axes[-1].set_xlim(th[0], th[-1])
     if title:
         fig.suptitle(title)
@@ -176,14 +184,55 @@ def position_errors(
             ax.loglog(th[1:], y[1:], label=label, color=color)
         else:
             ax.plot(th, y, label=label, color=color)
-    if not log:
-        _mark_schuler(ax, th[-1], earth, tunit)
-    ax.set_xlabel(f"time [{tunit}]")
+    caption = "" if log else _mark_schuler(ax, th[-1], earth, tunit)
+    ax.set_xlabel(f"time [{tunit}]{caption}")
     ax.set_ylabel(f"|position error| [{length_unit}]")
     ax.grid(alpha=0.3, which="both")
     _legend_beside(fig, ax)
     if title:
         ax.set_title(title)
+    return fig
+
+
+def monte_carlo_check(
+    mc, *, earth: Earth = WGS84, length_unit: str = "nmi", title: str | None = None
+) -> Figure:
+    """DRMS, CEP50 and R95 of a Monte Carlo run (solid) over the covariance's prediction
+    (dashed, same colour per statistic), with the sample's relative difference below and,
+    shaded, the 2-sigma sampling error of an RMS from N normal samples (2 / sqrt(2 N)).
+
+    Args:
+        mc: an :class:`inspro.montecarlo.MonteCarlo` (its ``covariance`` is the prediction).
+        earth: the Earth of the run (for the Schuler period marks).
+    """
+    if length_unit not in _LENGTH_UNITS:
+        raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
+    cov = mc.covariance
+    th, tunit = time_axis(mc.t)
+    scale = _LENGTH_UNITS[length_unit]
+    fig = Figure(figsize=(9.0, 6.0), layout="constrained")
+    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(3, 1.3))
+    for (name, a, b), color in zip(
+        (("DRMS", mc.drms, cov.drms), ("CEP50", mc.cep50, cov.cep50), ("R95", mc.r95, cov.r95)),
+        ("C0", "C2", "C3"),
+        strict=True,
+    ):
+        a, b = np.asarray(a), np.asarray(b)
+        top.plot(th, a / scale, color=color, lw=1.4, label=f"{name} Monte Carlo")
+        top.plot(th, b / scale, color=color, lw=1.2, ls="--", label=f"{name} covariance")
+        ok = b > 0
+        bottom.plot(th[ok], 100 * (a[ok] / b[ok] - 1), color=color, lw=1.0, label=name)
+    caption = _mark_schuler(top, th[-1], earth, tunit)
+    top.set_ylabel(f"horizontal error [{length_unit}]")
+    bottom.set_ylabel("MC / cov - 1 [%]")
+    bottom.axhline(0.0, color="0.3", lw=0.5)
+    band = 200.0 / math.sqrt(2.0 * mc.n_samples)  # 2 sigma of an RMS from N normal samples
+    bottom.axhspan(-band, band, color="0.88", zorder=0)
+    bottom.set_xlabel(f"time [{tunit}]   (grey: 2-sigma sampling error of the DRMS){caption}")
+    for ax in (top, bottom):
+        ax.grid(alpha=0.3)
+    _legend_beside(fig, top)
+    top.set_title(title or f"Monte Carlo ({mc.n_samples:,} samples) vs covariance")
     return fig
 
 
@@ -264,16 +313,17 @@ def ned_errors(
         pos = np.asarray(st.position) / scale
         hor = np.asarray(st.horizontal) / scale
         style = {"color": source_color(name), "lw": 1.6 if name == "total" else 1.1}
-        axes[0].plot(th, pos[:, 0], label=name, **style)
+        label = _label(name) if name in schuler.SOURCE_INFO else name
+        axes[0].plot(th, pos[:, 0], label=label, **style)
         axes[1].plot(th, pos[:, 1], **style)
         axes[2].plot(th, hor, **style)
     for ax, lab in zip(axes, ("north", "east", "horizontal"), strict=True):
         ax.set_ylabel(f"{lab} error [{length_unit}]")
         ax.axhline(0.0, color="0.3", lw=0.5)
-        _mark_schuler(ax, th[-1], earth, tunit)
+        caption = _mark_schuler(ax, th[-1], earth, tunit)
         ax.grid(alpha=0.3)
     _legend_beside(fig, axes[0])
-    axes[-1].set_xlabel(f"time [{tunit}]")
+    axes[-1].set_xlabel(f"time [{tunit}]{caption}")
     axes[-1].set_xlim(th[0], th[-1])
     if title:
         fig.suptitle(title)

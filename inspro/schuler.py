@@ -623,12 +623,13 @@ class DriftTable:
         return self.total_max_abs
 
 
-_MARK_CANDIDATES = np.array([5, 10, 15, 30, 60, 120, 240, 360, 480, 720, 1440, 2880, 4320]) * 60.0
+_HOURS = (1.0, 2, 4, 6, 8, 12, 24, 48, 72)
+_MARK_CANDIDATES = np.array([10, 20, 30, 60, 120, 300, 600, 900, 1800] + [3600 * h for h in _HOURS])
 
 
 def default_marks(duration: float, count: int = 6) -> np.ndarray:
-    """Round times [s] up to ``duration`` for a table: the last ``count`` of 5, 10, 15, 30 min,
-    1, 2, 4, 6, 8, 12, 24, 48, 72 h that fit, and ``duration`` itself."""
+    """Round times [s] up to ``duration`` for a table: the last ``count - 1`` of 10, 20, 30 s,
+    1, 2, 5, 10, 15, 30 min, 1, 2, 4, 6, 8, 12, 24, 48, 72 h that fit, and ``duration``."""
     marks = _MARK_CANDIDATES[_MARK_CANDIDATES < duration][-(count - 1) :]
     return np.append(marks, duration)
 

@@ -47,6 +47,33 @@ def test_one_time_axis_rule_in_every_figure():
     assert np.allclose(fig.axes[0].get_lines()[0].get_xdata(), t)
 
 
+def test_the_schuler_caption_appears_only_when_its_lines_are_drawn():
+    from inspro import schuler
+
+    for duration, drawn in ((120.0, False), (4 * 3600.0, True)):
+        t = np.linspace(0.0, duration, 121)
+        e = schuler.ChannelErrors(eps_g=0.01 * units.DEG_PER_HOUR)
+        states = {"eps_g": schuler.propagate(e, t, LAT)}
+        fig = plots.channel_responses(t, states)
+        dotted = [ln for ln in fig.axes[-1].get_lines() if ln.get_linestyle() == ":"]
+        assert bool(dotted) == drawn == ("Schuler period" in fig.axes[-1].get_xlabel())
+        fig = plots.position_errors(t, {"eps_g": states["eps_g"].position})
+        assert ("Schuler period" in fig.axes[0].get_xlabel()) == drawn
+
+
+def test_monte_carlo_figure_pairs_each_statistic_with_its_prediction():
+    t = np.arange(0.0, 121.0, 5.0)
+    mc = montecarlo.monte_carlo(jax.random.PRNGKey(1), IMU, t, LAT, n_samples=400)
+    fig = plots.monte_carlo_check(mc, length_unit="m")
+    top, bottom = fig.axes[:2]
+    lines = {ln.get_label(): ln for ln in top.get_lines()}
+    for name, values in (("DRMS", mc.drms), ("R95", mc.r95)):
+        sample, pred = lines[f"{name} Monte Carlo"], lines[f"{name} covariance"]
+        assert sample.get_color() == pred.get_color() and pred.get_linestyle() == "--"
+        assert np.allclose(sample.get_ydata(), values)
+    assert top.get_xlabel() == "" and bottom.get_xlabel().startswith("time [s]")
+
+
 def test_legends_stand_beside_the_axes():
     fig = plots.error_budget(covariance.covariance(IMU, np.arange(0.0, 601.0, 10.0), LAT))
     from matplotlib.backends.backend_agg import FigureCanvasAgg

@@ -334,19 +334,7 @@ def _run_montecarlo(args) -> int:
         from .. import plots
         from .._io import save_figure
 
-        fig = plots.position_errors(
-            t,
-            {
-                "MC DRMS": mc.drms,
-                "covariance DRMS": cov.drms,
-                "MC CEP50": mc.cep50,
-                "covariance CEP50": cov.cep50,
-                "MC R95": mc.r95,
-                "covariance R95": cov.r95,
-            },
-            length_unit=args.unit,
-            title=f"Monte Carlo ({mc.n_samples:,} samples) vs covariance",
-        )
+        fig = plots.monte_carlo_check(mc, length_unit=args.unit)
         save_figure(fig, plot, dpi=120)
     if csv is not None:
         write_csv(
