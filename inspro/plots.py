@@ -309,10 +309,15 @@ def ned_errors(
     th, tunit = time_axis(t)
     fig = Figure(figsize=(10.0, 8.0), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
+    others = 0  # curves that are not sources (cases, runs) take the colour cycle in order
     for name, st in states.items():
         pos = np.asarray(st.position) / scale
         hor = np.asarray(st.horizontal) / scale
-        style = {"color": source_color(name), "lw": 1.6 if name == "total" else 1.1}
+        if name == "total" or name in _COLORS:
+            color = source_color(name)
+        else:
+            color, others = f"C{others % 10}", others + 1
+        style = {"color": color, "lw": 1.6 if name == "total" else 1.1}
         label = _label(name) if name in schuler.SOURCE_INFO else name
         axes[0].plot(th, pos[:, 0], label=label, **style)
         axes[1].plot(th, pos[:, 1], **style)
