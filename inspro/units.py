@@ -36,6 +36,7 @@ import re
 from fractions import Fraction
 
 __all__ = [
+    "AMBIGUOUS",
     "ARCMIN",
     "ARCSEC",
     "DAY",
@@ -162,10 +163,22 @@ _UNITS: dict[str, tuple[float, _Dim]] = {
     # velocity
     "kn": (KNOT, _dim(length=1, time=-1)),
     "knot": (KNOT, _dim(length=1, time=-1)),
+    "kt": (KNOT, _dim(length=1, time=-1)),
     # dimensionless
     "ppm": (PPM, _NONE),
     "%": (1e-2, _NONE),
 }
+
+#: Units that mean two things in navigation datasheets: refused, with what to write instead.
+AMBIGUOUS = {
+    "nm": "nanometre or nautical mile; write 'nmi' (or 'NM') for nautical miles",
+    "mil": "milliradian, 1/6400 of a turn or a thousandth of an inch; write 'mrad'",
+    "mils": "milliradian, 1/6400 of a turn or a thousandth of an inch; write 'mrad'",
+    "G": "standard gravity or gauss; write 'g' for gravity",
+}
+
+#: Time units that an angle is sometimes written in (arc-minutes, arc-seconds).
+_ARC_HINT = {"min": "arcmin", "mins": "arcmin", "s": "arcsec", "sec": "arcsec"}
 
 _NUMBER = re.compile(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*")
 _TOKEN = re.compile(r"\s*(\*\*|sqrt|√|[A-Za-z°µ%]+|\d+(?:\.\d*)?(?:/\d+)?|[()*/^.-])")
@@ -255,6 +268,8 @@ class _Parser:
             return 1.0, _NONE
         if tok in _UNITS:
             return _UNITS[tok]
+        if tok in AMBIGUOUS:
+            raise self._error(f"{tok!r} is ambiguous: {AMBIGUOUS[tok]}")
         raise self._error(
             f"unknown unit {tok!r}; known units: {', '.join(sorted(_UNITS, key=str.lower))}"
         )
@@ -353,7 +368,12 @@ def parse(text: str, expected: str | None = None, *, default_unit: str | None = 
             )
     factor, dim = _unit(unit_text, text)
     if want is not None and dim != want:
-        raise ValueError(f"{text!r} has dimension {_describe(dim)}, expected {_describe(want)}")
+        hint = ""
+        if want == DIMENSIONS["angle"] and unit_text.strip() in _ARC_HINT:
+            hint = f" (for an angle write '{_ARC_HINT[unit_text.strip()]}')"
+        raise ValueError(
+            f"{text!r} has dimension {_describe(dim)}, expected {_describe(want)}{hint}"
+        )
     value = number * factor
     if not math.isfinite(value):
         raise ValueError(f"{text!r} is not a finite number")

@@ -92,3 +92,24 @@ def test_parse_rejects_non_strings():
 )
 def test_what_datasheets_write(text, expected, si):
     assert units.parse(text, expected) == pytest.approx(si, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("text", "expected", "says"),
+    [
+        ("1 nm", "length", "'nm' is ambiguous: nanometre or nautical mile; write 'nmi'"),
+        ("3 nm/h", "velocity", "'nm' is ambiguous"),
+        ("2 mil", "angle", "'mil' is ambiguous"),
+        ("0.5 G", "acceleration", "'G' is ambiguous: standard gravity or gauss; write 'g'"),
+        ("5 min", "angle", "expected angle (for an angle write 'arcmin')"),
+        ("10 sec", "angle", "(for an angle write 'arcsec')"),
+    ],
+)
+def test_ambiguous_units_are_refused_with_what_to_write(text, expected, says):
+    with pytest.raises(ValueError) as err:
+        units.parse(text, expected)
+    assert says in str(err.value)
+
+
+def test_aviation_knots():
+    assert units.parse("250 kt", "velocity") == pytest.approx(250 * 1852 / 3600, rel=1e-15)
