@@ -20,6 +20,7 @@ from . import schuler, units
 from .earth import WGS84, Earth
 
 __all__ = [
+    "aided_errors",
     "budget_allocation",
     "channel_responses",
     "error_budget",
@@ -39,7 +40,8 @@ _LENGTH_UNITS = {"m": 1.0, "km": units.KM, "nmi": units.NMI}
 _PALETTE = (
     "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
     "#bcbd22", "#17becf", "#aec7e8", "#ffbb78", "#98df8a", "#ff9896", "#c5b0d5", "#c49c94",
-    "#f7b6d2", "#dbdb8d", "#9edae5", "#393b79",
+    "#f7b6d2", "#dbdb8d", "#9edae5", "#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173",
+    "#5254a3", "#bd9e39", "#ad494a", "#a55194", "#6b6ecf", "#8ca252", "#e7ba52", "#d6616b",
 )  # fmt: skip
 _KNOWN = (
     "psi0", "eps_a", "eps_g", "eps_gz", "v0", "psi_z0",
@@ -48,6 +50,9 @@ _KNOWN = (
     "gyro rate random walk", "accel rate random walk", "gyro scale factor",
     "accel scale factor", "gyro misalignment", "accel misalignment", "initial attitude",
     "initial velocity", "initial position",
+    "GNSS position noise", "GNSS velocity noise", "ZUPT noise", "non-holonomic constraint noise",
+    "odometer noise", "baro noise", "heading noise", "odometer scale factor", "baro bias",
+    "GNSS lever arm",
 )  # fmt: skip
 _COLORS = {name: _PALETTE[i % len(_PALETTE)] for i, name in enumerate(_KNOWN)}
 
@@ -435,4 +440,62 @@ def study_errors(result, *, length_unit: str = "nmi", title: str | None = None) 
         or f"{m.model} model, alignment {m.alignment}: the allocated specs through the mission",
         fontsize=10,
     )
+    return fig
+
+
+def aided_errors(
+    run, requirements=(), *, length_unit: str = "m", title: str | None = None
+) -> Figure:
+    """The filtered INS through a mission: true R95 and DRMS beside the filter's own DRMS
+    (dashed), the outages shaded, each requirement's bound; below, each source's share of
+    the horizontal variance (stacked; they add to 1).
+
+    Args:
+        run: an :class:`inspro.aided.AidedCovariance` (with its per-source budget).
+        requirements: :class:`inspro.aided.mission.MissionRequirement` s to draw.
+    """
+    if length_unit not in _LENGTH_UNITS:
+        raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
+    scale = _LENGTH_UNITS[length_unit]
+    th, tunit = time_axis(run.t)
+    k = _TIME_SCALE[tunit]
+    fig = Figure(figsize=(10.0, 7.0), layout="constrained")
+    ax1, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
+    for n, o in enumerate(run.outages):
+        for ax in (ax1, ax2):
+            ax.axvspan(
+                o.start / k,
+                o.end / k,
+                color="0.9",
+                zorder=0,
+                label="outage" if n == 0 and ax is ax1 else None,
+            )
+    ax1.plot(th, run.r95 / scale, color="C3", lw=1.4, label="R95 (true)")
+    ax1.plot(th, run.drms / scale, color="k", lw=1.4, label="DRMS (true)")
+    ax1.plot(th, run.drms_filter / scale, color="k", lw=1.0, ls="--", label="DRMS (filter's own)")
+    for req in requirements:
+        ax1.axhline(req.bound / scale, color="C0", lw=1.0, ls=":", label=req.describe())
+    ax1.set_ylabel(f"horizontal error [{length_unit}]")
+    ax1.grid(alpha=0.3)
+    ax1.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    total = run.P[:, 0, 0] + run.P[:, 1, 1]
+    names = sorted(
+        run.contributions,
+        key=lambda g: -float(np.max(run.contributions[g][:, 0, 0] + run.contributions[g][:, 1, 1])),
+    )
+    share = [
+        (run.contributions[g][:, 0, 0] + run.contributions[g][:, 1, 1]) / np.maximum(total, 1e-300)
+        for g in names
+    ]
+    ax2.stackplot(th, share, labels=names, colors=[source_color(g) for g in names], alpha=0.85)
+    ax2.set_ylim(0.0, 1.0)
+    handles, labels = ax2.get_legend_handles_labels()  # top of the legend = top of the stack
+    ax2.set_ylabel("share of horizontal variance")
+    ax2.set_xlabel(f"time [{tunit}]   (grey: outages)")
+    ax2.grid(alpha=0.3)
+    ax2.legend(
+        handles[::-1], labels[::-1], fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0)
+    )
+    if title:
+        fig.suptitle(title)
     return fig

@@ -40,6 +40,7 @@ __all__ = [
     "describe",
     "from_allan",
     "from_grade",
+    "imu_from_table",
     "load_imu",
 ]
 
@@ -262,9 +263,17 @@ def load_imu(path) -> IMUSpec:
     """Read an IMU spec TOML file: tables ``[gyro]`` and ``[accel]`` with the fields of
     :class:`SensorSpec` as datasheet strings (``bias = "0.01 deg/h"``, ``random_walk =
     "0.002 deg/sqrt(h)"``, ...); a field may be a list of three strings (per axis)."""
-    from ._files import check_keys, read_toml
+    from ._files import read_toml
 
-    raw = read_toml(path, "IMU")
+    return imu_from_table(read_toml(path, "IMU"), str(path))
+
+
+def imu_from_table(raw: dict, path: str) -> IMUSpec:
+    """An IMU spec from the parsed tables of an IMU file (``{"gyro": {...}, "accel":
+    {...}}``, datasheet strings) wherever they stand, e.g. inline in a mission file; ``path``
+    names the place in messages."""
+    from ._files import check_keys
+
     check_keys(raw, ("gyro", "accel", "meta"), str(path), "table")
     triads = {}
     for k, triad in enumerate(("gyro", "accel")):

@@ -6,7 +6,8 @@ The truth is the 3D error model with every error source of an IMU spec; the filt
 design with its own states and tuning (:class:`FilterDesign`); the aids are measurement
 models (:mod:`.measurements`) with rates, noise and outages. :func:`aided_covariance` gives
 the true covariance of the estimation error, the filter's own, each source's contribution
-(they add) and the statistics of every outage.
+(they add) and the statistics of every outage. Mission files (:mod:`.mission`) hold a whole
+study: trajectory, IMU, aids, filter design and requirements (``inspro aided``).
 """
 
 from ..covariance import InitialUncertainty as InitialUncertainty
@@ -23,12 +24,21 @@ from .measurements import Measurement as Measurement
 from .measurements import NonHolonomic as NonHolonomic
 from .measurements import Odometer as Odometer
 from .measurements import ZeroVelocity as ZeroVelocity
+from .mission import AIDED_SOURCES as AIDED_SOURCES
+from .mission import AidedMission as AidedMission
+from .mission import MissionRequirement as MissionRequirement
+from .mission import RequirementCheck as RequirementCheck
+from .mission import check_requirements as check_requirements
+from .mission import describe_aid as describe_aid
+from .mission import load_mission as load_mission
 from .montecarlo import AidedMonteCarlo as AidedMonteCarlo
 from .montecarlo import aided_monte_carlo as aided_monte_carlo
 from .tuning import tuning_sensitivity as tuning_sensitivity
 
 __all__ = [
+    "AIDED_SOURCES",
     "AidState",
+    "AidedMission",
     "AidedCovariance",
     "AidedMonteCarlo",
     "BaroAltitude",
@@ -38,11 +48,16 @@ __all__ = [
     "Heading",
     "InitialUncertainty",
     "Measurement",
+    "MissionRequirement",
     "NonHolonomic",
     "Odometer",
     "Outage",
+    "RequirementCheck",
     "ZeroVelocity",
     "aided_covariance",
     "aided_monte_carlo",
+    "check_requirements",
+    "describe_aid",
+    "load_mission",
     "tuning_sensitivity",
 ]

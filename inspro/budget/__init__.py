@@ -43,6 +43,10 @@ cancellations are single-channel, stationary results: on a manoeuvring vehicle, 
 
 from __future__ import annotations
 
+from .aided import AidedBudget as AidedBudget
+from .aided import GradeChoice as GradeChoice
+from .aided import allocate_aided as allocate_aided
+from .aided import choose_grades as choose_grades
 from .allocate import CHECK_POINTS as CHECK_POINTS
 from .allocate import FEASIBILITY_TOLERANCE as FEASIBILITY_TOLERANCE
 from .allocate import Allocation as Allocation
@@ -90,10 +94,12 @@ __all__ = [
     "SPEC_UNITS",
     "STATISTICS",
     "STATISTICS_RADIAL",
+    "AidedBudget",
     "Alignment",
     "Allocation",
     "Allocator",
     "CatalogAllocation",
+    "GradeChoice",
     "Mission",
     "ModelName",
     "Requirement",
@@ -102,9 +108,11 @@ __all__ = [
     "Study",
     "StudyResult",
     "allocate",
+    "allocate_aided",
     "allocate_catalog",
     "budget_sources",
     "catalog_milp",
+    "choose_grades",
     "combine_tied",
     "covariance_sensitivities",
     "display_spec",

@@ -271,6 +271,10 @@ SPEC_UNITS = dict(schuler.DISPLAY_UNITS)
 for _name, (_triad, _field, _dim, _group) in NOISE_SOURCES.items():
     SPEC_UNITS[_name] = SPEC_UNITS[_group] = _NOISE_UNITS[_field][_triad == "accel"]
 SPEC_UNITS["gyro turn-on bias"], SPEC_UNITS["accel turn-on bias"] = _NOISE_UNITS["bias"]
+SPEC_UNITS["gyro_bias"], SPEC_UNITS["accel_bias"] = _NOISE_UNITS["bias"]
+for _triad in ("gyro", "accel"):  # the aided budget's names, and the covariance groups'
+    SPEC_UNITS[f"{_triad}_scale_factor"] = SPEC_UNITS[f"{_triad} scale factor"] = "ppm"
+    SPEC_UNITS[f"{_triad}_misalignment"] = SPEC_UNITS[f"{_triad} misalignment"] = "arcsec"
 
 
 def display_spec(source: str, value: float) -> str:

@@ -185,29 +185,7 @@ def load_study(path=None) -> Study:
                 )
             extra["correlation_time"] = _parse(body, "correlation_time", "time", here, "h")
         body = {k: v for k, v in body.items() if k not in ("tie", "correlation_time")}
-        if "fixed" in body and len(body) > 1:
-            others = ", ".join(k for k in body if k != "fixed")
-            raise ValueError(
-                f"{where}: [{here}] has 'fixed' and {others}: a fixed spec has no cost model"
-            )
-        if "fixed" in body:
-            sources[name] = SourceBudget(fixed=_parse(body, "fixed", dim, here), **extra)
-            continue
-        for key in ("reference", "cost"):
-            if key not in body:
-                raise ValueError(f"{where}: [{here}] needs {key!r} (or 'fixed')")
-        for key in ("cost", "exponent"):
-            value = body.get(key, 1.0)
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ValueError(f"{where}: {here}.{key} = {value!r} must be a number")
-        sources[name] = SourceBudget(
-            reference=_parse(body, "reference", dim, here),
-            cost=float(body["cost"]),
-            exponent=float(body.get("exponent", 1.0)),
-            lower=_parse(body, "lower", dim, here) if "lower" in body else None,
-            upper=_parse(body, "upper", dim, here) if "upper" in body else None,
-            **extra,
-        )
+        sources[name] = parse_source(body, dim, here, where, extra)
     cat, slots = None, None
     if "catalog" in raw:
         c = raw["catalog"]
@@ -266,3 +244,35 @@ def _dimension(name: str, tie, where: str) -> str:
         f"{', '.join(SOURCE_DIMENSION)}, a noise term ({', '.join(NOISE_SOURCES)}) or a part "
         "with tie = [...]"
     )
+
+
+def parse_source(body: dict, dim: str, here: str, where: str, extra: dict | None = None):
+    """A :class:`SourceBudget` from a ``[sources.NAME]`` table (values of dimension ``dim``):
+    a ``fixed`` spec, or ``reference`` and ``cost`` with ``exponent``, ``lower``, ``upper``."""
+    extra = extra or {}
+    check_keys(body, _SOURCE_KEYS[:6], f"{where}: [{here}]")
+    if "fixed" in body and len(body) > 1:
+        others = ", ".join(k for k in body if k != "fixed")
+        raise ValueError(
+            f"{where}: [{here}] has 'fixed' and {others}: a fixed spec has no cost model"
+        )
+    if "fixed" in body:
+        return SourceBudget(fixed=_parse(body, "fixed", dim, here), **extra)
+    for key in ("reference", "cost"):
+        if key not in body:
+            raise ValueError(f"{where}: [{here}] needs {key!r} (or 'fixed')")
+    for key in ("cost", "exponent"):
+        value = body.get(key, 1.0)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ValueError(f"{where}: {here}.{key} = {value!r} must be a number")
+    try:
+        return SourceBudget(
+            reference=_parse(body, "reference", dim, here),
+            cost=float(body["cost"]),
+            exponent=float(body.get("exponent", 1.0)),
+            lower=_parse(body, "lower", dim, here) if "lower" in body else None,
+            upper=_parse(body, "upper", dim, here) if "upper" in body else None,
+            **extra,
+        )
+    except ValueError as err:
+        raise ValueError(f"{where}: [{here}]: {err}") from None

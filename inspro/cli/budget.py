@@ -34,7 +34,12 @@ def add_budget_parser(sub) -> None:
             "requirement cannot be met (the diagnosis says why)."
         ),
     )
-    p.add_argument("study", nargs="?", default=None, help="study TOML file (schema in the README)")
+    p.add_argument(
+        "study",
+        nargs="?",
+        default=None,
+        help="study TOML file, or an aided mission file with [sources] (schema in the README)",
+    )
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.add_argument(
         "--plot",
@@ -49,6 +54,12 @@ def add_budget_parser(sub) -> None:
         metavar="N",
         help="points of the Pareto front [default 25]",
     )
+    p.add_argument(
+        "--grades",
+        action="store_true",
+        help="aided missions: also find the cheapest catalog grades (gyro, accelerometer) "
+        "whose IMU meets the requirements",
+    )
     add_csv_flag(p)
     p.set_defaults(run=_run_budget)
 
@@ -60,6 +71,12 @@ def _run_budget(args) -> int:
     csv = csv_path(args)
     if not 2 <= args.pareto <= 500:
         raise UsageError(f"--pareto: {args.pareto} must be between 2 and 500")
+    from .aided import is_aided_mission, run_aided_budget
+
+    if is_aided_mission(args.study):
+        return run_aided_budget(args, plot, csv)
+    if args.grades:
+        raise UsageError("--grades: applies to aided missions (files with [[aid]])")
     try:
         study = budget.load_study(args.study)
     except ValueError as err:

@@ -155,8 +155,63 @@ class Trajectory:
             if d <= 0:
                 raise ValueError(f"leg {k} has duration {d!r} s; expected > 0")
             rate[(t >= bounds[k]) & (t < bounds[k + 1])] = w
-        # heading: integral of the turn rate
-        heading = track0 + np.concatenate(
+        return cls._integrate(t, np.full(n, float(speed)), rate, track0, latitude, longitude,
+                              altitude, earth)  # fmt: skip
+
+    @classmethod
+    def profile(
+        cls,
+        latitude: float,
+        legs,
+        *,
+        speed: float = 0.0,
+        heading: float = 0.0,
+        altitude: float = 0.0,
+        longitude: float = 0.0,
+        samples_per_second: float = 10.0,
+        earth: Earth = WGS84,
+    ) -> Trajectory:
+        """A level drive or flight from legs that hold, change speed or turn (a land vehicle
+        stopping at a junction, an aircraft slowing on approach).
+
+        Args:
+            legs: sequence of ``(duration [s], end_speed [m/s] or None, turn [rad])``: over
+                its duration a leg ramps the speed linearly to ``end_speed`` (None: keeps it;
+                0: a stop) and turns the heading by ``turn`` at a uniform rate (coordinated:
+                banked at atan(V w / g)).
+            speed: the speed at the start [m/s]; heading: the heading at the start [rad].
+        """
+        if not legs:
+            raise ValueError("legs is empty")
+        if not (math.isfinite(speed) and speed >= 0):
+            raise ValueError(f"speed={speed!r} m/s must be finite and >= 0")
+        bounds = [0.0]
+        for k, (d, v_end, turn) in enumerate(legs):
+            if not (math.isfinite(d) and d > 0):
+                raise ValueError(f"leg {k} has duration {d!r} s; expected > 0")
+            if v_end is not None and not (math.isfinite(v_end) and v_end >= 0):
+                raise ValueError(f"leg {k} has end speed {v_end!r} m/s; expected >= 0")
+            if not math.isfinite(turn):
+                raise ValueError(f"leg {k} has turn {turn!r} rad; expected a finite angle")
+            bounds.append(bounds[-1] + float(d))
+        n = max(2, math.ceil(bounds[-1] * samples_per_second) + 1)
+        t = np.linspace(0.0, bounds[-1], n)
+        v = np.zeros(n)
+        rate = np.zeros(n)
+        v0 = float(speed)
+        for k, (d, v_end, turn) in enumerate(legs):
+            inside = (t >= bounds[k]) & (t <= bounds[k + 1])
+            v1 = v0 if v_end is None else float(v_end)
+            v[inside] = v0 + (v1 - v0) * (t[inside] - bounds[k]) / d
+            rate[inside & (t < bounds[k + 1])] = turn / d
+            v0 = v1
+        return cls._integrate(t, v, rate, heading, latitude, longitude, altitude, earth)
+
+    @classmethod
+    def _integrate(cls, t, speed, rate, heading0, latitude, longitude, altitude, earth):
+        """Samples from speed and turn rate along a level path (trapezoidal integration)."""
+        n = len(t)
+        heading = heading0 + np.concatenate(
             [[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t))]
         )
         vel = np.stack([speed * np.cos(heading), speed * np.sin(heading), np.zeros(n)], -1)

@@ -1,0 +1,441 @@
+"""Aided mission files (TOML, engineering units, strict): the trajectory, the IMU, the aids
+with their rates, noise and outages, the filter design and the requirements, read into an
+:class:`AidedMission` that :func:`run_mission` analyses.
+
+Schema (every value a string with its unit; see ``examples/*-aided.toml``)::
+
+    [mission]       step = "1 s", duration (default: the trajectory's), vertical = "none"|"free"
+    [trajectory]    latitude, longitude, altitude, heading, speed (at the start),
+                    legs = [{duration, speed (at the leg's end), turn}, ...], samples_per_second;
+                    or file = "drive.csv" (columns time_s, latitude_deg, longitude_deg,
+                    altitude_m, v_north_m_s, v_east_m_s, v_down_m_s, roll_deg, pitch_deg,
+                    heading_deg); or only latitude (stationary)
+    [imu]           file = "imu.toml" | grade = "tactical" | [imu.gyro] / [imu.accel] tables
+    [initial]       attitude, velocity, position (one value or three: N E D)
+    [[aid]]         type = gnss-position | gnss-velocity | zupt | nhc | odometer | baro |
+                    heading; sigma, rate, outages = [[start, end], ...], windows, name;
+                    lever_arm, lever_arm_sigma (GNSS position), scale_factor (odometer),
+                    bias, bias_time (baro)
+    [filter]        imu (as [imu]; default the true one), initial (default the true one),
+                    measurement_sigma = {"GNSS position noise" = "3 m"}
+    [[requirement]] kind = "outage" (statistic at the end of, and through, every outage) |
+                    "aided" (while no outage, from ``from``); statistic = R95 | DRMS | CEP50;
+                    bound
+    [sources.NAME]  cost models for ``inspro budget`` (NAME in :data:`AIDED_SOURCES`)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .. import sensors, units
+from .._files import check_keys, read_toml
+from ..covariance import InitialUncertainty
+from ..local_level import Trajectory
+from . import measurements as meas
+from .design import FilterDesign
+
+__all__ = [
+    "AIDED_SOURCES",
+    "AidedMission",
+    "MissionRequirement",
+    "RequirementCheck",
+    "check_requirements",
+    "describe_aid",
+    "load_mission",
+]
+
+_TABLES = ("mission", "trajectory", "imu", "initial", "aid", "filter", "requirement", "sources")
+_MISSION_KEYS = ("step", "duration", "vertical", "name")
+_TRAJ_KEYS = (
+    "latitude", "longitude", "altitude", "heading", "speed", "legs", "samples_per_second",
+    "file", "attitude",
+)  # fmt: skip
+_LEG_KEYS = ("duration", "speed", "turn")
+_AID_COMMON = ("type", "sigma", "rate", "outages", "windows", "name")
+_AID_TYPES = {
+    "gnss-position": (meas.GNSSPosition, "length", ("lever_arm", "lever_arm_sigma")),
+    "gnss-velocity": (meas.GNSSVelocity, "velocity", ()),
+    "zupt": (meas.ZeroVelocity, "velocity", ()),
+    "nhc": (meas.NonHolonomic, "velocity", ()),
+    "odometer": (meas.Odometer, "velocity", ("scale_factor",)),
+    "baro": (meas.BaroAltitude, "length", ("bias", "bias_time")),
+    "heading": (meas.Heading, "angle", ()),
+}
+_EXTRA_DIMENSIONS = {
+    "lever_arm": "length",
+    "lever_arm_sigma": "length",
+    "scale_factor": "dimensionless",
+    "bias": "length",
+    "bias_time": "time",
+}
+_CSV_COLUMNS = (
+    "time_s", "latitude_deg", "longitude_deg", "altitude_m", "v_north_m_s", "v_east_m_s",
+    "v_down_m_s", "roll_deg", "pitch_deg", "heading_deg",
+)  # fmt: skip
+_STATISTICS = ("R95", "DRMS", "CEP50")
+
+#: IMU fields an aided budget allocates: name -> (triad, SensorSpec field, dimension, the
+#: covariance's source group). One spec per triad (all three axes).
+AIDED_SOURCES = {
+    "gyro_bias": ("gyro", "bias", "angular rate", "gyro turn-on bias"),
+    "gyro_instability": ("gyro", "instability", "angular rate", "gyro bias instability"),
+    "arw": ("gyro", "random_walk", "angle random walk", "gyro random walk"),
+    "gyro_rrw": ("gyro", "rate_random_walk", "rate random walk", "gyro rate random walk"),
+    "gyro_scale_factor": ("gyro", "scale_factor", "dimensionless", "gyro scale factor"),
+    "gyro_misalignment": ("gyro", "misalignment", "angle", "gyro misalignment"),
+    "accel_bias": ("accel", "bias", "acceleration", "accel turn-on bias"),
+    "accel_instability": ("accel", "instability", "acceleration", "accel bias instability"),
+    "vrw": ("accel", "random_walk", "velocity random walk", "accel random walk"),
+    "accel_rrw": (
+        "accel", "rate_random_walk", "acceleration random walk", "accel rate random walk",
+    ),
+    "accel_scale_factor": ("accel", "scale_factor", "dimensionless", "accel scale factor"),
+    "accel_misalignment": ("accel", "misalignment", "angle", "accel misalignment"),
+}  # fmt: skip
+
+
+@dataclasses.dataclass(frozen=True)
+class MissionRequirement:
+    """A requirement on the filtered INS's horizontal error [m].
+
+    Attributes:
+        kind: ``"outage"`` (the statistic at the end of every outage, and through it, is at
+            most ``bound``) or ``"aided"`` (at every time outside the outages from ``start``).
+        statistic: ``"R95"``, ``"DRMS"`` or ``"CEP50"``; bound: [m]; start: [s].
+    """
+
+    kind: str
+    statistic: str
+    bound: float
+    start: float = 0.0
+
+    def __post_init__(self):
+        if self.kind not in ("outage", "aided"):
+            raise ValueError(f"requirement kind={self.kind!r}; expected 'outage' or 'aided'")
+        if self.statistic not in _STATISTICS:
+            raise ValueError(
+                f"requirement statistic={self.statistic!r}; expected one of {', '.join(_STATISTICS)}"
+            )
+        if not (math.isfinite(self.bound) and self.bound > 0):
+            raise ValueError(f"requirement bound={self.bound!r} m must be positive")
+
+    def describe(self) -> str:
+        where = "at the end of every outage" if self.kind == "outage" else "while aided"
+        after = f" from {self.start:g} s" if self.kind == "aided" and self.start > 0 else ""
+        return f"{self.statistic} <= {self.bound:g} m {where}{after}"
+
+    def mask(self, t, outages) -> np.ndarray:
+        """(T,) the times of ``t`` [s] the requirement holds at."""
+        t = np.asarray(t, dtype=float)
+        inside = np.zeros(len(t), bool)
+        for o in outages:
+            inside |= (t > o.start) & (t <= o.end)
+        if self.kind == "outage":
+            return inside
+        return ~inside & (t >= self.start)
+
+
+@dataclasses.dataclass(frozen=True)
+class AidedMission:
+    """An aided mission: everything :func:`inspro.aided.aided_covariance` takes, the
+    requirements and (for budgets) the sources' cost models.
+
+    Attributes:
+        trajectory: a :class:`inspro.local_level.Trajectory`, or a latitude [rad]
+            (stationary); imu: the true :class:`inspro.sensors.IMUSpec`; aids: the
+            measurements; filter: the :class:`FilterDesign`; initial: true initial
+            uncertainty; duration, step: [s]; vertical: ``"none"`` or ``"free"``;
+            requirements: :class:`MissionRequirement` s; sources: ``{name: SourceBudget}``;
+            name: how outputs call it.
+    """
+
+    trajectory: object
+    imu: sensors.IMUSpec
+    aids: tuple
+    filter: FilterDesign
+    initial: InitialUncertainty
+    duration: float
+    step: float = 1.0
+    vertical: str = "none"
+    requirements: tuple = ()
+    sources: dict = dataclasses.field(default_factory=dict)
+    name: str = "mission"
+
+    def run(self, imu: sensors.IMUSpec | None = None, *, budget: bool = True):
+        """The aided covariance of the mission, with ``imu`` in place of the true IMU when
+        given (a filter that assumes the true IMU, the default, is then designed for it)."""
+        from .lincov import aided_covariance
+
+        return aided_covariance(
+            self.imu if imu is None else imu, self.trajectory, measurements=self.aids,
+            duration=self.duration, step=self.step, filter=self.filter, initial=self.initial,
+            vertical=self.vertical, budget=budget,
+        )  # fmt: skip
+
+
+def _value(table: dict, key: str, dim: str, where: str, default_unit: str | None = None):
+    raw = table[key]
+    try:
+        return units.parse(str(raw), dim, default_unit=default_unit)
+    except ValueError as err:
+        raise ValueError(f"{where}.{key}: {err}") from None
+
+
+def _triple(table: dict, key: str, dim: str, where: str):
+    raw = table[key]
+    if isinstance(raw, list):
+        if len(raw) != 3:
+            raise ValueError(f"{where}.{key}: a per-axis list needs three values, got {raw!r}")
+        return np.array([_value({key: v}, key, dim, where) for v in raw])
+    return _value(table, key, dim, where)
+
+
+def _windows(raw, where: str) -> tuple:
+    if not isinstance(raw, list):
+        raise ValueError(f"{where}: {raw!r} must be a list of [start, end] pairs")
+    out = []
+    for w in raw:
+        if not (isinstance(w, list) and len(w) == 2):
+            raise ValueError(f"{where}: {w!r} is not a [start, end] pair")
+        out.append(tuple(_value({"t": x}, "t", "time", where, "s") for x in w))
+    return tuple(out)
+
+
+def _imu(table, where: str, base: Path) -> sensors.IMUSpec:
+    if not isinstance(table, dict):
+        raise ValueError(f"{where} must be a table, got {table!r}")
+    given = [k for k in ("file", "grade") if k in table]
+    inline = [k for k in ("gyro", "accel") if k in table]
+    if len(given) + bool(inline) != 1:
+        raise ValueError(f"{where}: give one of file, grade or [gyro] / [accel] tables")
+    check_keys(table, ("file", "grade", "gyro", "accel"), where)
+    try:
+        if "file" in table:
+            return sensors.load_imu(base / str(table["file"]))
+        if "grade" in table:
+            return sensors.from_grade(str(table["grade"]))
+        return sensors.imu_from_table(table, where)
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from None
+
+
+def _initial(table, where: str) -> InitialUncertainty:
+    check_keys(table, ("attitude", "velocity", "position"), where)
+    dims = {"attitude": "angle", "velocity": "velocity", "position": "length"}
+    return InitialUncertainty(**{k: _triple(table, k, dims[k], where) for k in table})
+
+
+def _trajectory(table, where: str, base: Path):
+    check_keys(table, _TRAJ_KEYS, where)
+    if "file" in table:
+        return _trajectory_csv(base / str(table["file"]), where)
+    if "latitude" not in table:
+        raise ValueError(f"{where}: needs 'latitude' (or a 'file' of samples)")
+    lat = _value(table, "latitude", "angle", where, "deg")
+    if abs(lat) >= math.pi / 2:
+        raise ValueError(f"{where}.latitude = {table['latitude']!r} must lie inside (-90, 90) deg")
+    if "legs" not in table:
+        return lat
+    legs = []
+    for k, leg in enumerate(table["legs"]):
+        here = f"{where}.legs[{k}]"
+        check_keys(leg, _LEG_KEYS, here)
+        if "duration" not in leg:
+            raise ValueError(f"{here}: needs 'duration'")
+        legs.append(
+            (
+                _value(leg, "duration", "time", here, "s"),
+                _value(leg, "speed", "velocity", here) if "speed" in leg else None,
+                _value(leg, "turn", "angle", here, "deg") if "turn" in leg else 0.0,
+            )
+        )
+    opt: dict = {
+        "speed": _value(table, "speed", "velocity", where) if "speed" in table else 0.0,
+        "heading": _value(table, "heading", "angle", where, "deg") if "heading" in table else 0.0,
+        "altitude": _value(table, "altitude", "length", where) if "altitude" in table else 0.0,
+        "longitude": _value(table, "longitude", "angle", where, "deg")
+        if "longitude" in table
+        else 0.0,
+    }
+    if "samples_per_second" in table:
+        opt["samples_per_second"] = float(table["samples_per_second"])
+    try:
+        return Trajectory.profile(lat, legs, **opt)
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from None
+
+
+def _trajectory_csv(path: Path, where: str) -> Trajectory:
+    if not path.is_file():
+        raise ValueError(f"{where}.file: {str(path)!r} does not exist")
+    try:
+        data = np.genfromtxt(path, delimiter=",", names=True)
+    except ValueError as err:
+        raise ValueError(f"{where}.file: {str(path)!r}: {err}") from None
+    missing = [c for c in _CSV_COLUMNS if c not in (data.dtype.names or ())]
+    if missing:
+        raise ValueError(f"{where}.file: {str(path)!r} lacks the columns {', '.join(missing)}")
+    d = units.DEG
+    try:
+        return Trajectory(
+            data["time_s"], data["latitude_deg"] * d, data["longitude_deg"] * d,
+            data["altitude_m"],
+            np.stack([data["v_north_m_s"], data["v_east_m_s"], data["v_down_m_s"]], -1),
+            np.stack([data["roll_deg"], data["pitch_deg"], data["heading_deg"]], -1) * d,
+        )  # fmt: skip
+    except ValueError as err:
+        raise ValueError(f"{where}.file: {str(path)!r}: {err}") from None
+
+
+def _aid(table, where: str):
+    if "type" not in table:
+        raise ValueError(f"{where}: needs 'type' ({', '.join(_AID_TYPES)})")
+    kind = table["type"]
+    if kind not in _AID_TYPES:
+        raise ValueError(f"{where}.type = {kind!r}; expected one of {', '.join(_AID_TYPES)}")
+    cls, sigma_dim, extras = _AID_TYPES[kind]
+    check_keys(table, _AID_COMMON + extras, where)
+    kw: dict = {}
+    if "sigma" in table:
+        kw["sigma"] = _value(table, "sigma", sigma_dim, where)
+    if "rate" in table:
+        kw["rate"] = _value(table, "rate", "frequency", where, "Hz")
+    for key in ("outages", "windows"):
+        if key in table:
+            kw[key] = _windows(table[key], f"{where}.{key}")
+    if "name" in table:
+        kw["name"] = str(table["name"])
+    for key in extras:
+        if key in table:
+            v = _triple(table, key, _EXTRA_DIMENSIONS[key], where)
+            kw[key] = tuple(v) if key == "lever_arm" and np.ndim(v) else v
+    try:
+        return cls(**kw)
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from None
+
+
+def _requirement(table, where: str) -> MissionRequirement:
+    check_keys(table, ("kind", "statistic", "bound", "from"), where)
+    for key in ("kind", "bound"):
+        if key not in table:
+            raise ValueError(f"{where}: needs {key!r}")
+    start = _value(table, "from", "time", where, "s") if "from" in table else 0.0
+    try:
+        return MissionRequirement(
+            str(table["kind"]), str(table.get("statistic", "R95")),
+            _value(table, "bound", "length", where), start,
+        )  # fmt: skip
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from None
+
+
+def load_mission(path) -> AidedMission:
+    """Read an aided mission file (schema in the module docstring and the README)."""
+    from ..budget.study import parse_source
+
+    raw, where, base = read_toml(path, "mission"), str(path), Path(path).parent
+    check_keys(raw, _TABLES, where, "table")
+    for section in ("trajectory", "imu", "aid"):
+        if section not in raw:
+            raise ValueError(f"{where}: missing [{section}] table")
+    m = raw.get("mission", {})
+    check_keys(m, _MISSION_KEYS, f"{where}: [mission]")
+    traj = _trajectory(raw["trajectory"], f"{where}: trajectory", base)
+    step = _value(m, "step", "time", f"{where}: mission", "s") if "step" in m else 1.0
+    if isinstance(traj, Trajectory):
+        duration = traj.duration
+    elif "duration" not in m:
+        raise ValueError(f"{where}: [mission] needs 'duration' for a stationary vehicle")
+    if "duration" in m:
+        duration = _value(m, "duration", "time", f"{where}: mission", "s")
+    if not (step > 0 and duration >= step):
+        raise ValueError(f"{where}: mission step {step:g} s and duration {duration:g} s conflict")
+    duration = step * math.floor(duration / step + 1e-9)  # a whole number of steps
+    vertical = str(m.get("vertical", "none"))
+    if vertical not in ("none", "free"):
+        raise ValueError(f"{where}: mission.vertical = {vertical!r}; expected 'none' or 'free'")
+    imu = _imu(raw["imu"], f"{where}: [imu]", base)
+    initial = _initial(raw.get("initial", {}), f"{where}: [initial]")
+    aids_raw = raw["aid"] if isinstance(raw["aid"], list) else [raw["aid"]]
+    aids = tuple(_aid(a, f"{where}: aid[{k}]") for k, a in enumerate(aids_raw))
+    f = raw.get("filter", {})
+    check_keys(f, ("imu", "initial", "measurement_sigma"), f"{where}: [filter]")
+    sig = {}
+    for name, value in f.get("measurement_sigma", {}).items():
+        kinds = {a.name: _AID_TYPES[t["type"]][1] for a, t in zip(aids, aids_raw, strict=True)}
+        if name not in kinds:
+            raise ValueError(
+                f"{where}: filter.measurement_sigma: no aid is named {name!r} ({', '.join(kinds)})"
+            )
+        sig[name] = _value({name: value}, name, kinds[name], f"{where}: filter.measurement_sigma")
+    design = FilterDesign(
+        imu=_imu(f["imu"], f"{where}: [filter.imu]", base) if "imu" in f else None,
+        initial=_initial(f["initial"], f"{where}: [filter.initial]") if "initial" in f else None,
+        measurement_sigma=sig or None,
+    )
+    reqs = tuple(
+        _requirement(r, f"{where}: requirement[{k}]")
+        for k, r in enumerate(raw.get("requirement", []))
+    )
+    sources = {}
+    for name, body in raw.get("sources", {}).items():
+        if name not in AIDED_SOURCES:
+            raise ValueError(
+                f"{where}: unknown source [sources.{name}]; expected one of "
+                f"{', '.join(AIDED_SOURCES)}"
+            )
+        sources[name] = parse_source(body, AIDED_SOURCES[name][2], f"sources.{name}", where)
+    return AidedMission(
+        traj, imu, aids, design, initial, float(duration), float(step), vertical, reqs, sources,
+        str(m.get("name", Path(path).stem)),
+    )  # fmt: skip
+
+
+@dataclasses.dataclass(frozen=True)
+class RequirementCheck:
+    """How a run meets one requirement: ``worst`` value of the statistic [m] where it
+    applies, at time ``at`` [s], ``met`` (to a relative 1e-9), and ``applies`` (False when no
+    time of the run is one it holds at, e.g. an outage requirement without outages)."""
+
+    requirement: MissionRequirement
+    worst: float
+    at: float
+    met: bool
+    applies: bool = True
+
+
+def check_requirements(mission: AidedMission, run) -> tuple[RequirementCheck, ...]:
+    """Each requirement of ``mission`` on an :class:`~inspro.aided.AidedCovariance` of it."""
+    out = []
+    for req in mission.requirements:
+        y = np.asarray(getattr(run, req.statistic.lower()))
+        mask = req.mask(run.t, run.outages)
+        if not np.any(mask):
+            out.append(RequirementCheck(req, math.nan, math.nan, True, applies=False))
+            continue
+        k = int(np.flatnonzero(mask)[np.argmax(y[mask])])
+        worst = float(y[k])
+        out.append(RequirementCheck(req, worst, float(run.t[k]), worst <= req.bound * (1 + 1e-9)))
+    return tuple(out)
+
+
+def describe_aid(aid) -> str:
+    """One line per aid in engineering units: ``GNSS position noise: 2 m at 1 Hz, outages
+    600-660 s``."""
+    sig = np.atleast_1d(np.asarray(aid.sigma, dtype=float))
+    unit = {
+        meas.GNSSPosition: "m", meas.BaroAltitude: "m", meas.Heading: "deg",
+    }.get(type(aid), "m/s")  # fmt: skip
+    scale = units.DEG if unit == "deg" else 1.0
+    text = "/".join(f"{v / scale:.3g}" for v in sig) + f" {unit} at {aid.rate:g} Hz"
+    if aid.outages:
+        text += ", outages " + ", ".join(f"{a:g}-{b:g} s" for a, b in aid.outages)
+    if aid.windows is not None:
+        text += ", available " + ", ".join(f"{a:g}-{b:g} s" for a, b in aid.windows)
+    return f"{aid.name}: {text}"

@@ -1,0 +1,228 @@
+r"""Budgets on aided missions: the cheapest IMU specs that meet outage (and aided-accuracy)
+requirements of a Kalman-filtered INS, with the filter designed for the specs it gets.
+
+With the filter's gains fixed, the true covariance of the estimation error is linear in every
+source group's variance, P = sum_g (s_g / s_g0)^2 C_g, so the horizontal DRMS^2 is linear in
+the squared specs and the convex allocator applies unchanged (rows S_g = DRMS_g / s_g0, the
+statistic as a factor on the DRMS valid for any error ellipse: R95 <= 1.960 DRMS, CEP50 <=
+0.833 DRMS). But the filter is designed for the IMU it is given (its bias states, its noise
+model), so its gains move with the specs: :func:`allocate_aided` re-designs the filter for
+the allocated specs, recomputes the rows and solves again until the specs settle (a fixed
+point; the iterations and whether they converged are reported). The final allocation is
+re-checked by the aided covariance analysis with the filter designed for it, on the exact
+statistics, at every time a requirement holds at (every IMU step of every outage).
+
+:func:`choose_grades` answers the catalog question ("which grade is enough for a 60 s outage
+under 10 m?") by analysing the grade combinations cheapest first.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .allocate import Allocation, Allocator
+from .specs import STATISTICS_RADIAL, Requirement, SourceBudget
+
+if TYPE_CHECKING:
+    from ..aided import AidedCovariance
+    from ..sensors import IMUSpec
+
+__all__ = ["AidedBudget", "GradeChoice", "allocate_aided", "choose_grades"]
+
+_K = {"R95": STATISTICS_RADIAL["95%"], "DRMS": 1.0, "CEP50": STATISTICS_RADIAL["CEP50"]}
+#: Constraint times per requirement at most (subsampled uniformly; the re-check sees all).
+MAX_CONSTRAINT_TIMES = 400
+
+
+@dataclasses.dataclass(frozen=True)
+class AidedBudget:
+    """Result of :func:`allocate_aided`.
+
+    Attributes:
+        allocation: the last :class:`~inspro.budget.Allocation` (specs SI, costs, shares).
+        imu: the allocated :class:`inspro.sensors.IMUSpec`.
+        iterations: filter re-designs made; converged: whether the specs settled (relative
+            change below the tolerance); history: the specs ``{source: SI}`` of every
+            iteration (the first: the references the first filter was designed for).
+        run: the re-check, an :class:`inspro.aided.AidedCovariance` of the allocated IMU with
+            the filter designed for it; checks: each requirement on it
+            (:class:`inspro.aided.mission.RequirementCheck`).
+    """
+
+    allocation: Allocation
+    imu: IMUSpec
+    iterations: int
+    converged: bool
+    history: tuple
+    run: AidedCovariance
+    checks: tuple
+
+    @property
+    def feasible(self) -> bool:
+        """The allocation was found and its re-check meets every requirement."""
+        return self.allocation.feasible and all(c.met for c in self.checks)
+
+
+def _imu_with(imu, specs: dict):
+    """``imu`` with each allocated source's field set on all three axes."""
+    from ..aided.mission import AIDED_SOURCES
+    from ..sensors import IMUSpec, SensorSpec
+
+    fields = {"gyro": dataclasses.asdict(imu.gyro), "accel": dataclasses.asdict(imu.accel)}
+    for name, value in specs.items():
+        if name in AIDED_SOURCES:
+            triad, field, _dim, _group = AIDED_SOURCES[name]
+            fields[triad][field] = float(value)
+    return IMUSpec(gyro=SensorSpec(**fields["gyro"]), accel=SensorSpec(**fields["accel"]))
+
+
+def _constraints(mission, run):
+    """(times [s], 1-sigma bounds [m]): every requirement's times (subsampled to at most
+    :data:`MAX_CONSTRAINT_TIMES`, each outage's end kept), its bound over the statistic's
+    factor on the DRMS; where requirements share a time the tighter bound."""
+    bounds: dict[float, float] = {}
+    for req in mission.requirements:
+        idx = np.flatnonzero(req.mask(run.t, run.outages))
+        if idx.size == 0:
+            continue
+        keep = idx[
+            np.unique(
+                np.linspace(0, idx.size - 1, min(idx.size, MAX_CONSTRAINT_TIMES))
+                .round()
+                .astype(int)
+            )
+        ]
+        if req.kind == "outage":
+            ends = [run.index(o.end) for o in run.outages]
+            keep = np.union1d(keep, [k for k in ends if k in set(idx.tolist())])
+        for k in keep:
+            t = float(run.t[k])
+            bounds[t] = min(bounds.get(t, math.inf), req.bound / _K[req.statistic])
+    if not bounds:
+        raise ValueError("the mission has no requirement that applies to any of its times")
+    times = np.array(sorted(bounds))
+    return times, np.array([bounds[t] for t in times])
+
+
+def _rows(run, times) -> dict:
+    """``{group: (T,) DRMS [m]}`` of every source group at ``times``."""
+    idx = [run.index(t) for t in times]
+    return {
+        g: np.sqrt(np.maximum(c[idx, 0, 0] + c[idx, 1, 1], 0.0))
+        for g, c in run.contributions.items()
+    }
+
+
+def allocate_aided(
+    mission, *, max_iterations: int = 8, tolerance: float = 1e-3, progress=None
+) -> AidedBudget:
+    """Cheapest specs of ``mission.sources`` meeting ``mission.requirements`` with the
+    filter re-designed for them (see the module docstring).
+
+    Args:
+        mission: an :class:`inspro.aided.mission.AidedMission` with requirements and
+            ``sources`` (``{name of AIDED_SOURCES: SourceBudget}``; sources not listed keep
+            the mission IMU's values and consume their part of the budget).
+        max_iterations: filter re-designs at most.
+        tolerance: relative change of every spec below which the iteration has settled.
+        progress: an :class:`inspro.progress.ProgressMeter` (one step per analysis).
+    """
+    from ..aided.mission import AIDED_SOURCES, check_requirements
+    from ..progress import as_meter
+
+    if not mission.sources:
+        raise ValueError("the mission has no [sources]: nothing to allocate")
+    if not mission.requirements:
+        raise ValueError("the mission has no [[requirement]]: nothing to allocate against")
+    for name in mission.sources:
+        if name not in AIDED_SOURCES:
+            raise ValueError(f"unknown source {name!r}; expected one of {', '.join(AIDED_SOURCES)}")
+    meter = as_meter(progress)
+    meter.start(max_iterations + 1, "aided budget")
+    specs = {
+        n: sb.fixed if sb.fixed is not None else sb.reference for n, sb in mission.sources.items()
+    }
+    history = [dict(specs)]
+    converged, alloc = False, None
+    try:
+        imu = _imu_with(mission.imu, specs)
+        run = mission.run(imu)
+        meter.update()
+        times, bound = _constraints(mission, run)
+        requirement = Requirement(
+            statistic="1-sigma", profile=tuple(zip(times, bound, strict=True))
+        )
+        iterations = 0
+        while iterations < max_iterations:
+            iterations += 1
+            rows = _rows(run, times)
+            sens, sources = {}, {}
+            for name, sb in mission.sources.items():
+                group = AIDED_SOURCES[name][3]
+                row = rows.pop(group, np.zeros(len(times)))
+                sens[name] = row / specs[name] if specs[name] > 0 else row
+                sources[name] = sb
+            for group, row in rows.items():  # the rest consume the budget as they are
+                sens[group], sources[group] = row, SourceBudget(fixed=1.0)
+            alloc = Allocator.from_sensitivities(
+                times, sens, requirement, sources, radial=True
+            ).solve()
+            if not alloc.feasible:
+                break
+            new = {n: float(alloc.specs[n]) for n in mission.sources}
+            change = max(abs(new[n] - specs[n]) / max(abs(specs[n]), 1e-300) for n in new)
+            specs = new
+            history.append(dict(specs))
+            imu = _imu_with(mission.imu, specs)
+            run = mission.run(imu)  # the filter designed for the new specs: rows and re-check
+            meter.update()
+            if change < tolerance:
+                converged = True
+                break
+    finally:
+        meter.close()
+    assert alloc is not None
+    return AidedBudget(
+        alloc, imu, iterations, converged, tuple(history), run, check_requirements(mission, run)
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class GradeChoice:
+    """The cheapest catalog grades (one per slot: gyro, accelerometer) whose IMU meets every
+    requirement of a mission; ``grades`` None when none does. ``tried``: the combinations
+    analysed, cheapest first, with whether each met the requirements."""
+
+    grades: dict | None
+    cost: float
+    tried: tuple
+
+
+def choose_grades(mission, catalog=None) -> GradeChoice:
+    """Analyse the catalog's (gyro grade, accelerometer grade) combinations cheapest first
+    (bias and random walk from the grade, the mission IMU's other terms kept) and stop at the
+    first that meets every requirement of ``mission``."""
+    from .. import catalog as catalog_module
+    from ..aided.mission import check_requirements
+
+    cat = catalog or catalog_module.load()
+    combos = []
+    for g, a in itertools.product(cat.grades, cat.grades):
+        cost = cat.grades[g].get("gyro_cost", 0.0) + cat.grades[a].get("accelerometer_cost", 0.0)
+        combos.append((float(cost), g, a))
+    tried = []
+    for cost, g, a in sorted(combos):
+        gv, av = cat.grades[g], cat.grades[a]
+        specs = {"gyro_bias": gv["gyro_bias"], "accel_bias": av["accel_bias"]}
+        specs |= {"arw": gv.get("arw", 0.0), "vrw": av.get("vrw", 0.0)}
+        run = mission.run(_imu_with(mission.imu, specs), budget=False)
+        ok = all(c.met for c in check_requirements(mission, run))
+        tried.append(({"gyro": g, "accelerometer": a}, cost, ok))
+        if ok:
+            return GradeChoice({"gyro": g, "accelerometer": a}, cost, tuple(tried))
+    return GradeChoice(None, math.nan, tuple(tried))
