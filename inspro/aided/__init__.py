@@ -38,8 +38,8 @@ from .tuning import tuning_sensitivity as tuning_sensitivity
 __all__ = [
     "AIDED_SOURCES",
     "AidState",
-    "AidedMission",
     "AidedCovariance",
+    "AidedMission",
     "AidedMonteCarlo",
     "BaroAltitude",
     "FilterDesign",
