@@ -45,6 +45,7 @@ bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/bench_stochastic.py
 	$(BIN)/python benchmarks/bench_aided.py
 	$(BIN)/python benchmarks/bench_cli.py
+	$(BIN)/python benchmarks/bench_aided_budget.py
 
 clean:
 	rm -rf $(VENV) demo-drift.png demo-budget.png .pytest_cache

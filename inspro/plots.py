@@ -491,7 +491,7 @@ def aided_errors(
     ax2.set_ylim(0.0, 1.0)
     handles, labels = ax2.get_legend_handles_labels()  # top of the legend = top of the stack
     ax2.set_ylabel("share of horizontal variance")
-    ax2.set_xlabel(f"time [{tunit}]   (grey: outages)")
+    ax2.set_xlabel(f"time [{tunit}]" + ("   (grey: outages)" if run.outages else ""))
     ax2.grid(alpha=0.3)
     ax2.legend(
         handles[::-1], labels[::-1], fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0)

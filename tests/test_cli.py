@@ -167,7 +167,8 @@ def test_budget_json_meets_the_bound(capsys):
 
 
 def test_budget_example_files_run(capsys, tmp_path):
-    for path in sorted(p for p in EXAMPLES.glob("*.toml") if "[mission]" in p.read_text()):
+    studies = (p for p in EXAMPLES.glob("*.toml") if "[mission]" in p.read_text())
+    for path in sorted(p for p in studies if "[[aid]]" not in p.read_text()):  # free-inertial
         code, out, err = run(
             capsys, "budget", str(path), "--plot", str(tmp_path / f"{path.stem}.png")
         )

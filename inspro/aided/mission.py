@@ -6,14 +6,16 @@ Schema (every value a string with its unit; see ``examples/*-aided.toml``)::
 
     [mission]       step = "1 s", duration (default: the trajectory's), vertical = "none"|"free"
     [trajectory]    latitude, longitude, altitude, heading, speed (at the start),
-                    legs = [{duration, speed (at the leg's end), turn}, ...], samples_per_second;
+                    legs = [{duration, speed (at the leg's end), turn}, ...], repeat (the
+                    legs N times: strides, laps), samples_per_second;
                     or file = "drive.csv" (columns time_s, latitude_deg, longitude_deg,
                     altitude_m, v_north_m_s, v_east_m_s, v_down_m_s, roll_deg, pitch_deg,
                     heading_deg); or only latitude (stationary)
     [imu]           file = "imu.toml" | grade = "tactical" | [imu.gyro] / [imu.accel] tables
     [initial]       attitude, velocity, position (one value or three: N E D)
     [[aid]]         type = gnss-position | gnss-velocity | zupt | nhc | odometer | baro |
-                    heading; sigma, rate, outages = [[start, end], ...], windows, name;
+                    heading; sigma, rate, outages = [[start, end], ...], windows (or
+                    period + stance = [start, end] within every period), name;
                     lever_arm, lever_arm_sigma (GNSS position), scale_factor (odometer),
                     bias, bias_time (baro)
     [filter]        imu (as [imu]; default the true one), initial (default the true one),
@@ -53,10 +55,10 @@ _TABLES = ("mission", "trajectory", "imu", "initial", "aid", "filter", "requirem
 _MISSION_KEYS = ("step", "duration", "vertical", "name")
 _TRAJ_KEYS = (
     "latitude", "longitude", "altitude", "heading", "speed", "legs", "samples_per_second",
-    "file", "attitude",
+    "file", "repeat",
 )  # fmt: skip
 _LEG_KEYS = ("duration", "speed", "turn")
-_AID_COMMON = ("type", "sigma", "rate", "outages", "windows", "name")
+_AID_COMMON = ("type", "sigma", "rate", "outages", "windows", "period", "stance", "name")
 _AID_TYPES = {
     "gnss-position": (meas.GNSSPosition, "length", ("lever_arm", "lever_arm_sigma")),
     "gnss-velocity": (meas.GNSSVelocity, "velocity", ()),
@@ -242,7 +244,10 @@ def _trajectory(table, where: str, base: Path):
     if "legs" not in table:
         return lat
     legs = []
-    for k, leg in enumerate(table["legs"]):
+    repeat = table.get("repeat", 1)
+    if isinstance(repeat, bool) or not isinstance(repeat, int) or repeat < 1:
+        raise ValueError(f"{where}.repeat = {repeat!r} must be an integer >= 1")
+    for k, leg in enumerate(table["legs"] * repeat):
         here = f"{where}.legs[{k}]"
         check_keys(leg, _LEG_KEYS, here)
         if "duration" not in leg:
@@ -292,7 +297,7 @@ def _trajectory_csv(path: Path, where: str) -> Trajectory:
         raise ValueError(f"{where}.file: {str(path)!r}: {err}") from None
 
 
-def _aid(table, where: str):
+def _aid(table, where: str, horizon: float):
     if "type" not in table:
         raise ValueError(f"{where}: needs 'type' ({', '.join(_AID_TYPES)})")
     kind = table["type"]
@@ -308,6 +313,12 @@ def _aid(table, where: str):
     for key in ("outages", "windows"):
         if key in table:
             kw[key] = _windows(table[key], f"{where}.{key}")
+    if ("period" in table) != ("stance" in table):
+        raise ValueError(f"{where}: 'period' and 'stance' go together (a window in every period)")
+    if "period" in table:
+        if "windows" in table:
+            raise ValueError(f"{where}: give 'windows' or 'period' and 'stance', not both")
+        kw["windows"] = _periodic(table, where, horizon)
     if "name" in table:
         kw["name"] = str(table["name"])
     for key in extras:
@@ -318,6 +329,17 @@ def _aid(table, where: str):
         return cls(**kw)
     except ValueError as err:
         raise ValueError(f"{where}: {err}") from None
+
+
+def _periodic(table, where: str, horizon: float) -> tuple:
+    """Windows repeating every ``period``: ``stance = [start, end]`` within each (a foot's
+    stance phase in every stride), up to ``horizon`` [s] (the mission's end)."""
+    period = _value(table, "period", "time", where, "s")
+    ((a, b),) = _windows([table["stance"]], f"{where}.stance")
+    if not (period > 0 and b <= period):
+        raise ValueError(f"{where}: stance {table['stance']!r} must lie within the period")
+    count = int(horizon // period) + 1
+    return tuple((k * period + a, k * period + b) for k in range(count))
 
 
 def _requirement(table, where: str) -> MissionRequirement:
@@ -363,7 +385,7 @@ def load_mission(path) -> AidedMission:
     imu = _imu(raw["imu"], f"{where}: [imu]", base)
     initial = _initial(raw.get("initial", {}), f"{where}: [initial]")
     aids_raw = raw["aid"] if isinstance(raw["aid"], list) else [raw["aid"]]
-    aids = tuple(_aid(a, f"{where}: aid[{k}]") for k, a in enumerate(aids_raw))
+    aids = tuple(_aid(a, f"{where}: aid[{k}]", duration) for k, a in enumerate(aids_raw))
     f = raw.get("filter", {})
     check_keys(f, ("imu", "initial", "measurement_sigma"), f"{where}: [filter]")
     sig = {}

@@ -78,6 +78,11 @@ def _run_aided(args) -> int:
         for g, c in run.contributions.items():
             cols[f"{g} horizontal sigma_m"] = np.sqrt(np.maximum(c[:, 0, 0] + c[:, 1, 1], 0.0))
         write_csv(csv, cols)
+
+    def rms_drms(o) -> float:  # the RMS over the outage of the horizontal error
+        inside = (run.t > o.start) & (run.t <= o.end)
+        return float(np.sqrt(np.mean(run.drms[inside] ** 2))) if inside.any() else 0.0
+
     worst = max(run.outages, key=lambda o: o.r95) if run.outages else None
     at = worst.end if worst is not None else float(run.t[-1])
     budget = run.budget_table(at)
@@ -100,6 +105,7 @@ def _run_aided(args) -> int:
                     "cep50_m": o.cep50,
                     "r95_m": o.r95,
                     "max_r95_m": o.max_r95,
+                    "rms_drms_m": rms_drms(o),
                     "gyro_bias_sigma_deg_h": [units.to(x, "deg/h") for x in o.bias_sigma[:3]],
                     "accel_bias_sigma_ug": [units.to(x, "ug") for x in o.bias_sigma[3:]],
                 }
@@ -140,15 +146,17 @@ def _run_aided(args) -> int:
         ]
         if run.outages:
             lines.append(
-                f"outages: horizontal error at the end [{u}], biases' true 1-sigma when it began"
+                f"outages: horizontal error at the end [{u}] (RMS DRMS: its RMS over the "
+                "outage), the biases' true 1-sigma when it began"
             )
             lines += text_table(
-                ["outage", "DRMS", "CEP50", "R95", "max R95", "gyro bias [deg/h]", "accel bias [ug]"],
+                ["outage", "DRMS", "CEP50", "R95", "max R95", "RMS DRMS", "gyro bias [deg/h]",
+                 "accel bias [ug]"],
                 [
                     [
                         f"{fmt_time(o.start)} - {fmt_time(o.end)}",
                         f"{o.drms / scale:.4g}", f"{o.cep50 / scale:.4g}", f"{o.r95 / scale:.4g}",
-                        f"{o.max_r95 / scale:.4g}",
+                        f"{o.max_r95 / scale:.4g}", f"{rms_drms(o) / scale:.4g}",
                         " ".join(f"{units.to(x, 'deg/h'):.3g}" for x in o.bias_sigma[:3]),
                         " ".join(f"{units.to(x, 'ug'):.3g}" for x in o.bias_sigma[3:]),
                     ]

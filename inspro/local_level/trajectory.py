@@ -196,24 +196,29 @@ class Trajectory:
             bounds.append(bounds[-1] + float(d))
         n = max(2, math.ceil(bounds[-1] * samples_per_second) + 1)
         t = np.linspace(0.0, bounds[-1], n)
-        v = np.zeros(n)
-        rate = np.zeros(n)
-        v0 = float(speed)
+        v, rate, psi = np.zeros(n), np.zeros(n), np.zeros(n)
+        v0, h0 = float(speed), float(heading)
         for k, (d, v_end, turn) in enumerate(legs):
             inside = (t >= bounds[k]) & (t <= bounds[k + 1])
             v1 = v0 if v_end is None else float(v_end)
-            v[inside] = v0 + (v1 - v0) * (t[inside] - bounds[k]) / d
+            u = (t[inside] - bounds[k]) / d
+            v[inside] = v0 + (v1 - v0) * u
+            psi[inside] = h0 + turn * u  # the heading, exact (piecewise linear)
             rate[inside & (t < bounds[k + 1])] = turn / d
-            v0 = v1
-        return cls._integrate(t, v, rate, heading, latitude, longitude, altitude, earth)
+            v0, h0 = v1, h0 + turn
+        return cls._integrate(t, v, rate, psi, latitude, longitude, altitude, earth)
 
     @classmethod
     def _integrate(cls, t, speed, rate, heading0, latitude, longitude, altitude, earth):
-        """Samples from speed and turn rate along a level path (trapezoidal integration)."""
+        """Samples from speed and turn rate along a level path (trapezoidal integration);
+        ``heading0`` the initial heading, or the heading at every sample."""
         n = len(t)
-        heading = heading0 + np.concatenate(
-            [[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t))]
-        )
+        if np.ndim(heading0):
+            heading = np.asarray(heading0, dtype=float)
+        else:
+            heading = heading0 + np.concatenate(
+                [[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t))]
+            )
         vel = np.stack([speed * np.cos(heading), speed * np.sin(heading), np.zeros(n)], -1)
         r = earth.radius + altitude
         lat = (

@@ -1,0 +1,235 @@
+"""Aided missions (issue 14): the mission file gives the analysis the same numbers as the API
+built by hand, trajectories from legs follow their closed-form geometry, requirements are
+checked where they hold, and an aided budget's allocation passes its re-check by the aided
+covariance with the filter designed for it (and, with the filter fixed, is tight: the rows
+are exact because the true covariance is linear in the sources' variances)."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from inspro import aided, budget, cli, sensors, units
+from inspro.budget import SourceBudget
+from inspro.local_level import Trajectory
+
+LAT = 45 * units.DEG
+
+MISSION = """
+[mission]
+step = "1 s"
+duration = "5 min"
+
+[trajectory]
+latitude = "45 deg"
+
+[imu]
+grade = "tactical"
+
+[initial]
+attitude = ["1 mrad", "1 mrad", "1 deg"]
+velocity = "0.1 m/s"
+position = "2 m"
+
+[[aid]]
+type = "gnss-position"
+sigma = "2 m"
+rate = "1 Hz"
+outages = [["4 min", "5 min"]]
+
+[[requirement]]
+kind = "outage"
+statistic = "R95"
+bound = "BOUND"
+
+[sources.gyro_bias]
+reference = "0.5 deg/h"
+cost = 1000
+
+[sources.accel_bias]
+reference = "100 ug"
+cost = 1000
+"""
+
+
+def write(tmp_path, text, name="m.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def by_hand():
+    """The same mission through the API, value by value."""
+    imu = sensors.from_grade("tactical")
+    gnss = aided.GNSSPosition(sigma=2.0, rate=1.0, outages=[(240.0, 300.0)])
+    init = aided.InitialUncertainty(
+        attitude=np.array([1e-3, 1e-3, units.DEG]), velocity=0.1, position=2.0
+    )
+    return aided.aided_covariance(imu, LAT, measurements=[gnss], duration=300.0, initial=init)
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return by_hand()
+
+
+def test_a_mission_file_is_the_api_built_by_hand(tmp_path, reference):
+    m = aided.load_mission(write(tmp_path, MISSION.replace("BOUND", "50 m")))
+    run = m.run()
+    assert np.allclose(run.r95, reference.r95, rtol=1e-12)
+    assert [(o.start, o.end) for o in run.outages] == [(240.0, 300.0)]
+    (check,) = aided.check_requirements(m, run)
+    inside = (run.t > 240.0) & (run.t <= 300.0)
+    assert check.worst == pytest.approx(np.max(run.r95[inside]), rel=1e-15) and check.met
+
+
+def test_inspro_aided_prints_the_outage_and_fails_an_unmet_requirement(tmp_path, capsys, reference):
+    path = write(tmp_path, MISSION.replace("BOUND", "50 m"))
+    assert cli.main(["aided", str(path), "--json", "--csv", str(tmp_path / "a.csv")]) == 0
+    data = json.loads(capsys.readouterr().out)
+    (o,) = data["outages"]
+    assert o["r95_m"] == pytest.approx(reference.outages[0].r95, rel=1e-12)
+    assert [b["source"] for b in data["budget"]] == [g for g, _s, _f in reference.budget_table()]
+    assert data["requirements"][0]["met"] and data["met"]
+    tight = write(tmp_path, MISSION.replace("BOUND", f"{reference.outages[0].r95 / 2:.6g} m"))
+    assert cli.main(["aided", str(tight)]) == 1
+    out = capsys.readouterr().out
+    assert "NOT MET" in out and "outages:" in out and "filter consistency" in out
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (('type = "gnss-position"', 'type = "gps"'), "type = 'gps'; expected one of gnss-position"),
+        (('sigma = "2 m"', 'sigma = "2 m/s"'), "aid[0].sigma: '2 m/s' has dimension velocity"),
+        (('rate = "1 Hz"', 'rat = "1 Hz"'), "unknown key 'rat'; did you mean 'rate'?"),
+        (('statistic = "R95"', 'statistic = "R99"'), "statistic='R99'; expected one of R95"),
+        (('grade = "tactical"', 'grade = "best"'), "unknown grade 'best'"),
+        (("[sources.accel_bias]", "[sources.accel_bais]"), "unknown source [sources.accel_bais]"),
+    ],
+)
+def test_bad_mission_files_say_where(tmp_path, edit, message):
+    text = MISSION.replace("BOUND", "50 m").replace(*edit)
+    with pytest.raises(ValueError) as err:
+        aided.load_mission(write(tmp_path, text))
+    assert message in str(err.value)
+
+
+def test_legs_follow_their_closed_form_geometry():
+    """North at 10 m/s for 60 s, a stop ramp over 20 s (100 m), 10 s standing, a 90 deg
+    turn at 10 m/s after a 20 s ramp back up: distances, heading, bank of a coordinated turn
+    and the quarter circle's displacement (radius V / w)."""
+    r = 6378137.0
+    v, turn_time = 10.0, 30.0
+    w = math.pi / 2 / turn_time
+    tr = Trajectory.profile(
+        LAT,
+        [(60.0, None, 0.0), (20.0, 0.0, 0.0), (10.0, None, 0.0), (20.0, v, 0.0),
+         (turn_time, None, math.pi / 2)],
+        speed=v, heading=0.0, samples_per_second=50.0,
+    )  # fmt: skip
+    north = (tr.latitude - LAT) * r
+    k = np.searchsorted(tr.time, 110.0)
+    assert north[k] == pytest.approx(600.0 + 100.0 + 0.0 + 100.0, rel=1e-6)
+    assert tr.attitude[-1, 2] == pytest.approx(math.pi / 2, abs=1e-12)
+    mid = np.searchsorted(tr.time, 125.0)
+    assert tr.attitude[mid, 0] == pytest.approx(math.atan(v * w / 9.80665), rel=1e-12)
+    radius = v / w
+    east = (tr.longitude[-1] - tr.longitude[0]) * r * math.cos(tr.latitude[-1])
+    assert north[-1] - north[k] == pytest.approx(radius, rel=2e-4)
+    assert east == pytest.approx(radius, rel=2e-4)
+
+
+def test_a_csv_trajectory_is_the_same_trajectory(tmp_path):
+    tr = Trajectory.profile(LAT, [(30.0, None, 0.3), (30.0, 5.0, 0.0)], speed=12.0)
+    d = 1 / units.DEG
+    cols = np.stack(
+        [tr.time, tr.latitude * d, tr.longitude * d, tr.altitude, *tr.velocity.T,
+         *(tr.attitude.T * d)],
+        -1,
+    )  # fmt: skip
+    head = ("time_s,latitude_deg,longitude_deg,altitude_m,v_north_m_s,v_east_m_s,v_down_m_s,"
+            "roll_deg,pitch_deg,heading_deg")  # fmt: skip
+    np.savetxt(tmp_path / "drive.csv", cols, delimiter=",", header=head, comments="", fmt="%.17g")
+    text = MISSION.replace("BOUND", "50 m").replace('latitude = "45 deg"', 'file = "drive.csv"')
+    text = text.replace('duration = "5 min"', 'duration = "60 s"').replace(
+        'outages = [["4 min", "5 min"]]', 'outages = [["40 s", "60 s"]]'
+    )
+    m = aided.load_mission(write(tmp_path, text))
+    gnss = aided.GNSSPosition(sigma=2.0, rate=1.0, outages=[(40.0, 60.0)])
+    ref = aided.aided_covariance(
+        sensors.from_grade("tactical"), tr, measurements=[gnss], duration=60.0, initial=m.initial
+    )
+    assert np.allclose(m.run().r95, ref.r95, rtol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def allocated(tmp_path_factory):
+    path = write(tmp_path_factory.mktemp("m"), MISSION.replace("BOUND", "30 m"))
+    return aided.load_mission(path), budget.allocate_aided(aided.load_mission(path))
+
+
+def test_an_aided_budget_passes_its_recheck(allocated):
+    mission, result = allocated
+    assert result.allocation.feasible and result.converged and result.feasible
+    # independent re-check: the aided covariance of an IMU built from the allocated specs
+    specs = result.allocation.specs
+    imu = sensors.IMUSpec(
+        gyro=sensors.SensorSpec(bias=specs["gyro_bias"], random_walk=mission.imu.gyro.random_walk),
+        accel=sensors.SensorSpec(
+            bias=specs["accel_bias"], random_walk=mission.imu.accel.random_walk
+        ),
+    )
+    run = aided.aided_covariance(
+        imu, LAT, measurements=mission.aids, duration=300.0, initial=mission.initial, budget=False
+    )
+    inside = (run.t > 240.0) & (run.t <= 300.0)
+    assert np.max(run.r95[inside]) <= 30.0 * (1 + 1e-9)
+    assert result.history[0] == {
+        "gyro_bias": 0.5 * units.DEG_PER_HOUR,
+        "accel_bias": 100 * units.MICRO_G,
+    }
+
+
+def test_with_the_filter_fixed_the_rows_are_exact_and_the_allocation_tight(tmp_path):
+    """A filter with its own IMU keeps its gains whatever the truth: the covariance is then
+    linear in the sources' variances, so the allocation meets 1.960 DRMS <= bound with
+    equality at its active time and the second solve changes nothing."""
+    text = MISSION.replace("BOUND", "30 m") + '\n[filter]\nimu = { grade = "tactical" }\n'
+    mission = aided.load_mission(write(tmp_path, text))
+    result = budget.allocate_aided(mission)
+    assert result.converged and result.iterations <= 2
+    k = budget.STATISTICS_RADIAL["95%"]
+    inside = (result.run.t > 240.0) & (result.run.t <= 300.0)
+    assert k * np.max(result.run.drms[inside]) == pytest.approx(30.0, rel=1e-6)
+
+
+def test_the_grade_choice_is_the_cheapest_that_meets_the_requirement(tmp_path):
+    mission = aided.load_mission(write(tmp_path, MISSION.replace("BOUND", "30 m")))
+    choice = budget.choose_grades(mission)
+    assert choice.grades is not None
+    costs = [c for _g, c, _ok in choice.tried]
+    assert costs == sorted(costs) and [ok for *_x, ok in choice.tried][-1]
+    assert not any(ok for *_x, ok in choice.tried[:-1])  # every cheaper one fails
+
+
+def test_inspro_budget_on_an_aided_mission(tmp_path, capsys, allocated):
+    _mission, result = allocated
+    path = write(tmp_path, MISSION.replace("BOUND", "30 m"))
+    assert cli.main(["budget", str(path), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["feasible"] and data["converged"] and data["recheck"][0]["met"]
+    got = {s["name"]: s["spec_si"] for s in data["sources"]}
+    for name, value in got.items():
+        assert value == pytest.approx(result.allocation.specs[name], rel=1e-9)
+    assert cli.main(["budget", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "deg/h" in out and "ug" in out and "re-check" in out and "(SI)" not in out
+
+
+def test_sources_of_an_aided_budget_name_imu_fields(tmp_path):
+    m = aided.load_mission(write(tmp_path, MISSION.replace("BOUND", "30 m")))
+    assert set(m.sources) == {"gyro_bias", "accel_bias"}
+    assert isinstance(m.sources["gyro_bias"], SourceBudget)
+    assert m.sources["gyro_bias"].reference == pytest.approx(0.5 * units.DEG_PER_HOUR)
