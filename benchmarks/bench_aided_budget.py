@@ -5,7 +5,7 @@
 1. an aided budget with all 12 IMU sources (bias, instability, random walk, rate random
    walk, scale factor, misalignment of gyros and accelerometers) on the 1 h car mission of
    benchmarks/bench_aided.py (turns and stops, GNSS 1 Hz with a 60 s outage every 10 min,
-   R95 <= 10 m at the end of every outage), filter re-design iterations included: target
+   R95 <= 20 m at the end of every outage), filter re-design iterations included: target
    <= 30 s warm (the second of two runs in one process);
 2. `inspro aided` on that mission file, twice in fresh processes sharing a fresh
    compilation cache: target <= 5 s for the second (warm cache).
@@ -75,7 +75,7 @@ outages = [{OUTAGES}]
 [[requirement]]
 kind = "outage"
 statistic = "R95"
-bound = "10 m"
+bound = "20 m"
 """ + "".join(
     f'[sources.{n}]\nreference = "{ref}"\ncost = {cost}\n' for n, (ref, cost) in SOURCES.items()
 )

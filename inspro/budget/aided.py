@@ -8,7 +8,8 @@ statistic as a factor on the DRMS valid for any error ellipse: R95 <= 1.960 DRMS
 0.833 DRMS). But the filter is designed for the IMU it is given (its bias states, its noise
 model), so its gains move with the specs: :func:`allocate_aided` re-designs the filter for
 the allocated specs, recomputes the rows and solves again until the specs settle (a fixed
-point; the iterations and whether they converged are reported). The final allocation is
+point; the iterations and whether they converged are reported; a spec seen walking to one
+of its limits is sent there, :data:`WALK`). The final allocation is
 re-checked by the aided covariance analysis with the filter designed for it, on the exact
 statistics, at every time a requirement holds at (every IMU step of every outage).
 
@@ -175,6 +176,8 @@ def allocate_aided(
             if not alloc.feasible:
                 break
             new = {n: float(alloc.specs[n]) for n in mission.sources}
+            if len(history) >= 2:
+                new = _towards_limits(mission.sources, history[-2], specs, new)
             change = max(abs(new[n] - specs[n]) / max(abs(specs[n]), 1e-300) for n in new)
             specs = new
             history.append(dict(specs))
@@ -190,6 +193,31 @@ def allocate_aided(
     return AidedBudget(
         alloc, imu, iterations, converged, tuple(history), run, check_requirements(mission, run)
     )
+
+
+#: A spec that moved by this factor, the same way, in two successive re-designs is walking
+#: to a limit: the next filter is designed for the limit itself.
+WALK = 1.5
+
+
+def _towards_limits(sources: dict, before: dict, now: dict, new: dict) -> dict:
+    """Specs for the next re-design. A turn-on bias the aided filter estimates barely
+    contributes whatever its size, so each re-design (the filter estimating it better)
+    relaxes it again by a factor and the specs creep to their upper limit; seen twice, the
+    spec goes to the limit at once (the next allocation, on rows computed there, moves it
+    back if that was too far)."""
+    out = dict(new)
+    for name, value in new.items():
+        sb = sources[name]
+        if sb.fixed is not None or before[name] <= 0 or now[name] <= 0:
+            continue
+        lo, hi = sb.limits
+        r1, r2 = now[name] / before[name], value / now[name]
+        if r1 > WALK and r2 > WALK:
+            out[name] = hi
+        elif r1 < 1 / WALK and r2 < 1 / WALK:
+            out[name] = lo
+    return out
 
 
 @dataclasses.dataclass(frozen=True)
