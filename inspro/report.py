@@ -1,4 +1,5 @@
-"""A self-contained HTML report of a budget study: mission, assumptions, allocation, plots.
+"""A self-contained HTML report of a budget study (mission, assumptions, allocation, plots)
+or of an aided mission (outages, budget, requirements, the timeline, the allocation).
 
 One file (figures embedded as PNG data URIs), written whole or not at all, that a user can
 send to a colleague::
@@ -20,7 +21,14 @@ from matplotlib.figure import Figure
 from . import __version__, budget, plots, schuler, units
 from ._io import write_atomic
 
-__all__ = ["build_report", "figures", "render", "write_report"]
+__all__ = [
+    "build_report",
+    "figures",
+    "render",
+    "render_aided",
+    "write_aided_report",
+    "write_report",
+]
 
 #: Times at which the report re-evaluates the forward model for its mission figure.
 CURVE_POINTS = 500
@@ -161,12 +169,131 @@ def render(result: budget.StudyResult) -> str:
     parts.append("<h2>Figures</h2>")
     for alt, fig in figures(result):
         parts.append(f'<img alt="{html.escape(alt)}" src="{_png(fig)}">')
-    style = (
-        "body{font-family:sans-serif;max-width:960px;margin:2em auto;color:#222}"
-        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:4px 8px;text-align:left}"
-        "th{background:#eee}img{max-width:100%}"
-    )
-    return f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(name)}</title><style>{style}</style></head><body>{''.join(parts)}</body></html>"
+    return _page(name, parts)
+
+
+_STYLE = (
+    "body{font-family:sans-serif;max-width:960px;margin:2em auto;color:#222}"
+    "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:4px 8px;text-align:left}"
+    "th{background:#eee}img{max-width:100%}"
+)
+
+
+def _page(name: str, parts) -> str:
+    return f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(name)}</title><style>{_STYLE}</style></head><body>{''.join(parts)}</body></html>"
+
+
+def render_aided(mission, run, checks, result=None) -> str:
+    """The report's HTML text for an aided mission (:class:`inspro.aided.AidedMission`):
+    the mission, the outage table, the budget at the worst outage, the requirements, the
+    timeline figure; with ``result`` (:func:`inspro.budget.allocate_aided`) the allocation
+    and its re-check."""
+    from . import sensors
+    from .aided import describe_aid
+
+    worst = max(run.outages, key=lambda o: o.r95) if run.outages else None
+    at = worst.end if worst else float(run.t[-1])
+    parts = [
+        f"<h1>inspro aided report: {html.escape(mission.name)}</h1>",
+        f"<p>inspro {__version__}, {datetime.date.today().isoformat()}</p>",
+        "<h2>Mission</h2>",
+        _table(
+            ["item", "value"],
+            [
+                ["duration", f"{mission.duration:g} s, step {mission.step:g} s"],
+                ["vertical channel", mission.vertical],
+                *[
+                    ["IMU " + line.split(":")[0], line.split(": ", 1)[1]]
+                    for line in sensors.describe(mission.imu).splitlines()
+                ],
+                *[["aid", describe_aid(a)] for a in mission.aids],
+                [
+                    "filter",
+                    "13/15-state (navigation errors, a bias per sensor axis), designed "
+                    "for " + ("its own IMU" if mission.filter.imu is not None else "the true IMU"),
+                ],
+            ],
+        ),
+        "<h2>Outages</h2>",
+        _table(
+            ["outage [s]", "DRMS [m]", "CEP50 [m]", "R95 [m]", "max R95 [m]"],
+            [
+                [
+                    f"{o.start:g} - {o.end:g}",
+                    f"{o.drms:.4g}",
+                    f"{o.cep50:.4g}",
+                    f"{o.r95:.4g}",
+                    f"{o.max_r95:.4g}",
+                ]
+                for o in run.outages
+            ],
+        ),
+        f"<h2>Error budget at {at:g} s</h2>",
+        _table(
+            ["source", "1-sigma [m]", "share of variance"],
+            [[g, f"{sg:.4g}", f"{100 * f:.1f} %"] for g, sg, f in run.budget_table(at)],
+        ),
+        "<h2>Requirements</h2>",
+        _table(
+            ["requirement", "worst [m]", "at [s]", "verdict"],
+            [
+                [
+                    c.requirement.describe(),
+                    f"{c.worst:.4g}",
+                    f"{c.at:g}",
+                    "met" if c.met else "NOT MET",
+                ]
+                for c in checks
+                if c.applies
+            ],
+        ),
+        f'<img alt="timeline" src="{_png(plots.aided_errors(run, mission.requirements))}">',
+    ]
+    if result is not None:
+        alloc = result.allocation
+        parts.append("<h2>Allocation (filter re-designed for the specs)</h2>")
+        if alloc.feasible:
+            parts.append(
+                _table(
+                    ["source", "spec", "cost"],
+                    [
+                        [s, alloc.specs_display[s], f"{alloc.cost_by_source[s]:,.0f}"]
+                        for s in mission.sources
+                    ],
+                )
+            )
+            verdicts = "; ".join(
+                f"{c.requirement.describe()}: worst {c.worst:.4g} m, {'met' if c.met else 'NOT MET'}"
+                for c in result.checks
+            )
+            parts.append(
+                f"<p>Total cost <b>{alloc.cost:,.0f}</b>; {result.iterations} re-designs, "
+                f"{'converged' if result.converged else 'not converged'}; re-check: {verdicts}.</p>"
+            )
+            fig = plots.aided_errors(result.run, mission.requirements, title="allocated IMU")
+            parts.append(f'<img alt="allocated IMU" src="{_png(fig)}">')
+        else:
+            parts.append(f"<p><b>{html.escape(alloc.diagnosis or '')}</b></p>")
+    return _page(mission.name, parts)
+
+
+def write_aided_report(mission, path) -> bool:
+    """Analyse an aided mission (and allocate its ``[sources]`` if it has any), write the
+    report atomically to ``path``; returns whether every requirement is met (the allocated
+    IMU's when there are sources)."""
+    from .aided import check_requirements
+
+    run = mission.run()
+    checks = check_requirements(mission, run)
+    result = budget.allocate_aided(mission) if mission.sources else None
+    text = render_aided(mission, run, checks, result)
+
+    def write(tmp):
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+
+    write_atomic(path, write)
+    return result.feasible if result is not None else all(c.met for c in checks)
 
 
 def write_report(study: budget.Study, name: str, path) -> budget.StudyResult:

@@ -233,3 +233,17 @@ def test_sources_of_an_aided_budget_name_imu_fields(tmp_path):
     assert set(m.sources) == {"gyro_bias", "accel_bias"}
     assert isinstance(m.sources["gyro_bias"], SourceBudget)
     assert m.sources["gyro_bias"].reference == pytest.approx(0.5 * units.DEG_PER_HOUR)
+
+
+def test_the_aided_report_holds_the_outages_budget_requirements_and_allocation(
+    tmp_path, capsys, reference
+):
+    path = write(tmp_path, MISSION.replace("BOUND", "30 m"))
+    out = tmp_path / "r.html"
+    assert cli.main(["report", str(path), "-o", str(out)]) == 0
+    text = out.read_text()
+    assert f"{reference.outages[0].r95:.4g}" in text  # the outage's R95, as the API gives it
+    for part in ("<h2>Outages</h2>", "<h2>Requirements</h2>", "re-check", "deg/h"):
+        assert part in text
+    assert text.count("data:image/png;base64,") == 2  # the mission's and the allocated IMU's
+    assert "report written to" in capsys.readouterr().out

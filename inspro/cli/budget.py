@@ -307,7 +307,10 @@ def add_report_parser(sub) -> None:
 def _run_report(args) -> int:
     from .. import budget, report
     from .._io import check_output_path
+    from .aided import is_aided_mission
 
+    if is_aided_mission(args.study):
+        return _run_aided_report(args)
     try:
         out = check_output_path(args.output, (".html", ".htm"), "--output")
         study = budget.load_study(args.study)
@@ -328,3 +331,24 @@ def _run_report(args) -> int:
         if not result.feasible:
             print(result.allocation.diagnosis)
     return 0 if result.feasible else 1  # as `inspro budget`
+
+
+def _run_aided_report(args) -> int:
+    """``inspro report MISSION.toml``: the aided report (exit 1 when a requirement fails)."""
+    from .. import report
+    from .._io import check_output_path
+    from ..aided import load_mission
+
+    try:
+        out = check_output_path(args.output, (".html", ".htm"), "--output")
+        mission = load_mission(args.study)
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+    if getattr(args, "csv", None) is not None:
+        raise UsageError("--csv: for an aided mission use inspro aided --csv")
+    ok = report.write_aided_report(mission, out)
+    if args.json:
+        print(json.dumps({"report": str(out), "mission": mission.name, "met": ok}))
+    else:
+        print(f"report written to {out}")
+    return 0 if ok else 1
