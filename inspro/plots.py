@@ -474,7 +474,12 @@ def aided_errors(
     ax1.plot(th, run.drms / scale, color="k", lw=1.4, label="DRMS (true)")
     ax1.plot(th, run.drms_filter / scale, color="k", lw=1.0, ls="--", label="DRMS (filter's own)")
     for req in requirements:
-        ax1.axhline(req.bound / scale, color="C0", lw=1.0, ls=":", label=req.describe())
+        if req.kind == "rate":  # a bound that grows from its start on
+            on = req.mask(run.t, run.outages)
+            ax1.plot(th[on], req.bound_at(run.t[on]) / scale, color="C0", lw=1.0, ls=":",
+                     label=req.describe())  # fmt: skip
+        else:
+            ax1.axhline(req.bound / scale, color="C0", lw=1.0, ls=":", label=req.describe())
     ax1.set_ylabel(f"horizontal error [{length_unit}]")
     ax1.grid(alpha=0.3)
     ax1.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))

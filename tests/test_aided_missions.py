@@ -247,3 +247,66 @@ def test_the_aided_report_holds_the_outages_budget_requirements_and_allocation(
         assert part in text
     assert text.count("data:image/png;base64,") == 2  # the mission's and the allocated IMU's
     assert "report written to" in capsys.readouterr().out
+
+
+RATE_MISSION = """
+[mission]
+step = "10 s"
+duration = "2 h"
+
+[trajectory]
+latitude = "45 deg"
+
+[imu]
+grade = "navigation"
+
+[initial]
+attitude = ["0.1 mrad", "0.1 mrad", "0.2 deg"]
+
+[[aid]]
+type = "gnss-position"
+sigma = "2 m"
+rate = "0.1 Hz"
+outages = [["10 min", "2 h"]]
+
+[[requirement]]
+kind = "rate"
+statistic = "R95"
+rate = "RATE"
+from = "10 min"
+grace = "1 h"
+
+[sources.gyro_bias]
+reference = "0.005 deg/h"
+cost = 30000
+
+[sources.accel_bias]
+reference = "25 ug"
+cost = 10000
+
+[sources.arw]
+reference = "0.002 deg/sqrt(h)"
+cost = 20000
+"""
+
+
+def test_a_drift_rate_after_the_aiding_ends(tmp_path):
+    """Free-inertial from 10 min: R95 <= rate x (t - 600 s) from 70 min on; the check is the
+    worst ratio over those times, and the budget's allocation meets it in the re-check."""
+    m = aided.load_mission(write(tmp_path, RATE_MISSION.replace("RATE", "1 nmi/h")))
+    (req,) = m.requirements
+    assert req.kind == "rate" and req.bound == pytest.approx(units.NMI_PER_HOUR)
+    run = m.run(budget=False)
+    (check,) = aided.check_requirements(m, run)
+    on = run.t >= 600.0 + 3600.0
+    ratio = run.r95[on] / (units.NMI_PER_HOUR * (run.t[on] - 600.0))
+    assert check.at == run.t[on][np.argmax(ratio)] and check.met == (ratio.max() <= 1)
+    assert not check.met  # navigation-grade ARW misses it by 9 %: the budget must buy better
+    result = budget.allocate_aided(m, max_iterations=12)
+    assert result.feasible and result.converged
+    (recheck,) = result.checks
+    on = result.run.t >= 4200.0
+    worst = np.max(result.run.r95[on] / (units.NMI_PER_HOUR * (result.run.t[on] - 600.0)))
+    assert worst <= 1 + 1e-9 and recheck.met
+    with pytest.raises(ValueError, match="needs 'rate'"):
+        aided.load_mission(write(tmp_path, RATE_MISSION.replace('rate = "RATE"', 'bound = "1 m"')))

@@ -21,8 +21,9 @@ Schema (every value a string with its unit; see ``examples/*-aided.toml``)::
     [filter]        imu (as [imu]; default the true one), initial (default the true one),
                     measurement_sigma = {"GNSS position noise" = "3 m"}
     [[requirement]] kind = "outage" (statistic at the end of, and through, every outage) |
-                    "aided" (while no outage, from ``from``); statistic = R95 | DRMS | CEP50;
-                    bound
+                    "aided" (while no outage, from ``from``), with bound; or "rate" (drift
+                    rate after ``from``: rate = "1 nmi/h", grace = "1 h"); statistic = R95 |
+                    DRMS | CEP50
     [sources.NAME]  cost models for ``inspro budget`` (NAME in :data:`AIDED_SOURCES`)
 """
 
@@ -103,37 +104,60 @@ AIDED_SOURCES = {
 
 @dataclasses.dataclass(frozen=True)
 class MissionRequirement:
-    """A requirement on the filtered INS's horizontal error [m].
+    """A requirement on the filtered INS's horizontal error.
 
     Attributes:
         kind: ``"outage"`` (the statistic at the end of every outage, and through it, is at
-            most ``bound``) or ``"aided"`` (at every time outside the outages from ``start``).
-        statistic: ``"R95"``, ``"DRMS"`` or ``"CEP50"``; bound: [m]; start: [s].
+            most ``bound``), ``"aided"`` (at every time outside the outages from ``start``)
+            or ``"rate"`` (free-inertial drift rate: at most ``bound`` x (t - ``start``)
+            from ``start`` + ``grace`` on, e.g. 1 nmi/h after the aiding ends at ``start``).
+        statistic: ``"R95"``, ``"DRMS"`` or ``"CEP50"``; bound: [m] (``"rate"``: [m/s]);
+        start: [s]; grace: [s] (``"rate"`` only; default 1 h).
     """
 
     kind: str
     statistic: str
     bound: float
     start: float = 0.0
+    grace: float = 3600.0
 
     def __post_init__(self):
-        if self.kind not in ("outage", "aided"):
-            raise ValueError(f"requirement kind={self.kind!r}; expected 'outage' or 'aided'")
+        if self.kind not in ("outage", "aided", "rate"):
+            raise ValueError(
+                f"requirement kind={self.kind!r}; expected 'outage', 'aided' or 'rate'"
+            )
         if self.statistic not in _STATISTICS:
             raise ValueError(
                 f"requirement statistic={self.statistic!r}; expected one of {', '.join(_STATISTICS)}"
             )
+        unit = "m/s" if self.kind == "rate" else "m"
         if not (math.isfinite(self.bound) and self.bound > 0):
-            raise ValueError(f"requirement bound={self.bound!r} m must be positive")
+            raise ValueError(f"requirement bound={self.bound!r} {unit} must be positive")
+        if not (math.isfinite(self.grace) and self.grace >= 0):
+            raise ValueError(f"requirement grace={self.grace!r} s must be >= 0")
 
     def describe(self) -> str:
+        if self.kind == "rate":
+            return (
+                f"{self.statistic} <= {units.to(self.bound, 'nmi/h'):.4g} nmi/h x (t - "
+                f"{self.start:g} s) from {self.start + self.grace:g} s"
+            )
         where = "at the end of every outage" if self.kind == "outage" else "while aided"
         after = f" from {self.start:g} s" if self.kind == "aided" and self.start > 0 else ""
         return f"{self.statistic} <= {self.bound:g} m {where}{after}"
 
+    def bound_at(self, t) -> np.ndarray:
+        """The bound [m] at the times ``t`` [s]."""
+        t = np.asarray(t, dtype=float)
+        if self.kind == "rate":
+            return self.bound * np.maximum(t - self.start, 0.0)
+        return np.full(t.shape, self.bound)
+
     def mask(self, t, outages) -> np.ndarray:
         """(T,) the times of ``t`` [s] the requirement holds at."""
         t = np.asarray(t, dtype=float)
+        if self.kind == "rate":
+            return t >= self.start + max(self.grace, 1e-9)
         inside = np.zeros(len(t), bool)
         for o in outages:
             inside |= (t > o.start) & (t <= o.end)
@@ -343,15 +367,21 @@ def _periodic(table, where: str, horizon: float) -> tuple:
 
 
 def _requirement(table, where: str) -> MissionRequirement:
-    check_keys(table, ("kind", "statistic", "bound", "from"), where)
-    for key in ("kind", "bound"):
-        if key not in table:
-            raise ValueError(f"{where}: needs {key!r}")
+    check_keys(table, ("kind", "statistic", "bound", "rate", "from", "grace"), where)
+    if "kind" not in table:
+        raise ValueError(f"{where}: needs 'kind' (outage, aided or rate)")
+    rate = table["kind"] == "rate"
+    key, dim = ("rate", "velocity") if rate else ("bound", "length")
+    if key not in table or ("bound" if rate else "rate") in table:
+        raise ValueError(f"{where}: a {table['kind']!r} requirement needs {key!r} (only)")
+    if "grace" in table and not rate:
+        raise ValueError(f"{where}: 'grace' applies to a 'rate' requirement only")
     start = _value(table, "from", "time", where, "s") if "from" in table else 0.0
+    grace = _value(table, "grace", "time", where, "h") if "grace" in table else 3600.0
     try:
         return MissionRequirement(
-            str(table["kind"]), str(table.get("statistic", "R95")),
-            _value(table, "bound", "length", where), start,
+            str(table["kind"]), str(table.get("statistic", "R95")), _value(table, key, dim, where),
+            start, grace,
         )  # fmt: skip
     except ValueError as err:
         raise ValueError(f"{where}: {err}") from None
@@ -433,7 +463,8 @@ class RequirementCheck:
 
 
 def check_requirements(mission: AidedMission, run) -> tuple[RequirementCheck, ...]:
-    """Each requirement of ``mission`` on an :class:`~inspro.aided.AidedCovariance` of it."""
+    """Each requirement of ``mission`` on an :class:`~inspro.aided.AidedCovariance` of it:
+    where the statistic comes closest to (or beyond) its bound."""
     out = []
     for req in mission.requirements:
         y = np.asarray(getattr(run, req.statistic.lower()))
@@ -441,9 +472,12 @@ def check_requirements(mission: AidedMission, run) -> tuple[RequirementCheck, ..
         if not np.any(mask):
             out.append(RequirementCheck(req, math.nan, math.nan, True, applies=False))
             continue
-        k = int(np.flatnonzero(mask)[np.argmax(y[mask])])
-        worst = float(y[k])
-        out.append(RequirementCheck(req, worst, float(run.t[k]), worst <= req.bound * (1 + 1e-9)))
+        idx = np.flatnonzero(mask)
+        ratio = y[idx] / req.bound_at(run.t[idx])
+        k = int(idx[np.argmax(ratio)])
+        out.append(
+            RequirementCheck(req, float(y[k]), float(run.t[k]), float(np.max(ratio)) <= 1 + 1e-9)
+        )
     return tuple(out)
 
 

@@ -103,7 +103,8 @@ def _constraints(mission, run):
             keep = np.union1d(keep, [k for k in ends if k in set(idx.tolist())])
         for k in keep:
             t = float(run.t[k])
-            bounds[t] = min(bounds.get(t, math.inf), req.bound / _K[req.statistic])
+            b = float(req.bound_at(np.array([t]))[0]) / _K[req.statistic]
+            bounds[t] = min(bounds.get(t, math.inf), b)
     if not bounds:
         raise ValueError("the mission has no requirement that applies to any of its times")
     times = np.array(sorted(bounds))
@@ -158,35 +159,34 @@ def allocate_aided(
         requirement = Requirement(
             statistic="1-sigma", profile=tuple(zip(times, bound, strict=True))
         )
-        iterations = 0
+        iterations, allow_jumps, pre_jump = 0, True, None
         while iterations < max_iterations:
             iterations += 1
-            rows = _rows(run, times)
-            sens, sources = {}, {}
-            for name, sb in mission.sources.items():
-                group = AIDED_SOURCES[name][3]
-                row = rows.pop(group, np.zeros(len(times)))
-                sens[name] = row / specs[name] if specs[name] > 0 else row
-                sources[name] = sb
-            for group, row in rows.items():  # the rest consume the budget as they are
-                sens[group], sources[group] = row, SourceBudget(fixed=1.0)
-            alloc = Allocator.from_sensitivities(
-                times, sens, requirement, sources, radial=True
-            ).solve()
+            alloc = _solve(mission, run, times, requirement, specs)
             if not alloc.feasible:
-                break
+                if pre_jump is None:
+                    break
+                # the limit was too far (a filter designed for it lets other errors through):
+                # back to the allocation before the jump, and no more jumps
+                specs, pre_jump, allow_jumps = pre_jump, None, False
+                history.append(dict(specs))
+                run = mission.run(_imu_with(mission.imu, specs))
+                meter.update()
+                continue
             new = {n: float(alloc.specs[n]) for n in mission.sources}
-            if len(history) >= 2:
-                new = _towards_limits(mission.sources, history[-2], specs, new)
-            change = max(abs(new[n] - specs[n]) / max(abs(specs[n]), 1e-300) for n in new)
-            specs = new
+            moved = new
+            if allow_jumps and len(history) >= 2:
+                moved = _towards_limits(mission.sources, history[-2], specs, new)
+            pre_jump = new if moved != new else None
+            change = max(abs(moved[n] - specs[n]) / max(abs(specs[n]), 1e-300) for n in new)
+            specs = moved
             history.append(dict(specs))
-            imu = _imu_with(mission.imu, specs)
-            run = mission.run(imu)  # the filter designed for the new specs: rows and re-check
+            run = mission.run(_imu_with(mission.imu, specs))  # the filter designed for them
             meter.update()
             if change < tolerance:
                 converged = True
                 break
+        imu = _imu_with(mission.imu, specs)
     finally:
         meter.close()
     assert alloc is not None
@@ -218,6 +218,21 @@ def _towards_limits(sources: dict, before: dict, now: dict, new: dict) -> dict:
         elif r1 < 1 / WALK and r2 < 1 / WALK:
             out[name] = lo
     return out
+
+
+def _solve(mission, run, times, requirement, specs) -> Allocation:
+    """One allocation on the rows of ``run`` (the filter designed for ``specs``)."""
+    from ..aided.mission import AIDED_SOURCES
+
+    rows = _rows(run, times)
+    sens, sources = {}, {}
+    for name, sb in mission.sources.items():
+        row = rows.pop(AIDED_SOURCES[name][3], np.zeros(len(times)))
+        sens[name] = row / specs[name] if specs[name] > 0 else row
+        sources[name] = sb
+    for group, row in rows.items():  # the rest consume the budget as they are
+        sens[group], sources[group] = row, SourceBudget(fixed=1.0)
+    return Allocator.from_sensitivities(times, sens, requirement, sources, radial=True).solve()
 
 
 @dataclasses.dataclass(frozen=True)
