@@ -16,6 +16,25 @@ STUDY = DEFAULT_STUDY
 IMU = '[gyro]\nbias = "0.01 deg/h"\n[accel]\nbias = "50 ug"\n'
 
 
+MISSION = """
+[mission]
+step = "1 s"
+duration = "5 min"
+[trajectory]
+latitude = "45 deg"
+[imu]
+grade = "tactical"
+[[aid]]
+type = "gnss-position"
+sigma = "2 m"
+rate = "1 Hz"
+outages = [["4 min", "5 min"]]
+[[requirement]]
+kind = "outage"
+bound = "50 m"
+"""
+
+
 def _edit(old, new):
     assert old in STUDY, old
     return STUDY.replace(old, new)
@@ -88,6 +107,19 @@ ROWS = [
     ("plot into /proc", ["drift", "--plot", "/proc/x.png"], {}, 2, "--plot '/proc/x.png': cannot write in '/proc'"),
     ("report into /proc", ["report", "-o", "/proc/r.html"], {}, 2, "--output '/proc/r.html': cannot write in '/proc'"),
     ("plot onto a directory", ["drift", "--plot", "{dir}/x.png"], {"dir/x.png/": None}, 2, "is a directory"),
+    # --- aided missions: the same strict files, the same one-line errors
+    ("missing mission", ["aided", "{tmp}/none.toml"], {}, 2, "mission file"),
+    ("unknown aid type", ["aided", "{m}"], {"m": MISSION.replace('"gnss-position"', '"gps"')},
+     2, "aid[0].type = 'gps'; expected one of gnss-position"),
+    ("aid faster than the step", ["aided", "{m}"], {"m": MISSION.replace('rate = "1 Hz"', 'rate = "5 Hz"')},
+     2, "faster than the step"),
+    ("outage outside the mission", ["aided", "{m}"], {"m": MISSION.replace('["4 min", "5 min"]', '["5 min", "4 min"]')},
+     2, "must satisfy 0 <= start < end"),
+    ("rate requirement with a bound", ["aided", "{m}"], {"m": MISSION + '[[requirement]]\nkind = "rate"\nbound = "1 m"\n'},
+     2, "needs 'rate' (only)"),
+    ("--grades on a study", ["budget", "{s}", "--grades"], {"s": STUDY}, 2, "--grades: applies to aided missions"),
+    ("unmet aided requirement", ["aided", "{m}"], {"m": MISSION.replace('bound = "50 m"', 'bound = "1 m"')}, 1, "NOT MET"),
+    ("csv into /proc", ["aided", "{m}", "--csv", "/proc/a.csv"], {"m": MISSION}, 2, "--csv '/proc/a.csv': cannot write"),
 ]  # fmt: skip
 
 
