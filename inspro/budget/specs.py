@@ -11,6 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import schuler, units
+from ..aided.mission import AIDED_SOURCES
 from ..earth import WGS84, Earth
 
 #: Gaussian factor k of each statistic for a 1-D zero-mean normal error (None: worst case).
@@ -246,17 +247,12 @@ class SourceBudget:
 
 
 #: Noise terms a budget can allocate (statistical requirements only; their rows come from
-#: the covariance analysis): name -> (triad, SensorSpec field, dimension, covariance group).
+#: the covariance analysis): name -> (triad, SensorSpec field, dimension, covariance group),
+#: the noise entries of the aided budget's table.
 NOISE_SOURCES = {
-    "arw": ("gyro", "random_walk", "angle random walk", "gyro random walk"),
-    "vrw": ("accel", "random_walk", "velocity random walk", "accel random walk"),
-    "gyro_instability": ("gyro", "instability", "angular rate", "gyro bias instability"),
-    "accel_instability": ("accel", "instability", "acceleration", "accel bias instability"),
-    "gyro_rrw": ("gyro", "rate_random_walk", "rate random walk", "gyro rate random walk"),
-    "accel_rrw": (
-        "accel", "rate_random_walk", "acceleration random walk", "accel rate random walk",
-    ),
-}  # fmt: skip
+    name: AIDED_SOURCES[name]
+    for name in ("arw", "vrw", "gyro_instability", "accel_instability", "gyro_rrw", "accel_rrw")
+}
 
 _NOISE_UNITS = {
     "random_walk": ("deg/sqrt(h)", "m/s/sqrt(h)"),
