@@ -46,3 +46,14 @@ def check_keys(table, allowed: Iterable[str], where: str, kind: str = "key") -> 
             raise ValueError(
                 f"{where}: unknown {kind} {key!r}{hint} (expected one of {', '.join(allowed)})"
             )
+
+
+def parse_value(table: dict, key: str, dimension: str, where: str, default_unit: str | None = None):
+    """``table[key]`` (a string with its unit) in SI, of ``dimension``; a ``ValueError``
+    names the place as ``where.key``."""
+    from . import units
+
+    try:
+        return units.parse(str(table[key]), dimension, default_unit=default_unit)
+    except ValueError as err:
+        raise ValueError(f"{where}.{key}: {err}") from None

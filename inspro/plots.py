@@ -484,14 +484,9 @@ def aided_errors(
     ax1.grid(alpha=0.3)
     ax1.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     total = run.P[:, 0, 0] + run.P[:, 1, 1]
-    names = sorted(
-        run.contributions,
-        key=lambda g: -float(np.max(run.contributions[g][:, 0, 0] + run.contributions[g][:, 1, 1])),
-    )
-    share = [
-        (run.contributions[g][:, 0, 0] + run.contributions[g][:, 1, 1]) / np.maximum(total, 1e-300)
-        for g in names
-    ]
+    variance = run.horizontal_variance
+    names = sorted(variance, key=lambda g: -float(np.max(variance[g])))
+    share = [variance[g] / np.maximum(total, 1e-300) for g in names]
     ax2.stackplot(th, share, labels=names, colors=[source_color(g) for g in names], alpha=0.85)
     ax2.set_ylim(0.0, 1.0)
     handles, labels = ax2.get_legend_handles_labels()  # top of the legend = top of the stack

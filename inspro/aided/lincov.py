@@ -143,6 +143,12 @@ class AidedCovariance:
             )
         return k
 
+    @property
+    def horizontal_variance(self) -> dict:
+        """``{group: (T,)}`` each source group's horizontal error variance [m^2] (N + E);
+        they add to the total's."""
+        return {g: c[:, 0, 0] + c[:, 1, 1] for g, c in self.contributions.items()}
+
     def budget_table(self, time: float | None = None) -> list[tuple[str, float, float]]:
         """[(group, horizontal sigma contribution [m], share of variance)] at ``time``
         (default: the end of the worst outage, else the last time), largest first."""

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import sensors, units
-from .._files import check_keys, read_toml
+from .._files import check_keys, parse_value, read_toml
 from ..covariance import InitialUncertainty
 from ..local_level import Trajectory
 from . import measurements as meas
@@ -204,21 +204,13 @@ class AidedMission:
         )  # fmt: skip
 
 
-def _value(table: dict, key: str, dim: str, where: str, default_unit: str | None = None):
-    raw = table[key]
-    try:
-        return units.parse(str(raw), dim, default_unit=default_unit)
-    except ValueError as err:
-        raise ValueError(f"{where}.{key}: {err}") from None
-
-
 def _triple(table: dict, key: str, dim: str, where: str):
     raw = table[key]
     if isinstance(raw, list):
         if len(raw) != 3:
             raise ValueError(f"{where}.{key}: a per-axis list needs three values, got {raw!r}")
-        return np.array([_value({key: v}, key, dim, where) for v in raw])
-    return _value(table, key, dim, where)
+        return np.array([parse_value({key: v}, key, dim, where) for v in raw])
+    return parse_value(table, key, dim, where)
 
 
 def _windows(raw, where: str) -> tuple:
@@ -228,7 +220,7 @@ def _windows(raw, where: str) -> tuple:
     for w in raw:
         if not (isinstance(w, list) and len(w) == 2):
             raise ValueError(f"{where}: {w!r} is not a [start, end] pair")
-        out.append(tuple(_value({"t": x}, "t", "time", where, "s") for x in w))
+        out.append(tuple(parse_value({"t": x}, "t", "time", where, "s") for x in w))
     return tuple(out)
 
 
@@ -262,7 +254,7 @@ def _trajectory(table, where: str, base: Path):
         return _trajectory_csv(base / str(table["file"]), where)
     if "latitude" not in table:
         raise ValueError(f"{where}: needs 'latitude' (or a 'file' of samples)")
-    lat = _value(table, "latitude", "angle", where, "deg")
+    lat = parse_value(table, "latitude", "angle", where, "deg")
     if abs(lat) >= math.pi / 2:
         raise ValueError(f"{where}.latitude = {table['latitude']!r} must lie inside (-90, 90) deg")
     if "legs" not in table:
@@ -278,16 +270,18 @@ def _trajectory(table, where: str, base: Path):
             raise ValueError(f"{here}: needs 'duration'")
         legs.append(
             (
-                _value(leg, "duration", "time", here, "s"),
-                _value(leg, "speed", "velocity", here) if "speed" in leg else None,
-                _value(leg, "turn", "angle", here, "deg") if "turn" in leg else 0.0,
+                parse_value(leg, "duration", "time", here, "s"),
+                parse_value(leg, "speed", "velocity", here) if "speed" in leg else None,
+                parse_value(leg, "turn", "angle", here, "deg") if "turn" in leg else 0.0,
             )
         )
     opt: dict = {
-        "speed": _value(table, "speed", "velocity", where) if "speed" in table else 0.0,
-        "heading": _value(table, "heading", "angle", where, "deg") if "heading" in table else 0.0,
-        "altitude": _value(table, "altitude", "length", where) if "altitude" in table else 0.0,
-        "longitude": _value(table, "longitude", "angle", where, "deg")
+        "speed": parse_value(table, "speed", "velocity", where) if "speed" in table else 0.0,
+        "heading": parse_value(table, "heading", "angle", where, "deg")
+        if "heading" in table
+        else 0.0,
+        "altitude": parse_value(table, "altitude", "length", where) if "altitude" in table else 0.0,
+        "longitude": parse_value(table, "longitude", "angle", where, "deg")
         if "longitude" in table
         else 0.0,
     }
@@ -331,9 +325,9 @@ def _aid(table, where: str, horizon: float):
     check_keys(table, _AID_COMMON + extras, where)
     kw: dict = {}
     if "sigma" in table:
-        kw["sigma"] = _value(table, "sigma", sigma_dim, where)
+        kw["sigma"] = parse_value(table, "sigma", sigma_dim, where)
     if "rate" in table:
-        kw["rate"] = _value(table, "rate", "frequency", where, "Hz")
+        kw["rate"] = parse_value(table, "rate", "frequency", where, "Hz")
     for key in ("outages", "windows"):
         if key in table:
             kw[key] = _windows(table[key], f"{where}.{key}")
@@ -358,7 +352,7 @@ def _aid(table, where: str, horizon: float):
 def _periodic(table, where: str, horizon: float) -> tuple:
     """Windows repeating every ``period``: ``stance = [start, end]`` within each (a foot's
     stance phase in every stride), up to ``horizon`` [s] (the mission's end)."""
-    period = _value(table, "period", "time", where, "s")
+    period = parse_value(table, "period", "time", where, "s")
     ((a, b),) = _windows([table["stance"]], f"{where}.stance")
     if not (period > 0 and b <= period):
         raise ValueError(f"{where}: stance {table['stance']!r} must lie within the period")
@@ -376,11 +370,11 @@ def _requirement(table, where: str) -> MissionRequirement:
         raise ValueError(f"{where}: a {table['kind']!r} requirement needs {key!r} (only)")
     if "grace" in table and not rate:
         raise ValueError(f"{where}: 'grace' applies to a 'rate' requirement only")
-    start = _value(table, "from", "time", where, "s") if "from" in table else 0.0
-    grace = _value(table, "grace", "time", where, "h") if "grace" in table else 3600.0
+    start = parse_value(table, "from", "time", where, "s") if "from" in table else 0.0
+    grace = parse_value(table, "grace", "time", where, "h") if "grace" in table else 3600.0
     try:
         return MissionRequirement(
-            str(table["kind"]), str(table.get("statistic", "R95")), _value(table, key, dim, where),
+            str(table["kind"]), str(table.get("statistic", "R95")), parse_value(table, key, dim, where),
             start, grace,
         )  # fmt: skip
     except ValueError as err:
@@ -399,13 +393,13 @@ def load_mission(path) -> AidedMission:
     m = raw.get("mission", {})
     check_keys(m, _MISSION_KEYS, f"{where}: [mission]")
     traj = _trajectory(raw["trajectory"], f"{where}: trajectory", base)
-    step = _value(m, "step", "time", f"{where}: mission", "s") if "step" in m else 1.0
+    step = parse_value(m, "step", "time", f"{where}: mission", "s") if "step" in m else 1.0
     if isinstance(traj, Trajectory):
         duration = traj.duration
     elif "duration" not in m:
         raise ValueError(f"{where}: [mission] needs 'duration' for a stationary vehicle")
     if "duration" in m:
-        duration = _value(m, "duration", "time", f"{where}: mission", "s")
+        duration = parse_value(m, "duration", "time", f"{where}: mission", "s")
     if not (step > 0 and duration >= step):
         raise ValueError(f"{where}: mission step {step:g} s and duration {duration:g} s conflict")
     duration = step * math.floor(duration / step + 1e-9)  # a whole number of steps
@@ -425,7 +419,9 @@ def load_mission(path) -> AidedMission:
             raise ValueError(
                 f"{where}: filter.measurement_sigma: no aid is named {name!r} ({', '.join(kinds)})"
             )
-        sig[name] = _value({name: value}, name, kinds[name], f"{where}: filter.measurement_sigma")
+        sig[name] = parse_value(
+            {name: value}, name, kinds[name], f"{where}: filter.measurement_sigma"
+        )
     design = FilterDesign(
         imu=_imu(f["imu"], f"{where}: [filter.imu]", base) if "imu" in f else None,
         initial=_initial(f["initial"], f"{where}: [filter.initial]") if "initial" in f else None,

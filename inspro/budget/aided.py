@@ -72,14 +72,13 @@ class AidedBudget:
 def _imu_with(imu, specs: dict):
     """``imu`` with each allocated source's field set on all three axes."""
     from ..aided.mission import AIDED_SOURCES
-    from ..sensors import IMUSpec, SensorSpec
 
-    fields = {"gyro": dataclasses.asdict(imu.gyro), "accel": dataclasses.asdict(imu.accel)}
     for name, value in specs.items():
         if name in AIDED_SOURCES:
             triad, field, _dim, _group = AIDED_SOURCES[name]
-            fields[triad][field] = float(value)
-    return IMUSpec(gyro=SensorSpec(**fields["gyro"]), accel=SensorSpec(**fields["accel"]))
+            sensor = dataclasses.replace(getattr(imu, triad), **{field: float(value)})
+            imu = dataclasses.replace(imu, **{triad: sensor})
+    return imu
 
 
 def _constraints(mission, run):
@@ -98,9 +97,10 @@ def _constraints(mission, run):
                 .astype(int)
             )
         ]
-        if req.kind == "outage":
-            ends = [run.index(o.end) for o in run.outages]
-            keep = np.union1d(keep, [k for k in ends if k in set(idx.tolist())])
+        if req.kind == "outage":  # every outage's end is a constraint time
+            keep = np.union1d(
+                keep, np.intersect1d(np.array([run.index(o.end) for o in run.outages], int), idx)
+            )
         for k in keep:
             t = float(run.t[k])
             b = float(req.bound_at(np.array([t]))[0]) / _K[req.statistic]
@@ -114,10 +114,7 @@ def _constraints(mission, run):
 def _rows(run, times) -> dict:
     """``{group: (T,) DRMS [m]}`` of every source group at ``times``."""
     idx = [run.index(t) for t in times]
-    return {
-        g: np.sqrt(np.maximum(c[idx, 0, 0] + c[idx, 1, 1], 0.0))
-        for g, c in run.contributions.items()
-    }
+    return {g: np.sqrt(np.maximum(v[idx], 0.0)) for g, v in run.horizontal_variance.items()}
 
 
 def allocate_aided(

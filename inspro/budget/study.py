@@ -8,7 +8,7 @@ from pathlib import Path
 
 from .. import catalog as catalog_module
 from .. import units
-from .._files import check_keys, parse_toml, read_toml
+from .._files import check_keys, parse_toml, parse_value, read_toml
 from .specs import NOISE_SOURCES, Mission, Requirement, SourceBudget
 
 _TABLES = ("mission", "requirement", "sources", "catalog")
@@ -91,13 +91,6 @@ class Study:
     slots: dict | None = None
 
 
-def _parse(table: dict, key: str, dimension: str, where: str, default_unit: str | None = None):
-    try:
-        return units.parse(str(table[key]), dimension, default_unit=default_unit)
-    except ValueError as err:
-        raise ValueError(f"{where}.{key}: {err}") from None
-
-
 def load_study(path=None) -> Study:
     """Read a study TOML file (``None``: :data:`DEFAULT_STUDY`). Schema in the README."""
     if path is None:
@@ -114,10 +107,10 @@ def load_study(path=None) -> Study:
     for key in ("duration", "latitude"):
         if key not in m:
             raise ValueError(f"{where}: [mission] needs {key!r}")
-    duration = _parse(m, "duration", "time", "mission", "h")
+    duration = parse_value(m, "duration", "time", "mission", "h")
     if not duration > 0:
         raise ValueError(f"{where}: mission.duration = {m['duration']!r} must be positive")
-    latitude = _parse(m, "latitude", "angle", "mission", "deg")
+    latitude = parse_value(m, "latitude", "angle", "mission", "deg")
     if abs(latitude) > math.pi / 2 * (1 + 1e-12):
         raise ValueError(f"{where}: mission.latitude = {m['latitude']!r} is outside [-90, 90] deg")
     points = m.get("points", 241)
@@ -132,15 +125,15 @@ def load_study(path=None) -> Study:
     )
     kw = {"statistic": r.get("statistic", "95%")}
     if "bound" in r:
-        kw["bound"] = _parse(r, "bound", "length", "requirement")
+        kw["bound"] = parse_value(r, "bound", "length", "requirement")
         if not kw["bound"] > 0:
             raise ValueError(f"{where}: requirement.bound = {r['bound']!r} must be positive")
     if "rate" in r:
-        kw["rate"] = _parse(r, "rate", "velocity", "requirement")
+        kw["rate"] = parse_value(r, "rate", "velocity", "requirement")
         if not kw["rate"] > 0:
             raise ValueError(f"{where}: requirement.rate = {r['rate']!r} must be positive")
     if "grace" in r:
-        kw["grace"] = _parse(r, "grace", "time", "requirement", "h")
+        kw["grace"] = parse_value(r, "grace", "time", "requirement", "h")
         if not 0 <= kw["grace"] < duration:
             raise ValueError(
                 f"{where}: requirement.grace = {r['grace']!r} must lie within the mission "
@@ -183,7 +176,7 @@ def load_study(path=None) -> Study:
                     f"{where}: [{here}] correlation_time applies to gyro_instability and "
                     "accel_instability only"
                 )
-            extra["correlation_time"] = _parse(body, "correlation_time", "time", here, "h")
+            extra["correlation_time"] = parse_value(body, "correlation_time", "time", here, "h")
         body = {k: v for k, v in body.items() if k not in ("tie", "correlation_time")}
         sources[name] = parse_source(body, dim, here, where, extra)
     cat, slots = None, None
@@ -257,7 +250,7 @@ def parse_source(body: dict, dim: str, here: str, where: str, extra: dict | None
             f"{where}: [{here}] has 'fixed' and {others}: a fixed spec has no cost model"
         )
     if "fixed" in body:
-        return SourceBudget(fixed=_parse(body, "fixed", dim, here), **extra)
+        return SourceBudget(fixed=parse_value(body, "fixed", dim, here), **extra)
     for key in ("reference", "cost"):
         if key not in body:
             raise ValueError(f"{where}: [{here}] needs {key!r} (or 'fixed')")
@@ -267,11 +260,11 @@ def parse_source(body: dict, dim: str, here: str, where: str, extra: dict | None
             raise ValueError(f"{where}: {here}.{key} = {value!r} must be a number")
     try:
         return SourceBudget(
-            reference=_parse(body, "reference", dim, here),
+            reference=parse_value(body, "reference", dim, here),
             cost=float(body["cost"]),
             exponent=float(body.get("exponent", 1.0)),
-            lower=_parse(body, "lower", dim, here) if "lower" in body else None,
-            upper=_parse(body, "upper", dim, here) if "upper" in body else None,
+            lower=parse_value(body, "lower", dim, here) if "lower" in body else None,
+            upper=parse_value(body, "upper", dim, here) if "upper" in body else None,
             **extra,
         )
     except ValueError as err:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import units
+from .._io import write_csv
 from .common import (
     LENGTH_UNITS,
     UsageError,
@@ -15,7 +16,6 @@ from .common import (
     fmt_time,
     plot_path,
     text_table,
-    write_csv,
 )
 
 
@@ -75,8 +75,8 @@ def _run_aided(args) -> int:
             "r95_m": run.r95,
             "filter_drms_m": run.drms_filter,
         }
-        for g, c in run.contributions.items():
-            cols[f"{g} horizontal sigma_m"] = np.sqrt(np.maximum(c[:, 0, 0] + c[:, 1, 1], 0.0))
+        for g, v in run.horizontal_variance.items():
+            cols[f"{g} horizontal sigma_m"] = np.sqrt(np.maximum(v, 0.0))
         write_csv(csv, cols)
 
     def rms_drms(o) -> float:  # the RMS over the outage of the horizontal error

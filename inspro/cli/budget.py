@@ -10,6 +10,7 @@ import sys
 import numpy as np
 
 from .. import units
+from .._io import write_csv
 from .common import (
     UsageError,
     add_csv_flag,
@@ -19,7 +20,6 @@ from .common import (
     ensure_finite,
     fmt_time,
     plot_path,
-    write_csv,
 )
 
 

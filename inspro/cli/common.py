@@ -21,8 +21,13 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def field_attr(flag: str) -> str:
+    """The argparse attribute of a flag: ``--gyro-drift`` -> ``gyro_drift``."""
+    return flag.lstrip("-").replace("-", "_")
+
+
 def parse_flag(args, flag: str, expected: str, default_unit: str | None = None) -> float:
-    text = getattr(args, flag.lstrip("-").replace("-", "_"))
+    text = getattr(args, field_attr(flag))
     try:
         return units.parse(text, expected, default_unit=default_unit)
     except ValueError as err:
@@ -159,12 +164,6 @@ def csv_path(args):
         return check_output_path(args.csv, (".csv",), "--csv")
     except ValueError as err:
         raise UsageError(str(err)) from None
-
-
-def write_csv(path, columns: dict) -> None:
-    from .._io import write_csv as write
-
-    write(path, columns)
 
 
 def mission_grid(args, max_steps: float) -> tuple[float, float, float]:

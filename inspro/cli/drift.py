@@ -8,6 +8,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import units
+from .._io import write_csv
 from ..earth import WGS84, Earth
 from .common import (
     LENGTH_UNITS,
@@ -17,6 +18,7 @@ from .common import (
     csv_path,
     emit,
     ensure_finite,
+    field_attr,
     fmt_time,
     mission_grid,
     parse_flag,
@@ -24,7 +26,6 @@ from .common import (
     plot_path,
     text_table,
     warn_if_nonlinear,
-    write_csv,
 )
 
 # Source flags of `inspro drift`: (flag, field, expected dimension, default, help).
@@ -171,10 +172,6 @@ def _drift_inputs(args):
     csv_path(args)  # checked before any work is done
     inputs = DriftInputs(defaulted, labels, np.asarray(marks))
     return schuler.ChannelErrors(**values), latitude, duration, step, inputs, earth, plot
-
-
-def field_attr(flag: str) -> str:
-    return flag.lstrip("-").replace("-", "_")
 
 
 class DriftInputs(NamedTuple):

@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from .. import units
+from .._io import write_csv
 from .common import (
     LENGTH_UNITS,
     UsageError,
@@ -16,13 +17,13 @@ from .common import (
     csv_path,
     emit,
     ensure_finite,
+    field_attr,
     fmt_time,
     mission_grid,
     parse_marks,
     plot_path,
     text_table,
     warn_if_nonlinear,
-    write_csv,
 )
 
 _IMU_FLAGS = (
@@ -109,13 +110,13 @@ def _imu_from_args(args):
         raise UsageError(f"{'--imu' if args.imu else '--grade'}: {err}") from None
     gyro, accel = dc.asdict(imu.gyro), dc.asdict(imu.accel)
     for flag, triad, field, dim in _IMU_FLAGS:
-        text = getattr(args, flag.lstrip("-").replace("-", "_"))
+        text = getattr(args, field_attr(flag))
         if text is not None:
             try:
                 (gyro if triad == "gyro" else accel)[field] = units.parse(text, dim)
             except ValueError as err:
                 raise UsageError(f"{flag}: {err}") from None
-    given = [flag for flag, *_ in _IMU_FLAGS if getattr(args, flag.lstrip("-").replace("-", "_"))]
+    given = [flag for flag, *_ in _IMU_FLAGS if getattr(args, field_attr(flag))]
     origin = f"--imu {args.imu}" if args.imu else f"--grade {args.grade or 'navigation'}"
     if not (args.imu or args.grade):
         origin += " (the default)"
