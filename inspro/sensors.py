@@ -14,11 +14,15 @@ process                      model                       gyro unit             a
 ``scale_factor``             random constant, sigma      1 (ppm = 1e-6)        1
 ``misalignment``             random constant, sigma      rad                   rad
 ``g_sensitivity``            random constants, sigma     rad/s per m/s^2       (gyros only)
+``g2_sensitivity``           random constants, sigma     rad/s per (m/s^2)^2   (gyros only)
 ============================ =========================== ===================== ==================
 
 g-sensitivity: gyro axis i errs by sum_j k_ij f_j, the specific force f in body axes, each
 k_ij an independent random constant of sigma ``g_sensitivity[i]`` (datasheets: deg/h/g, the
 "linear acceleration effect on bias", one figure for any direction of the acceleration).
+g^2-sensitivity (anisoelastic or vibration rectification, datasheets: deg/h/g^2): gyro axis i
+errs by k_i f_i^2, the square of the specific force along its own axis, k_i a random constant
+of sigma ``g2_sensitivity[i]``.
 
 Gauss-Markov: b' = -b / tau + w, E[w w] = 2 sigma^2 / tau (stationary variance sigma^2).
 Datasheet conversions (IEEE Std 952-1997, Annex C; El-Sheimy, Hou & Niu, IEEE TIM 57(1),
@@ -67,6 +71,8 @@ class SensorSpec:
         misalignment: sigma [rad].
         g_sensitivity: sigma of the g-sensitive gyro bias coefficients [rad/s per m/s^2]
             (gyros only; axis i: the three k_ij of gyro i).
+        g2_sensitivity: sigma of the g^2-sensitive gyro bias coefficient k_i of gyro i
+            [rad/s per (m/s^2)^2] (gyros only).
     """
 
     bias: float | np.ndarray = 0.0
@@ -77,6 +83,7 @@ class SensorSpec:
     scale_factor: float | np.ndarray = 0.0
     misalignment: float | np.ndarray = 0.0
     g_sensitivity: float | np.ndarray = 0.0
+    g2_sensitivity: float | np.ndarray = 0.0
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -111,11 +118,12 @@ class IMUSpec:
     accel: SensorSpec = dataclasses.field(default_factory=SensorSpec)
 
     def __post_init__(self):
-        if np.any(self.accel.axes("g_sensitivity") > 0):
-            raise ValueError(
-                f"accel g_sensitivity={self.accel.g_sensitivity!r}: a g-sensitive bias is a "
-                "gyro error (give it to the gyro triad)"
-            )
+        for name in ("g_sensitivity", "g2_sensitivity"):
+            if np.any(self.accel.axes(name) > 0):
+                raise ValueError(
+                    f"accel {name}={getattr(self.accel, name)!r}: a g-sensitive bias is a "
+                    "gyro error (give it to the gyro triad)"
+                )
 
     @classmethod
     def from_datasheet(
@@ -129,6 +137,7 @@ class IMUSpec:
         gyro_scale_factor: str = "0 ppm",
         gyro_misalignment: str = "0 arcsec",
         gyro_g_sensitivity: str = "0 deg/h/g",
+        gyro_g2_sensitivity: str = "0 deg/h/g^2",
         accel_bias: str = "0 ug",
         accel_instability: str = "0 ug",
         accel_correlation_time: str = "1 h",
@@ -150,6 +159,7 @@ class IMUSpec:
                 scale_factor=p(gyro_scale_factor, "dimensionless"),
                 misalignment=p(gyro_misalignment, "angle"),
                 g_sensitivity=p(gyro_g_sensitivity, "g-sensitivity"),
+                g2_sensitivity=p(gyro_g2_sensitivity, "g2-sensitivity"),
             ),
             accel=SensorSpec(
                 bias=p(accel_bias, "acceleration"),
@@ -222,6 +232,7 @@ _TRIAD_FIELDS = {
     "scale_factor": ("dimensionless", "dimensionless"),
     "misalignment": ("angle", "angle"),
     "g_sensitivity": ("g-sensitivity", "g-sensitivity"),
+    "g2_sensitivity": ("g2-sensitivity", "g2-sensitivity"),
 }
 
 
@@ -235,6 +246,7 @@ DATASHEET_UNITS = {
     "scale_factor": ("ppm", "ppm"),
     "misalignment": ("arcsec", "arcsec"),
     "g_sensitivity": ("deg/h/g", "deg/h/g"),
+    "g2_sensitivity": ("deg/h/g^2", "deg/h/g^2"),
 }
 
 

@@ -116,6 +116,7 @@ DIMENSIONS: dict[str, _Dim] = {
     "rate random walk": _dim(time=Fraction(-3, 2), angle=1),
     "acceleration random walk": _dim(length=1, time=Fraction(-5, 2)),
     "g-sensitivity": _dim(angle=1, time=1, length=-1),  # rad/s per m/s^2 (deg/h/g)
+    "g2-sensitivity": _dim(angle=1, time=3, length=-2),  # rad/s per (m/s^2)^2 (deg/h/g^2)
 }
 
 _UNITS: dict[str, tuple[float, _Dim]] = {

@@ -17,6 +17,16 @@ def _skew(w):
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
+def _rotation(mu):
+    """Rodrigues: the rotation matrix exp([mu x])."""
+    mu = np.asarray(mu, dtype=float)
+    angle = float(np.linalg.norm(mu))
+    if angle == 0.0:
+        return np.eye(3)
+    k = _skew(mu / angle)
+    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
+
+
 def mechanize(
     lat0,
     v_true,
@@ -30,15 +40,22 @@ def mechanize(
     gravity=9.80665,
     rate=7.292115e-5,
     flattening=None,
+    mounting=None,
 ):
     """Returns times (n,) and the INS's (north, east) position error (n, 2) [m].
+
+    ``mounting``: a rotation vector mu [rad] of the IMU's axes from the vehicle's (the IMU
+    frame is the vehicle's turned by the exact rotation exp([mu x])); the sensors report in
+    the IMU's axes and the INS, which takes them for the vehicle's, starts from the vehicle's
+    true attitude.
 
     ``flattening``: an ellipsoid of semi-major axis ``radius`` instead of the sphere, with
     the WGS84 normal gravity at each latitude, in the closed forms R_N = a^2 b^2 / W^3, R_E =
     a^2 / W, W = sqrt(a^2 cos^2 L + b^2 sin^2 L) and gamma = (a gamma_e cos^2 L + b gamma_p
     sin^2 L) / W (Somigliana's own form; written here apart from inspro's)."""
     ch, sh = math.cos(heading), math.sin(heading)
-    c_true = np.array([[ch, -sh, 0.0], [sh, ch, 0.0], [0.0, 0.0, 1.0]])
+    c_body = np.array([[ch, -sh, 0.0], [sh, ch, 0.0], [0.0, 0.0, 1.0]])
+    c_true = c_body @ _rotation(mounting) if mounting is not None else c_body
 
     def geometry(lat):
         """(R_N, R_E, g) at latitude ``lat``."""
@@ -75,7 +92,7 @@ def mechanize(
         rn, re, _ = geometry(y[0])
         return np.array([v_true[0] / rn, v_true[1] / (re * math.cos(y[0]))])
 
-    x = np.concatenate([[lat0, 0.0], v_true, c_true.ravel()])
+    x = np.concatenate([[lat0, 0.0], v_true, c_body.ravel()])
     y = np.array([lat0, 0.0])
     n = round(duration / dt)
     out = np.zeros((n + 1, 2))

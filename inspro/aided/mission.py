@@ -96,6 +96,9 @@ AIDED_SOURCES = {
     "gyro_scale_factor": ("gyro", "scale_factor", "dimensionless", "gyro scale factor"),
     "gyro_misalignment": ("gyro", "misalignment", "angle", "gyro misalignment"),
     "gyro_g_sensitivity": ("gyro", "g_sensitivity", "g-sensitivity", "gyro g-sensitivity"),
+    "gyro_g2_sensitivity": (
+        "gyro", "g2_sensitivity", "g2-sensitivity", "gyro g^2-sensitivity",
+    ),
     "accel_bias": ("accel", "bias", "acceleration", "accel turn-on bias"),
     "accel_instability": ("accel", "instability", "acceleration", "accel bias instability"),
     "vrw": ("accel", "random_walk", "velocity random walk", "accel random walk"),

@@ -272,6 +272,7 @@ for _triad in ("gyro", "accel"):  # the aided budget's names, and the covariance
     SPEC_UNITS[f"{_triad}_scale_factor"] = SPEC_UNITS[f"{_triad} scale factor"] = "ppm"
     SPEC_UNITS[f"{_triad}_misalignment"] = SPEC_UNITS[f"{_triad} misalignment"] = "arcsec"
 SPEC_UNITS["gyro_g_sensitivity"] = SPEC_UNITS["gyro g-sensitivity"] = "deg/h/g"
+SPEC_UNITS["gyro_g2_sensitivity"] = SPEC_UNITS["gyro g^2-sensitivity"] = "deg/h/g^2"
 
 
 def display_spec(source: str, value: float) -> str:

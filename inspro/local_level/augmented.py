@@ -4,11 +4,13 @@ environment: a stationary vehicle or one step of a trajectory.
 Each sensor process of :class:`inspro.sensors.IMUSpec` with a non-zero sigma on an axis is a
 state: turn-on bias (random constant), bias instability (first-order Gauss-Markov), rate
 random walk, scale factor, misalignment and the gyros' g-sensitivity (random constants:
-three per gyro axis, one per direction of the specific force). They drive the navigation
+three per gyro axis, one per direction of the specific force) and g^2-sensitivity (one per
+gyro axis). They drive the navigation
 errors through the body-to-NED map G of :func:`.dynamics.system_matrix`: a bias directly,
 a scale factor times the sensed quantity on its axis, a misalignment theta as
 [drive x] theta, with the drive the body angular rate (gyros) or the specific force in body
-axes (accelerometers), a g-sensitivity k_ij as a gyro-i bias k_ij f_j. Angle and velocity random walks are white noise on the attitude and
+axes (accelerometers), a g-sensitivity k_ij as a gyro-i bias k_ij f_j, a g^2-sensitivity k_i as
+k_i f_i^2. Angle and velocity random walks are white noise on the attitude and
 velocity errors, G diag(N^2) G^T. Independent source groups (the budget's rows) carry their
 own initial covariance and noise density.
 """
@@ -27,7 +29,8 @@ from .dynamics import STATE_INDEX, STATE_NAMES, Vertical, dcm, rates, scales, sy
 
 #: Sensor processes that are states, in state order, and their budget labels.
 PROCESSES = (
-    "bias", "instability", "rate_random_walk", "scale_factor", "misalignment", "g_sensitivity"
+    "bias", "instability", "rate_random_walk", "scale_factor", "misalignment", "g_sensitivity",
+    "g2_sensitivity",
 )  # fmt: skip
 LABELS = {
     "bias": "turn-on bias",
@@ -37,6 +40,7 @@ LABELS = {
     "scale_factor": "scale factor",
     "misalignment": "misalignment",
     "g_sensitivity": "g-sensitivity",
+    "g2_sensitivity": "g^2-sensitivity",
 }
 
 
@@ -162,6 +166,7 @@ def augmented_model(imu, initial, vertical: Vertical, earth: Earth) -> Augmented
     sens_scale = [
         1.0 if s.process in ("scale_factor", "misalignment")
         else g / w0 if s.process == "g_sensitivity"
+        else g * g / w0 if s.process == "g2_sensitivity"
         else (1 / w0 if s.triad == "gyro" else 1 / g)
         for s in sensors
     ]  # fmt: skip
@@ -207,6 +212,8 @@ def augmented_matrix(model: AugmentedModel, env: dict, earth: Earth, tau, omega_
             h = jnp.eye(3, dtype=fn.dtype)[:, s.axis] * drive[s.axis]
         elif s.process == "g_sensitivity":  # gyro axis error k f_b[drive]
             h = jnp.eye(3, dtype=fn.dtype)[:, s.axis] * f_b[s.drive]
+        elif s.process == "g2_sensitivity":  # gyro axis error k f_b[axis]^2
+            h = jnp.eye(3, dtype=fn.dtype)[:, s.axis] * f_b[s.axis] ** 2
         else:  # misalignment: error = [drive x] theta
             h = skew(drive)[:, s.axis]
         cols.append(g @ h)

@@ -22,7 +22,13 @@ VERTICAL: tuple[Vertical, ...] = ("none", "free", "baro")
 #: states each vertical option keeps.
 STATE_INDEX = {"none": (0, 1, 3, 4, 6, 7, 8), "free": tuple(range(9)), "baro": tuple(range(10))}
 #: Names of the 3D sources (fields of :class:`INSErrors`).
-SOURCES = ("gyro_bias", "accel_bias", "attitude0", "velocity0", "position0", "baro_bias")
+SOURCES = (
+    "gyro_bias", "accel_bias", "attitude0", "velocity0", "position0", "baro_bias",
+    "gyro_g_sensitivity", "gyro_g2_sensitivity", "mounting",
+)  # fmt: skip
+#: The optional inputs (None: absent, and the propagation does not carry them) and their
+#: sizes: the 3 x 3 g-sensitivity matrix (row-major) and the 3 g^2 coefficients.
+FORCE_INPUTS = {"gyro_g_sensitivity": 9, "gyro_g2_sensitivity": 3}
 
 
 def _zeros3():
@@ -41,6 +47,20 @@ class INSErrors:
         velocity0: (..., 3) initial NED velocity error [m/s].
         position0: (..., 3) initial NED position error [m].
         baro_bias: (...) barometric altitude error, up-positive [m] (``vertical="baro"``).
+        gyro_g_sensitivity: (..., 3, 3) g-sensitive gyro bias K [rad/s per m/s^2]: the gyros
+            err by K f_b, f_b the specific force in body axes (datasheets: deg/h/g); None:
+            absent (not carried).
+        gyro_g2_sensitivity: (..., 3) g^2-sensitive gyro bias k [rad/s per (m/s^2)^2]: gyro
+            i errs by k_i f_b,i^2 (deg/h/g^2); None: absent.
+        mounting: (..., 3) small rotation mu of the IMU's axes from the vehicle's [rad]
+            (C_imu^n = C_b^n (I + [mu x])), unknown to the INS, which takes the IMU's axes for
+            the vehicle's. ``attitude0`` stays the error of the INS's initial *vehicle*
+            attitude, so the IMU frame starts with attitude0 + C_b^n mu (an INS initialised
+            from the vehicle's attitude); the reported vehicle attitude is off by phi - C_b^n
+            mu. A self-aligned INS (:func:`align`) aligns the IMU itself: the mounting then
+            leaves the navigation alone and shows in the vehicle attitude only. The sensor
+            errors keep the vehicle's axes (the difference, mu x error, is second order).
+            None: absent.
     """
 
     gyro_bias: ArrayLike = dataclasses.field(default_factory=_zeros3)
@@ -49,6 +69,9 @@ class INSErrors:
     velocity0: ArrayLike = dataclasses.field(default_factory=_zeros3)
     position0: ArrayLike = dataclasses.field(default_factory=_zeros3)
     baro_bias: ArrayLike = 0.0
+    gyro_g_sensitivity: ArrayLike | None = None
+    gyro_g2_sensitivity: ArrayLike | None = None
+    mounting: ArrayLike | None = None
 
 
 @pytree_dataclass
@@ -59,7 +82,8 @@ class NavErrors:
         position: NED position error [m].
         velocity: true-frame NED velocity error [m/s].
         attitude: true-frame attitude error phi [rad] (about N, E, D).
-        psi: the psi-angle attitude error of the computer frame [rad].
+        psi: the psi-angle attitude error of the computer frame [rad] (of the IMU's axes,
+            when the errors carry a mounting misalignment; ``attitude`` is the vehicle's).
         horizontal: ``batch + (T,)`` horizontal radial error sqrt(dr_N^2 + dr_E^2) [m].
     """
 
@@ -167,24 +191,45 @@ def system_matrix(lat, alt, vel, force, euler, earth: Earth, vertical: Vertical,
     return f[jnp.ix_(idx, idx)], gm[idx, :]
 
 
-def scales(earth: Earth, vertical: Vertical):
-    """Diagonal scaling of the augmented state (positions / R, velocities / (R w0), ...)."""
+def scales(earth: Earth, vertical: Vertical, force_inputs: tuple[str, ...] = ()):
+    """Diagonal scaling of the augmented state (positions / R, velocities / (R w0), ...),
+    then of the optional inputs ``force_inputs`` (names of :data:`FORCE_INPUTS`)."""
     r, w, g = earth.radius, earth.schuler_frequency, earth.gravity
     full = [1 / r] * 3 + [1 / (r * w)] * 3 + [1.0] * 3 + [1 / g]
     states = [full[i] for i in STATE_INDEX[vertical]]
     inputs = [1 / w] * 3 + [1 / g] * 3 + [1 / r]
+    for name in force_inputs:  # a gyro error per g (per g^2): scaled like a gyro error
+        inputs += [(g if name == "gyro_g_sensitivity" else g * g) / w] * FORCE_INPUTS[name]
     return jnp.stack([jnp.asarray(s, DTYPE) for s in states + inputs])
 
 
-def augmented(env, earth, vertical: Vertical, tau):
-    """Scaled augmented matrices for every segment of ``env`` (leading axis S)."""
+def force_input_map(gm, force, euler, force_inputs: tuple[str, ...]):
+    """(n, sum of sizes) columns of the optional inputs: the g-sensitivity K (row-major)
+    drives the gyro errors by kron(I, f_b^T) vec K, the g^2 coefficients by diag(f_b^2)."""
+    f_b = dcm(euler).T @ force
+    g_gyro = gm[:, 0:3]
+    cols = []
+    for name in force_inputs:
+        if name == "gyro_g_sensitivity":
+            cols.append(g_gyro @ jnp.kron(jnp.eye(3, dtype=DTYPE), f_b[None, :]))
+        else:
+            cols.append(g_gyro @ jnp.diag(f_b**2))
+    return jnp.concatenate(cols, axis=1)
+
+
+def augmented(env, earth, vertical: Vertical, tau, force_inputs: tuple[str, ...] = ()):
+    """Scaled augmented matrices for every segment of ``env`` (leading axis S), with the
+    optional inputs ``force_inputs`` after the seven constant ones."""
+    n_extra = sum(FORCE_INPUTS[k] for k in force_inputs)
 
     def one(lat, alt, vel, force, euler):
         f, gm = system_matrix(lat, alt, vel, force, euler, earth, vertical, tau)
+        if force_inputs:
+            gm = jnp.concatenate([gm, force_input_map(gm, force, euler, force_inputs)], 1)
         n = f.shape[0]
-        m = jnp.zeros((n + 7, n + 7), DTYPE)
+        m = jnp.zeros((n + 7 + n_extra, n + 7 + n_extra), DTYPE)
         m = m.at[:n, :n].set(f).at[:n, n:].set(gm)
-        d = scales(earth, vertical)
+        d = scales(earth, vertical, force_inputs)
         return d[:, None] * m / d[None, :]
 
     return jax.vmap(one)(env["lat"], env["alt"], env["vel"], env["force"], env["euler"])

@@ -15,6 +15,7 @@ from .. import _checks, _linear
 from .._config import DTYPE, ensure_x64
 from ..earth import WGS84, Earth
 from .dynamics import (
+    FORCE_INPUTS,
     STATE_INDEX,
     VERTICAL,
     INSErrors,
@@ -33,15 +34,34 @@ class _Static:
     vertical: Vertical
     grid: _linear.Grid
     constant: bool
+    force_inputs: tuple[str, ...] = ()
+
+
+def force_inputs_of(errors: INSErrors) -> tuple[str, ...]:
+    """The optional inputs (:data:`FORCE_INPUTS`) that ``errors`` carries (not None)."""
+    return tuple(k for k in FORCE_INPUTS if getattr(errors, k) is not None)
+
+
+def mounting_in(errors: INSErrors, c, batch):
+    """C_b^n mu, ``batch + (3,)`` or ``batch + (T, 3)`` [rad], of the mounting misalignment
+    at the body-to-NED matrices ``c`` (3, 3) or (T, 3, 3) (a scalar zero when absent)."""
+    if errors.mounting is None:
+        return jnp.zeros((), DTYPE)
+    mu = jnp.broadcast_to(jnp.asarray(errors.mounting, DTYPE), (*batch, 3))
+    if c.ndim == 2:
+        return jnp.einsum("ij,...j->...i", c, mu)
+    return jnp.einsum("tij,...j->...ti", c, mu)
 
 
 def initial_state(errors: INSErrors, env0, earth, vertical: Vertical, batch):
-    """(prod(batch), n + 7) scaled initial augmented states (errors and constant inputs)."""
+    """(prod(batch), n + 7 + optional inputs) scaled initial augmented states (errors and
+    constant inputs; the IMU frame starts at attitude0 + C mu with a mounting error)."""
     lat, alt, vel = env0["lat"], env0["alt"], env0["vel"]
     rn, re = earth.radii(lat, alt)
     dr = jnp.broadcast_to(jnp.asarray(errors.position0, DTYPE), (*batch, 3))
     dv_n = jnp.broadcast_to(jnp.asarray(errors.velocity0, DTYPE), (*batch, 3))
     phi = jnp.broadcast_to(jnp.asarray(errors.attitude0, DTYPE), (*batch, 3))
+    phi = phi + mounting_in(errors, dcm(env0["euler"]), batch)
     dth = delta_theta(dr, lat, rn, re)
     psi = phi - dth
     dv = dv_n + jnp.cross(dth, jnp.broadcast_to(vel, (*batch, 3)))
@@ -56,8 +76,15 @@ def initial_state(errors: INSErrors, env0, earth, vertical: Vertical, batch):
     nab = jnp.broadcast_to(jnp.asarray(errors.accel_bias, DTYPE), (*batch, 3))
     b = jnp.broadcast_to(jnp.asarray(errors.baro_bias, DTYPE), batch)
     inputs = [eps[..., i] for i in range(3)] + [nab[..., i] for i in range(3)] + [b]
-    z = jnp.stack(states + inputs, -1).reshape(-1, len(states) + 7)
-    return z * scales(earth, vertical)[None, :]
+    extra = force_inputs_of(errors)
+    for name in extra:
+        size = FORCE_INPUTS[name]
+        shape = (*batch, 3, 3) if size == 9 else (*batch, 3)
+        k = jnp.broadcast_to(jnp.asarray(getattr(errors, name), DTYPE), shape)
+        k = k.reshape((*batch, size))
+        inputs += [k[..., i] for i in range(size)]
+    z = jnp.stack(states + inputs, -1).reshape(-1, len(states) + len(inputs))
+    return z * scales(earth, vertical, extra)[None, :]
 
 
 def _batch_shape(errors: INSErrors):
@@ -69,6 +96,11 @@ def _batch_shape(errors: INSErrors):
         jnp.shape(errors.position0)[:-1],
         jnp.shape(errors.baro_bias),
     ]
+    if errors.gyro_g_sensitivity is not None:
+        shapes.append(jnp.shape(errors.gyro_g_sensitivity)[:-2])
+    for name in ("gyro_g2_sensitivity", "mounting"):
+        if getattr(errors, name) is not None:
+            shapes.append(jnp.shape(getattr(errors, name))[:-1])
     return jnp.broadcast_shapes(*shapes)
 
 
@@ -78,7 +110,7 @@ def _core(errors, tparams, env_steps, env_out, earth, tau, static: _Static):
     batch = _batch_shape(errors)
     env0 = {k: v[0] for k, v in env_out.items()} if static.constant else env_out["initial"]
     z0 = initial_state(errors, env0, earth, vertical, batch)
-    ms = augmented(env_steps, earth, vertical, tau)
+    ms = augmented(env_steps, earth, vertical, tau, static.force_inputs)
     n = len(STATE_INDEX[vertical])
     # a uniform grid is only chosen for constant dynamics (see prepare)
     out = _linear.propagate_outputs(ms[0] if static.constant else ms, z0, tparams, grid, n)
@@ -90,6 +122,7 @@ def _core(errors, tparams, env_steps, env_out, earth, tau, static: _Static):
     lat_o = env_out["lat"] if not static.constant else env_out["lat"][:1]
     alt_o = env_out["alt"] if not static.constant else env_out["alt"][:1]
     vel_o = env_out["vel"] if not static.constant else env_out["vel"][:1]
+    euler_o = env_out["euler"] if not static.constant else env_out["euler"][:1]
     rn_o, re_o = earth.radii(lat_o, alt_o)
     if vertical == "none":  # the held true-frame vertical velocity error, in the psi form
         held = full[..., 0] * vel_o[..., 0] / rn_o + full[..., 1] * vel_o[..., 1] / re_o
@@ -97,6 +130,9 @@ def _core(errors, tparams, env_steps, env_out, earth, tau, static: _Static):
     dr, dv, psi = full[..., 0:3], full[..., 3:6], full[..., 6:9]
     dth = delta_theta(dr, lat_o, rn_o, re_o)
     phi = psi + dth
+    if errors.mounting is not None:  # the vehicle's attitude error: the IMU's minus C mu
+        c_mu = mounting_in(errors, dcm(euler_o), batch)
+        phi = phi - c_mu.reshape((math.prod(batch), -1, 3))
     dv_n = dv - jnp.cross(dth, vel_o)
     shape = batch + (() if grid.scalar else (grid.n,))
 
@@ -128,11 +164,20 @@ def prepare(errors, t, trajectory_or_latitude, vertical, attitude, earth, baro_t
     if not (math.isfinite(baro_time_constant) and baro_time_constant > 0):
         raise ValueError(f"baro_time_constant={baro_time_constant!r} s must be positive")
     _checks.check_earth(earth)
-    for name in ("gyro_bias", "accel_bias", "attitude0", "velocity0", "position0"):
+    for name in ("gyro_bias", "accel_bias", "attitude0", "velocity0", "position0",
+                 "gyro_g2_sensitivity", "mounting"):  # fmt: skip
+        if getattr(errors, name) is None:
+            continue
         shape = np.shape(getattr(errors, name))
         if len(shape) == 0 or shape[-1] != 3:
             raise ValueError(
                 f"errors.{name} must have a last axis of length 3 (N, E, D or body x, y, z), got shape {shape}"
+            )
+    if errors.gyro_g_sensitivity is not None:
+        shape = np.shape(errors.gyro_g_sensitivity)
+        if shape[-2:] != (3, 3):
+            raise ValueError(
+                f"errors.gyro_g_sensitivity must end in a 3 x 3 matrix (gyro axis, specific-force axis) [rad/s per m/s^2], got shape {shape}"
             )
     _checks.check_finite_leaves(errors, "errors")
     t_np = _checks.check_time_grid(t)
@@ -147,7 +192,7 @@ def prepare(errors, t, trajectory_or_latitude, vertical, attitude, earth, baro_t
     if t_np is None or not constant:  # traced times or time-varying dynamics: per interval
         grid = _linear.Grid(False, grid.n, 0, grid.scalar)
         tparams = (jnp.reshape(jnp.asarray(t, DTYPE), (grid.n,)),)
-    static = _Static(vertical, grid, constant)
+    static = _Static(vertical, grid, constant, force_inputs_of(errors))
     errors = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), errors)
     return (
         errors,
@@ -222,8 +267,11 @@ def align(
     - gyrocompassing, phi_E' = Omega sin L phi_N + Omega cos L phi_D - eps_E = 0:
       phi_D = eps_E / (Omega cos L) - tan L nabla_E / g  (east gyro bias -> heading error).
 
-    The north gyro bias is not observable at rest and stays as a drift. Returns ``errors``
-    with ``attitude0`` replaced (initial position and velocity errors are kept).
+    The north gyro bias is not observable at rest and stays as a drift. The gyro errors at
+    rest include the g- and g^2-sensitive terms at f_b = C^T (0, 0, -g). The alignment
+    levels the IMU's own axes: with a mounting misalignment mu the vehicle's attitude error
+    is the IMU's minus C mu. Returns ``errors`` with ``attitude0`` (the vehicle's) replaced
+    (initial position and velocity errors are kept).
     """
     _checks.check_latitude(latitude)
     lat = jnp.asarray(latitude, DTYPE)
@@ -232,12 +280,21 @@ def align(
         raise ValueError("self-alignment (gyrocompassing) is impossible at the poles")
     c = dcm(jnp.asarray(attitude, DTYPE))
     nab = jnp.einsum("ij,...j->...i", c, jnp.asarray(errors.accel_bias, DTYPE))
-    eps = jnp.einsum("ij,...j->...i", c, jnp.asarray(errors.gyro_bias, DTYPE))
     g, w = earth.gravity_at(lat), earth.rate
+    eps_b = jnp.asarray(errors.gyro_bias, DTYPE)
+    f_b = c.T @ jnp.stack([0.0 * g, 0.0 * g, -g])
+    if errors.gyro_g_sensitivity is not None:
+        eps_b = eps_b + jnp.einsum("...ij,j->...i", jnp.asarray(errors.gyro_g_sensitivity), f_b)
+    if errors.gyro_g2_sensitivity is not None:
+        eps_b = eps_b + jnp.asarray(errors.gyro_g2_sensitivity, DTYPE) * f_b**2
+    eps = jnp.einsum("ij,...j->...i", c, eps_b)
     phi_n = nab[..., 1] / g
     phi_e = -nab[..., 0] / g
     phi_d = eps[..., 1] / (w * jnp.cos(lat)) - jnp.tan(lat) * nab[..., 1] / g
-    return dataclasses.replace(errors, attitude0=jnp.stack([phi_n, phi_e, phi_d], -1))
+    phi = jnp.stack([phi_n, phi_e, phi_d], -1)
+    if errors.mounting is not None:
+        phi = phi - jnp.einsum("ij,...j->...i", c, jnp.asarray(errors.mounting, DTYPE))
+    return dataclasses.replace(errors, attitude0=phi)
 
 
 # --- sensitivities --------------------------------------------------------------------------
@@ -245,7 +302,7 @@ def align(
 
 def _zero_errors():
     z3 = jnp.zeros(3, DTYPE)
-    return INSErrors(z3, z3, z3, z3, z3, jnp.zeros((), DTYPE))
+    return INSErrors(z3, z3, z3, z3, z3, jnp.zeros((), DTYPE), jnp.zeros((3, 3), DTYPE), z3, z3)
 
 
 def sensitivity(
@@ -261,7 +318,8 @@ def sensitivity(
     """d output(t) / d source for every source, by ``jax.jacfwd`` through :func:`propagate`.
 
     Returns :class:`INSErrors` whose vector fields have shape ``t.shape + (3, 3)`` (output
-    axis N/E/D, then source axis) and ``baro_bias`` ``t.shape + (3,)``. ``output`` is
+    axis N/E/D, then source axis), ``gyro_g_sensitivity`` ``t.shape + (3, 3, 3)`` and
+    ``baro_bias`` ``t.shape + (3,)`` (every source, the optional ones included). ``output`` is
     ``"position"``, ``"velocity"`` or ``"attitude"``.
     """
     if output not in ("position", "velocity", "attitude"):
