@@ -150,3 +150,127 @@ def test_a_mounting_error_is_an_initial_attitude_error_of_the_imu_frame():
     p = local_level.propagate(INSErrors(**bias), t, LAT, alignment="self", **kw)
     np.testing.assert_allclose(s.position, p.position, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(s.attitude, p.attitude - c @ mu, rtol=1e-9, atol=1e-15)
+
+
+# --- lever arms of the aided measurements ------------------------------------------------
+def _turning_env(heading=0.4, yaw_rate=0.05, bank=0.1):
+    """One step's environment: a banked, turning, moving vehicle (body rate with Earth rate)."""
+    import jax.numpy as jnp
+
+    euler = np.array([bank, 0.02, heading])
+    c = np.asarray(local_level.dcm(euler))
+    omega = float(WGS84.rate) * np.array([math.cos(LAT), 0.0, -math.sin(LAT)])
+    turn = np.array([0.0, 0.0, yaw_rate])  # body relative to NED, in NED
+    vel = np.array([15.0, -4.0, 0.3])
+    env = {"lat": LAT, "alt": 100.0, "vel": vel, "euler": euler, "force": np.zeros(3)}
+    rho_free = local_level.body_rate(env, WGS84)  # C^T (Omega + rho)
+    env["rate"] = rho_free + c.T @ turn
+    return {k: jnp.asarray(v) for k, v in env.items()}, c, omega
+
+
+def _antenna_velocity_error(x, env, c, omega, arm, d_arm):
+    """The INS's antenna velocity minus the true one, written from the definitions: the true
+    antenna moves at v + C (w_eb x l); the INS has v + dv_n, C~ = exp(-[phi x]) C, l + dl, with
+    phi = psi + delta theta, dv_n = dv - delta theta x v, delta theta = (dr_E / R_E, -dr_N /
+    R_N, -dr_E tan L / R_E) (radii of curvature plus altitude)."""
+    from nonlinear_ins import _rotation
+
+    dr, dv, psi = x[0:3], x[3:6], x[6:9]
+    rn, re = (float(r) for r in WGS84.radii(LAT, 100.0))
+    dth = np.array([dr[1] / re, -dr[0] / rn, -dr[1] * math.tan(LAT) / re])
+    phi = psi + dth
+    v = np.asarray(env["vel"])
+    w_eb = np.asarray(env["rate"]) - c.T @ omega
+    true = v + c @ np.cross(w_eb, arm)
+    ins = v + dv - np.cross(dth, v) + _rotation(-phi) @ c @ np.cross(w_eb, arm + d_arm)
+    return ins - true
+
+
+def test_the_gnss_velocity_lever_arm_rows_are_the_derivative_of_the_antenna_velocity():
+    from inspro import aided
+
+    env, c, omega = _turning_env()
+    arm = np.array([1.5, -0.4, -1.2])
+    m = aided.GNSSVelocity(sigma=0.1, lever_arm=tuple(arm), lever_arm_sigma=0.05)
+    h = np.asarray(m.rows(env, WGS84, "free"))[:, :9]
+    h_arm = np.asarray(m.state_rows(env, WGS84, "free"))
+    step = np.array([1.0] * 3 + [1e-3] * 3 + [1e-4] * 3)
+    num = np.zeros((3, 9))
+    for i in range(9):
+        e = np.zeros(9)
+        e[i] = step[i]
+        up = _antenna_velocity_error(e, env, c, omega, arm, np.zeros(3))
+        down = _antenna_velocity_error(-e, env, c, omega, arm, np.zeros(3))
+        num[:, i] = (up - down) / (2 * step[i])
+    np.testing.assert_allclose(h, num, rtol=1e-6, atol=1e-12)
+    num_arm = np.stack(
+        [_antenna_velocity_error(np.zeros(9), env, c, omega, arm, 1e-3 * np.eye(3)[i]) / 1e-3
+         for i in range(3)], axis=1,
+    )  # fmt: skip
+    np.testing.assert_allclose(h_arm, num_arm, rtol=1e-9, atol=1e-12)
+    # the swing is what the lever arm adds: without it the rows are the plain velocity's
+    plain = np.asarray(aided.GNSSVelocity(sigma=0.1).rows(env, WGS84, "free"))[:, :9]
+    assert np.max(np.abs(h - plain)) > 0.01  # w l ~ 0.05 rad/s x 1.5 m
+
+
+@pytest.mark.parametrize("aid", ["gnss-velocity", "odometer"])
+def test_a_lever_arm_is_learnt_in_a_turn_at_the_rate_bayes_gives(aid):
+    """A vehicle turning on the spot at r (no translation, perfect IMU, known start): each
+    velocity measurement sees w x dl = r (-dl_y, dl_x, 0) plus noise sigma, so the posterior
+    variance of an observed axis is 1 / (1 / s^2 + N r^2 / sigma^2) after N measurements:
+    GNSS velocity (two horizontal rows) learns x and y, the odometer (forward row) only y;
+    the vertical arm stays at its prior."""
+    from inspro import aided
+
+    t_end, r, s, sigma = 120.0, 2 * math.pi / 120.0, 0.5, 0.02
+    traj = Trajectory.profile(LAT, [(t_end, None, 2 * math.pi)], speed=0.0)
+    if aid == "gnss-velocity":
+        m = aided.GNSSVelocity(sigma=sigma, rate=1.0, lever_arm_sigma=s)
+        seen = (0, 1)
+    else:
+        m = aided.Odometer(sigma=sigma, rate=1.0, lever_arm_sigma=s)
+        seen = (1,)
+    init = aided.InitialUncertainty(attitude=np.zeros(3), velocity=0.0, position=0.0)
+    run = aided.aided_covariance(sensors.IMUSpec(), traj, measurements=[m], duration=t_end,
+                                 step=1.0, initial=init)  # fmt: skip
+    names = [k for k in run.aid_sigma if "lever arm" in k]
+    assert len(names) == 3
+    n = t_end  # one measurement per second, at t = 1 ... 120 s
+    for axis, name in enumerate(names):
+        want = 1 / math.sqrt(1 / s**2 + n * r**2 / sigma**2) if axis in seen else s
+        assert float(run.aid_sigma[name][-1]) == pytest.approx(want, rel=2e-3), name
+
+
+def test_lever_arms_in_a_mission_file_and_bad_values(tmp_path):
+    from inspro import aided
+
+    with pytest.raises(ValueError, match=r"Odometer\.lever_arm_sigma=-1"):
+        aided.Odometer(lever_arm_sigma=-1.0)
+    with pytest.raises(ValueError, match=r"GNSSVelocity\.lever_arm=\(1, 2\)"):
+        aided.GNSSVelocity(lever_arm=(1, 2))
+    p = tmp_path / "m.toml"
+    p.write_text(
+        """
+[mission]
+step = "1 s"
+duration = "60 s"
+[trajectory]
+latitude = "45 deg"
+[imu]
+grade = "tactical"
+[[aid]]
+type = "gnss-velocity"
+sigma = "0.05 m/s"
+lever_arm = ["1 m", "0 m", "-1 m"]
+lever_arm_sigma = "2 cm"
+[[aid]]
+type = "odometer"
+sigma = "0.1 m/s"
+lever_arm = ["-2 m", "0.5 m", "0.3 m"]
+lever_arm_sigma = "5 cm"
+"""
+    )
+    mission = aided.load_mission(p)
+    vel, odo = mission.aids
+    assert vel.lever_arm == (1.0, 0.0, -1.0) and odo.lever_arm == (-2.0, 0.5, 0.3)
+    assert odo.lever_arm_sigma == pytest.approx(0.05)

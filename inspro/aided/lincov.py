@@ -309,7 +309,8 @@ _run_jit = jax.jit(run_steps, static_argnames=("spec", "n_keep"))
 
 
 def _environment(trajectory_or_latitude, t, attitude, earth: Earth):
-    """(constant, env at the step midpoints, env at the step ends, omega_nb at the mids)."""
+    """(constant, env at the step midpoints, env at the step ends with the body rate
+    ``"rate"`` [rad/s, body axes] the lever arms need, omega_nb at the mids)."""
     keys = ("lat", "alt", "vel", "force", "euler")
     if isinstance(trajectory_or_latitude, Trajectory) and not trajectory_or_latitude.constant:
         traj = trajectory_or_latitude
@@ -317,19 +318,12 @@ def _environment(trajectory_or_latitude, t, attitude, earth: Earth):
         env = traj.sample(mids, earth)
         end = traj.sample(t[1:], earth)
         h = min(0.05, 0.25 * float(t[1] - t[0]))
-        lo = np.clip(mids - h, 0.0, traj.duration)
-        hi = np.clip(mids + h, 0.0, traj.duration)
-        c_lo = np.asarray(local_level.dcm(traj.sample(lo, earth)["euler"]))
-        c_hi = np.asarray(local_level.dcm(traj.sample(hi, earth)["euler"]))
-        c = np.asarray(local_level.dcm(env["euler"]))
-        w = np.einsum(
-            "kij,kjl->kil", (c_hi - c_lo) / (hi - lo)[:, None, None], np.swapaxes(c, 1, 2)
-        )
-        omega = np.stack([w[:, 2, 1], w[:, 0, 2], w[:, 1, 0]], -1)
+        omega = traj.turn_rate(mids, earth, h)
+        end["rate"] = traj.body_rate(t[1:], earth, h)
         return (
             False,
             {k: jnp.asarray(env[k], DTYPE) for k in keys},
-            {k: jnp.asarray(end[k], DTYPE) for k in keys},
+            {k: jnp.asarray(end[k], DTYPE) for k in (*keys, "rate")},
             jnp.asarray(omega, DTYPE),
         )
     if isinstance(trajectory_or_latitude, Trajectory):
@@ -345,7 +339,8 @@ def _environment(trajectory_or_latitude, t, attitude, earth: Earth):
             "force": jnp.asarray([0.0, 0.0, -g], DTYPE),
             "euler": jnp.asarray(attitude, DTYPE),
         }
-    return True, env, env, jnp.zeros(3, DTYPE)
+    end = {**env, "rate": jnp.asarray(local_level.body_rate(env, earth), DTYPE)}
+    return True, env, end, jnp.zeros(3, DTYPE)
 
 
 def _schedule(measurements, t, vertical):

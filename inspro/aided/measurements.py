@@ -186,6 +186,34 @@ def _hold_vertical(h, vel, radii):
     return h.at[:, 5].set(0.0)
 
 
+def _checked_lever_arm(m) -> None:
+    """Validate and normalise ``m.lever_arm`` (3 lengths [m]) and ``m.lever_arm_sigma``."""
+    name = type(m).__name__
+    arm = np.asarray(m.lever_arm, dtype=float)
+    if arm.shape != (3,) or not np.all(np.isfinite(arm)):
+        raise ValueError(f"{name}.lever_arm={m.lever_arm!r} must be 3 finite lengths [m]")
+    object.__setattr__(m, "lever_arm", tuple(float(x) for x in arm))
+    sig = np.broadcast_to(np.asarray(m.lever_arm_sigma, dtype=float), (3,))
+    if not np.all(np.isfinite(sig)) or np.any(sig < 0):
+        raise ValueError(f"{name}.lever_arm_sigma={m.lever_arm_sigma!r} must be >= 0 [m]")
+
+
+def _lever_states(m, label: str, earth) -> tuple[AidState, ...]:
+    """The three random-constant lever-arm errors of ``m`` (none when its sigma is zero)."""
+    sig = np.broadcast_to(np.asarray(m.lever_arm_sigma, dtype=float), (3,))
+    if not np.any(sig > 0):
+        return ()
+    return tuple(AidState(label, float(x), math.inf, 1 / float(earth.radius)) for x in sig)
+
+
+def _earth_relative_rate(env, earth):
+    """omega_eb^b [rad/s]: the body's rate relative to the Earth, in body axes (the body
+    rate ``env["rate"]`` less the Earth rate), what turns a lever arm."""
+    lat = env["lat"]
+    omega = earth.rate * jnp.stack([jnp.cos(lat), jnp.zeros_like(lat), -jnp.sin(lat)])
+    return env["rate"] - dcm(env["euler"]).T @ omega
+
+
 @dataclasses.dataclass(frozen=True)
 class GNSSPosition(Measurement):
     """GNSS position of the antenna: rows N, E (and D with a vertical channel), sigma [m].
@@ -200,13 +228,7 @@ class GNSSPosition(Measurement):
     default_name = "GNSS position noise"
 
     def __post_init__(self):
-        arm = np.asarray(self.lever_arm, dtype=float)
-        if arm.shape != (3,) or not np.all(np.isfinite(arm)):
-            raise ValueError(f"lever_arm={self.lever_arm!r} must be 3 finite lengths [m]")
-        object.__setattr__(self, "lever_arm", tuple(float(x) for x in arm))
-        sig = np.broadcast_to(np.asarray(self.lever_arm_sigma, dtype=float), (3,))
-        if not np.all(np.isfinite(sig)) or np.any(sig < 0):
-            raise ValueError(f"lever_arm_sigma={self.lever_arm_sigma!r} must be >= 0 [m]")
+        _checked_lever_arm(self)
         super().__post_init__()
 
     def row_count(self, vertical: str) -> int:
@@ -224,12 +246,7 @@ class GNSSPosition(Measurement):
         return h[: self.row_count(vertical)]
 
     def aid_states(self, earth) -> tuple[AidState, ...]:
-        sig = np.broadcast_to(np.asarray(self.lever_arm_sigma, dtype=float), (3,))
-        if not np.any(sig > 0):
-            return ()
-        return tuple(
-            AidState("GNSS lever arm", float(x), math.inf, 1 / float(earth.radius)) for x in sig
-        )
+        return _lever_states(self, "GNSS lever arm", earth)
 
     def state_rows(self, env, earth, vertical):
         return dcm(env["euler"])[: self.row_count(vertical)]
@@ -237,23 +254,59 @@ class GNSSPosition(Measurement):
 
 @dataclasses.dataclass(frozen=True)
 class GNSSVelocity(Measurement):
-    """GNSS velocity: the true-frame NED velocity error, rows N, E (and D), sigma [m/s]."""
+    """GNSS velocity of the antenna: the true-frame NED velocity error, rows N, E (and D),
+    sigma [m/s].
 
+    The antenna at ``lever_arm`` (body x, y, z [m]) from the IMU moves at v + C (w x l), w
+    the body's rate relative to the Earth (body axes): the attitude error swings that term,
+    [(C (w x l)) x] phi, and the INS's error dl in the lever arm (1-sigma
+    ``lever_arm_sigma`` [m] per axis, random constants, the budget's "GNSS velocity lever
+    arm") shows as C (w x dl): nothing on a straight drive, the turn rate times dl in a turn.
+    One antenna seen by both GNSS aids: give the lever arm to both and its uncertainty to
+    the position aid (each aid carries its own error states; w x dl is small beside dl)."""
+
+    lever_arm: tuple = (0.0, 0.0, 0.0)
+    lever_arm_sigma: float | tuple = 0.0
     default_name = "GNSS velocity noise"
+
+    def __post_init__(self):
+        _checked_lever_arm(self)
+        super().__post_init__()
+
+    def row_count(self, vertical: str) -> int:
+        return 2 if vertical == "none" else 3
+
+    def geometry(self) -> tuple:
+        return (("lever_arm", self.lever_arm),)
+
+    def rows(self, env, earth, vertical):
+        h = _velocity_rows(env, earth, vertical)
+        if any(self.lever_arm):
+            arm = jnp.asarray(self.lever_arm, DTYPE)
+            swing = skew(dcm(env["euler"]) @ jnp.cross(_earth_relative_rate(env, earth), arm))
+            h = h.at[:, 6:9].add(swing).at[:, 0:3].add(swing @ _d_theta(env, earth))
+        return h[: self.row_count(vertical)]
+
+    def aid_states(self, earth) -> tuple[AidState, ...]:
+        return _lever_states(self, "GNSS velocity lever arm", earth)
+
+    def state_rows(self, env, earth, vertical):
+        w = _earth_relative_rate(env, earth)
+        return (dcm(env["euler"]) @ skew(w))[: self.row_count(vertical)]
+
+
+@dataclasses.dataclass(frozen=True)
+class ZeroVelocity(Measurement):
+    """Zero-velocity update while the vehicle (or foot) stands still: the NED velocity error,
+    sigma [m/s]; give the stance ``windows``."""
+
+    default_name = "ZUPT noise"
 
     def row_count(self, vertical: str) -> int:
         return 2 if vertical == "none" else 3
 
     def rows(self, env, earth, vertical):
         return _velocity_rows(env, earth, vertical)[: self.row_count(vertical)]
-
-
-@dataclasses.dataclass(frozen=True)
-class ZeroVelocity(GNSSVelocity):
-    """Zero-velocity update while the vehicle (or foot) stands still: the NED velocity error,
-    sigma [m/s]; give the stance ``windows``."""
-
-    default_name = "ZUPT noise"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -329,30 +382,52 @@ class Heading(Measurement):
 class Odometer(Measurement):
     """Wheel odometer: the forward body speed, sigma [m/s], with a scale-factor error of
     1-sigma ``scale_factor`` (dimensionless; a random constant both truth and filter carry).
-    Residual: the INS's forward speed minus the odometer's, d v_bx - k v_fwd."""
+    Residual: the INS's forward speed minus the odometer's, d v_bx - k v_fwd.
+
+    The wheel sits at ``lever_arm`` (body x, y, z [m]) from the IMU: its body velocity is
+    C^T v + w x l (w the body's rate relative to the Earth), which the INS predicts with its
+    own lever arm, wrong by dl (1-sigma ``lever_arm_sigma`` [m] per axis, random constants,
+    the budget's "odometer lever arm"): the residual gains (w x dl)_x, e.g. -r dl_y at a
+    yaw rate r. The attitude error does not enter w x l (body axes)."""
 
     scale_factor: float = 0.0
+    lever_arm: tuple = (0.0, 0.0, 0.0)
+    lever_arm_sigma: float | tuple = 0.0
     default_name = "odometer noise"
 
     def __post_init__(self):
         if not (math.isfinite(self.scale_factor) and self.scale_factor >= 0):
             raise ValueError(f"Odometer.scale_factor={self.scale_factor!r} must be >= 0")
+        _checked_lever_arm(self)
         super().__post_init__()
 
     def row_count(self, vertical: str) -> int:
         return 1
 
+    def geometry(self) -> tuple:
+        # which error states it carries shapes its rows; their sizes do not (unit stand-ins)
+        lever = float(np.any(np.asarray(self.lever_arm_sigma, dtype=float) > 0))
+        return (("scale_factor", float(self.scale_factor > 0)), ("lever_arm_sigma", lever))
+
     def rows(self, env, earth, vertical):
         return NonHolonomic().full_rows(env, earth, vertical)[0:1]
 
     def aid_states(self, earth) -> tuple[AidState, ...]:
-        if self.scale_factor <= 0:
-            return ()
-        return (AidState("odometer scale factor", float(self.scale_factor), math.inf, 1.0),)
+        scale = (
+            (AidState("odometer scale factor", float(self.scale_factor), math.inf, 1.0),)
+            if self.scale_factor > 0
+            else ()
+        )
+        return scale + _lever_states(self, "odometer lever arm", earth)
 
     def state_rows(self, env, earth, vertical):
-        forward = (dcm(env["euler"]).T @ env["vel"])[0]
-        return jnp.reshape(-forward, (1, 1))
+        cols = []
+        if self.scale_factor > 0:
+            forward = (dcm(env["euler"]).T @ env["vel"])[0]
+            cols.append(jnp.reshape(-forward, (1, 1)))
+        if np.any(np.asarray(self.lever_arm_sigma, dtype=float) > 0):
+            cols.append(skew(_earth_relative_rate(env, earth))[0:1])
+        return jnp.concatenate(cols, axis=1)
 
 
 @dataclasses.dataclass(frozen=True)

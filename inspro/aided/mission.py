@@ -17,7 +17,8 @@ Schema (every value a string with its unit; see ``examples/*-aided.toml``)::
     [[aid]]         type = gnss-position | gnss-velocity | zupt | nhc | odometer | baro |
                     heading; sigma, rate, outages = [[start, end], ...], windows (or
                     period + stance = [start, end] within every period), name;
-                    lever_arm, lever_arm_sigma (GNSS position), scale_factor (odometer),
+                    lever_arm, lever_arm_sigma (GNSS position and velocity, odometer),
+                    scale_factor (odometer),
                     mounting_sigma (nhc: the IMU-to-vehicle misalignment),
                     bias, bias_time (baro)
     [filter]        imu (as [imu]; default the true one), initial (default the true one),
@@ -65,10 +66,14 @@ _LEG_KEYS = ("duration", "speed", "turn")
 _AID_COMMON = ("type", "sigma", "rate", "outages", "windows", "period", "stance", "name")
 _AID_TYPES = {
     "gnss-position": (meas.GNSSPosition, "length", ("lever_arm", "lever_arm_sigma")),
-    "gnss-velocity": (meas.GNSSVelocity, "velocity", ()),
+    "gnss-velocity": (meas.GNSSVelocity, "velocity", ("lever_arm", "lever_arm_sigma")),
     "zupt": (meas.ZeroVelocity, "velocity", ()),
     "nhc": (meas.NonHolonomic, "velocity", ("mounting_sigma",)),
-    "odometer": (meas.Odometer, "velocity", ("scale_factor",)),
+    "odometer": (
+        meas.Odometer,
+        "velocity",
+        ("scale_factor", "lever_arm", "lever_arm_sigma"),
+    ),
     "baro": (meas.BaroAltitude, "length", ("bias", "bias_time")),
     "heading": (meas.Heading, "angle", ()),
 }

@@ -89,6 +89,7 @@ from .propagation import propagate as propagate
 from .propagation import sensitivity as sensitivity
 from .propagation import stationary_response as stationary_response
 from .trajectory import Trajectory as Trajectory
+from .trajectory import body_rate as body_rate
 
 __all__ = [
     "SOURCES",
@@ -107,6 +108,7 @@ __all__ = [
     "augmented_matrix",
     "augmented_model",
     "baro_gains",
+    "body_rate",
     "compare_models",
     "dcm",
     "drift_table",

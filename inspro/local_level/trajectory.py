@@ -12,6 +12,7 @@ import numpy as np
 from .. import _checks
 from .._config import DTYPE
 from ..earth import WGS84, Earth
+from .dynamics import dcm
 
 
 @dataclasses.dataclass(frozen=True)
@@ -97,6 +98,25 @@ class Trajectory:
         rho = np.stack([vel[..., 1] / re, -vel[..., 0] / rn, -vel[..., 1] * np.tan(lat) / re], -1)
         force = acc + np.cross(2 * omega + rho, vel) - np.stack([0 * g, 0 * g, g], -1)
         return {"lat": lat, "alt": alt, "vel": vel, "force": force, "euler": euler}
+
+    def turn_rate(self, t, earth: Earth = WGS84, half_width: float = 0.05) -> np.ndarray:
+        """(..., 3) angular rate of the body relative to NED, in NED [rad/s], at ``t`` [s]:
+        (dC/dt) C^T by a central difference of the attitude over +-``half_width`` [s]
+        (one-sided at the ends)."""
+        t = np.asarray(t, dtype=float)
+        lo = np.clip(t - half_width, 0.0, self.duration)
+        hi = np.clip(t + half_width, 0.0, self.duration)
+        c_lo = np.asarray(_dcm(self.sample(lo, earth)["euler"]))
+        c_hi = np.asarray(_dcm(self.sample(hi, earth)["euler"]))
+        c = np.asarray(_dcm(self.sample(t, earth)["euler"]))
+        w = np.einsum("...ij,...lj->...il", (c_hi - c_lo) / (hi - lo)[..., None, None], c)
+        return np.stack([w[..., 2, 1], w[..., 0, 2], w[..., 1, 0]], -1)
+
+    def body_rate(self, t, earth: Earth = WGS84, half_width: float = 0.05) -> np.ndarray:
+        """(..., 3) the body's inertial angular rate in body axes [rad/s] (what the gyros
+        sense): C^T (Omega + rho + :meth:`turn_rate`)."""
+        s = self.sample(t, earth)
+        return body_rate(s, earth, self.turn_rate(t, earth, half_width))
 
     @classmethod
     def constant_velocity(
@@ -242,6 +262,22 @@ class Trajectory:
         roll = np.arctan2(speed * rate, earth.gravity)
         att = np.stack([roll, np.zeros(n), heading], -1)
         return cls(t, lat, lon, np.full(n, float(altitude)), vel, att)
+
+
+def _dcm(euler):
+    return dcm(jnp.asarray(euler, DTYPE))
+
+
+def body_rate(env: dict, earth: Earth, turn_rate=None) -> np.ndarray:
+    """(..., 3) body-axis inertial angular rate C^T (Omega + rho + turn rate) [rad/s] at the
+    samples ``env`` (lat, alt, vel, euler) and the turn rate (body relative to NED, in NED;
+    None: zero)."""
+    lat, vel = np.asarray(env["lat"]), np.asarray(env["vel"])
+    rn, re = (np.asarray(x) for x in earth.radii(lat, np.asarray(env["alt"])))
+    omega = float(earth.rate) * np.stack([np.cos(lat), 0 * lat, -np.sin(lat)], -1)
+    rho = np.stack([vel[..., 1] / re, -vel[..., 0] / rn, -vel[..., 1] * np.tan(lat) / re], -1)
+    w_n = omega + rho + (0.0 if turn_rate is None else np.asarray(turn_rate))
+    return np.einsum("...ji,...j->...i", np.asarray(_dcm(env["euler"])), w_n)
 
 
 def stationary_env(latitude, attitude):
