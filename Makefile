@@ -1,21 +1,24 @@
-# Set-up and checks on a fresh machine: `make demo`, `make test`.
+# Set-up and checks on a fresh machine: `make demo`, `make test`; `make docs` the site.
 PYTHON ?= python3
-VENV   := .venv
+VENV   ?= .venv
 BIN    := $(VENV)/bin
+# installs follow the lock (requirements/lock.txt); `make test-latest` drops it
+INSTALL_FLAGS ?= -c requirements/lock.txt
+export NO_MKDOCS_2_WARNING := 1
 
-.PHONY: demo test lint format bench clean
+.PHONY: demo test test-latest docs lock lint format bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
 # Stamp files: reinstall only when pyproject.toml changes.
-$(VENV)/.installed: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e .
+$(VENV)/.installed: pyproject.toml requirements/lock.txt | $(BIN)/python
+	$(BIN)/python -m pip install --quiet $(INSTALL_FLAGS) -e .
 	touch $@
 
-$(VENV)/.installed-test: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+$(VENV)/.installed-test: pyproject.toml requirements/lock.txt | $(BIN)/python
+	$(BIN)/python -m pip install --quiet $(INSTALL_FLAGS) -e '.[test,docs]'
 	touch $@ $(VENV)/.installed
 
 demo: $(VENV)/.installed
@@ -27,6 +30,26 @@ test: $(VENV)/.installed-test
 	$(BIN)/ruff format --check inspro tests benchmarks
 	$(BIN)/mypy
 	$(BIN)/python -m pytest
+	$(BIN)/mkdocs build --strict --quiet  # the notebooks' executed copies come from pytest
+
+# the site, strict (a broken link or reference is an error), into site/
+docs: $(VENV)/.installed-test
+	$(BIN)/mkdocs build --strict
+
+# the same checks against the newest releases of every dependency (a venv of its own)
+test-latest:
+	rm -f .venv-latest/.installed-test
+	$(MAKE) test VENV=.venv-latest INSTALL_FLAGS="--upgrade --upgrade-strategy eager"
+
+# refresh the lock: the newest releases in a fresh venv, frozen (then run `make test`)
+lock:
+	rm -rf .venv-lock
+	$(PYTHON) -m venv .venv-lock
+	.venv-lock/bin/python -m pip install --quiet --upgrade pip
+	.venv-lock/bin/python -m pip install --quiet -e '.[test,docs,bench]'
+	( sed -n '/^#/p' requirements/lock.txt; .venv-lock/bin/python -m pip freeze --exclude-editable ) > requirements/lock.txt.part
+	mv requirements/lock.txt.part requirements/lock.txt
+	rm -rf .venv-lock
 
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check inspro tests benchmarks
@@ -38,7 +61,7 @@ format: $(VENV)/.installed-test
 	$(BIN)/ruff check --fix inspro tests benchmarks
 
 bench: $(VENV)/.installed-test
-	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
+	$(BIN)/python -m pip install --quiet $(INSTALL_FLAGS) -e '.[test,bench]'
 	$(BIN)/python benchmarks/bench_schuler.py
 	$(BIN)/python benchmarks/bench_local_level.py
 	cd benchmarks && ../$(BIN)/python bench_budget.py
@@ -46,6 +69,7 @@ bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/bench_aided.py
 	$(BIN)/python benchmarks/bench_cli.py
 	$(BIN)/python benchmarks/bench_aided_budget.py
+	$(BIN)/python benchmarks/bench_allan.py
 
 clean:
-	rm -rf $(VENV) demo-drift.png demo-budget.png .pytest_cache
+	rm -rf $(VENV) .venv-latest demo-drift.png demo-budget.png .pytest_cache site docs/notebooks

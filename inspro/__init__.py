@@ -31,7 +31,17 @@ from .earth import WGS84 as WGS84
 from .earth import Earth as Earth
 from .local_level import compare_models as compare_models
 
-__version__ = "0.1.0"
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("inspro")  # pyproject.toml's, the one version number
+    except PackageNotFoundError:  # run from a source tree that is not installed
+        return "0+unknown"
+
+
+__version__ = _version()
 
 __all__ = [
     "MEAN_SPHERE",

@@ -303,9 +303,13 @@ def monte_carlo(
 
     Args:
         key: a ``jax.random`` key (the run is reproducible from it).
-        imu, t, latitude, model, initial, attitude, vertical, earth: as
-            :func:`inspro.covariance.covariance` (``latitude`` may be a Trajectory, ``t`` then
-            a uniform grid from 0); with noise processes ``t`` must be uniform.
+        imu: the :class:`inspro.sensors.IMUSpec`, as :func:`inspro.covariance.covariance`.
+        t: output times [s], as :func:`inspro.covariance.covariance` (with a Trajectory, a
+            uniform grid from 0; with noise processes ``t`` must be uniform).
+        latitude: [rad], or a :class:`inspro.local_level.Trajectory`.
+        model: ``"single-channel"`` or ``"local-level"``, as
+            :func:`inspro.covariance.covariance`; so are ``initial``, ``attitude``,
+            ``vertical`` and ``earth``.
         n_samples: number of samples.
         sampler: ``"normal"``, ``"uniform"`` (same sigma), or ``f(key, shape) -> array`` of
             unit-variance draws (each source's sigma scales them).

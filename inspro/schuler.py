@@ -490,8 +490,8 @@ def growth(
 
     Example:
         >>> from inspro import schuler, units
-        >>> [str(schuler.growth(s, 45 * units.DEG)) for s in ("psi0", "eps_g", "eps_gz")]
-        ['bounded (first kind)', 'linear (second kind)', 'quadratic (third kind)']
+        >>> print("; ".join(str(schuler.growth(s, 45 * units.DEG)) for s in ("psi0", "eps_g", "eps_gz")))
+        bounded (first kind); linear (second kind); quadratic (third kind)
     """
     if isinstance(source, ChannelErrors):
         _checks.check_finite_leaves(source, "errors")

@@ -188,7 +188,9 @@ def from_allan(
         sigma_at_1s: Allan deviation on the -1/2 slope at tau = 1 s: N = sigma_A(1 s) x sqrt(1 s).
         floor: the flat minimum (bias instability read-out): instability = floor / 0.664,
             modelled as Gauss-Markov with correlation time ``floor_tau`` (the tau of the floor).
-        rrw_sigma, rrw_tau: a point on the +1/2 slope: K = sigma_A(tau) sqrt(3 / tau).
+        rrw_sigma: the Allan deviation at a point on the +1/2 slope: K = sigma_A(tau)
+            sqrt(3 / tau).
+        rrw_tau: that point's tau [s].
         bias: turn-on bias sigma.
     """
     return SensorSpec(

@@ -1,5 +1,5 @@
 """The CLI commands whose output is kept as goldens (tests/goldens/): every command of the
-README and examples/README.md, and the two of ``make demo``. Plots go to a placeholder
+documentation pages (docs/guides) and examples/README.md, and the two of ``make demo``. Plots go to a placeholder
 directory, replaced by ``{tmp}`` in the stored text.
 
 Regenerate (only when an output change is intended, and say so in the commit):

@@ -123,9 +123,9 @@ def test_public_import_paths_are_kept():
 
 
 def test_every_public_name_is_exported_and_documented():
-    from inspro import _apidoc
+    from test_docs import MODULES  # the modules with an API page
 
-    for name in _apidoc.MODULES:
+    for name in MODULES:
         mod = importlib.import_module(name)
         exported = set(getattr(mod, "__all__", ()))
         for attr in dir(mod):

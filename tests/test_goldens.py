@@ -1,5 +1,5 @@
 """The CLI's output is kept byte for byte (tests/goldens/, made by tests/golden_commands.py):
-every command of the README, of examples/README.md and of ``make demo``. Text is compared
+every command of the documentation pages, of examples/README.md and of ``make demo``. Text is compared
 exactly; ``--json`` output is compared as data, numbers to 1e-12 relative (the last bit of a
 float may move with the XLA version; a changed answer may not)."""
 

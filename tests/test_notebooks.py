@@ -1,4 +1,6 @@
-"""Every notebook in notebooks/ executes top to bottom without error."""
+"""Every notebook in notebooks/ executes top to bottom without error and draws its figures;
+the executed copy goes to docs/notebooks/ (ignored by git), where the documentation site
+takes it (docs/hooks.py), so the test run builds the site without executing them twice."""
 
 from pathlib import Path
 
@@ -6,7 +8,9 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
-NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("*.ipynb"))
+ROOT = Path(__file__).parent.parent
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
+EXECUTED = ROOT / "docs" / "notebooks"
 
 
 def test_there_are_notebooks():
@@ -36,3 +40,7 @@ def test_notebook_executes(path, tmp_path):
         if "image/png" in o.get("data", {})
     ]
     assert len(images) >= 2, "the notebook's figures did not render"
+    EXECUTED.mkdir(exist_ok=True)
+    part = EXECUTED / (path.name + f".{tmp_path.name}.part")
+    nbformat.write(nb, part)
+    part.replace(EXECUTED / path.name)  # whole or not at all

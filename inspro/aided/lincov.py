@@ -78,9 +78,14 @@ class Outage:
     """One outage of the aiding and the filtered INS's error through it (SI).
 
     Attributes:
-        start, end: [s]; drms, cep50, r95: horizontal error statistics at its end [m];
-        max_r95: the largest R95 within it [m]; bias_sigma: (6,) true 1-sigma estimation
-        error of the gyro [rad/s] and accelerometer [m/s^2] biases (x, y, z) when it began.
+        start: when the outage begins [s].
+        end: when it ends [s].
+        drms: horizontal DRMS at its end [m].
+        cep50: horizontal CEP50 at its end [m].
+        r95: horizontal R95 at its end [m].
+        max_r95: the largest R95 within it [m].
+        bias_sigma: (6,) true 1-sigma estimation error of the gyro [rad/s] and
+            accelerometer [m/s^2] biases (x, y, z) when it began.
     """
 
     start: float

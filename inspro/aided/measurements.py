@@ -56,9 +56,11 @@ class AidState(NamedTuple):
     a barometer's bias, a lever arm's error.
 
     Attributes:
-        label: its source group in the budget; sigma: initial 1-sigma [SI];
-        tau: correlation time [s] (inf: a random constant); scale: scaling to radian-like
-        coordinates (1 / R for a length, 1 for a dimensionless factor).
+        label: its source group in the budget.
+        sigma: initial 1-sigma [SI].
+        tau: correlation time [s] (inf: a random constant).
+        scale: scaling to radian-like coordinates (1 / R for a length, 1 for a
+            dimensionless factor).
     """
 
     label: str

@@ -397,7 +397,7 @@ def _requirement(table, where: str) -> MissionRequirement:
 
 
 def load_mission(path) -> AidedMission:
-    """Read an aided mission file (schema in the module docstring and the README)."""
+    """Read an aided mission file (schema in the module docstring and docs/guides/aided.md)."""
     from ..budget.study import parse_source
 
     raw, where, base = read_toml(path, "mission"), str(path), Path(path).parent

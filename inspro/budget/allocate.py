@@ -134,7 +134,8 @@ class Allocator:
     """A compiled continuous allocation problem: build once, re-solve fast.
 
     Args:
-        mission, requirement: see :class:`Mission`, :class:`Requirement`.
+        mission: the :class:`Mission`.
+        requirement: the :class:`Requirement`.
         sources: ``{source: SourceBudget}``; sources of the mission left out are assumed
             error-free (listed in :attr:`Allocation.assumed_zero`).
 
@@ -203,8 +204,9 @@ class Allocator:
             sensitivities: ``{source: (T,) |d error / d source|}``; for a horizontal 3D
                 error pass hypot(S_N, S_E): the statistical rule then bounds the radial RMS
                 error (DRMS) and the worst-case rule remains a valid (triangle) bound.
-            requirement, sources: as for the mission-based constructor (source names are
-                the keys of ``sensitivities``).
+            requirement: as for the mission-based constructor.
+            sources: as for the mission-based constructor (source names are the keys of
+                ``sensitivities``).
             radial: the sensitivities are of a 2-D horizontal error (DRMS rows): the
                 statistic's factor is then :data:`STATISTICS_RADIAL`'s (valid for any ellipse)
                 instead of the 1-D one.

@@ -92,7 +92,7 @@ class Study:
 
 
 def load_study(path=None) -> Study:
-    """Read a study TOML file (``None``: :data:`DEFAULT_STUDY`). Schema in the README."""
+    """Read a study TOML file (``None``: :data:`DEFAULT_STUDY`). Schema in docs/guides/budgets.md."""
     if path is None:
         raw, where, base = parse_toml(DEFAULT_STUDY, "built-in study"), "built-in study", Path(".")
     else:

@@ -26,7 +26,7 @@ def add_parser(sub) -> None:
         "filter consistency, requirements",
         description=(
             "Analyse an aided mission file (trajectory, IMU, aids with outages, filter design, "
-            "requirements; schema in the README): the horizontal error at the end of every "
+            "requirements; schema in docs/guides/aided.md): the horizontal error at the end of every "
             "outage, the error budget at the worst one, the filter's consistency and each "
             "requirement. Exit status 1 when a requirement is not met."
         ),

@@ -38,7 +38,7 @@ def add_budget_parser(sub) -> None:
         "study",
         nargs="?",
         default=None,
-        help="study TOML file, or an aided mission file with [sources] (schema in the README)",
+        help="study TOML file, or an aided mission file with [sources] (schemas in docs/guides/budgets.md and aided.md)",
     )
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.add_argument(
