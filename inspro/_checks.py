@@ -14,6 +14,11 @@ import numpy as np
 
 from .earth import Earth
 
+#: Where the linear (small-angle, small-error) models stop being trustworthy: an attitude
+#: error above this many degrees, a position error above this fraction of the Earth radius.
+ANGLE_LIMIT_DEG = 5.0
+POSITION_LIMIT = 0.01
+
 
 def concrete(x) -> np.ndarray | None:
     """``x`` as a NumPy array, or None if it is a tracer (value unknown at trace time)."""

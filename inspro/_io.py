@@ -77,16 +77,24 @@ def write_csv(path: str | os.PathLike, columns: dict) -> None:
     import numpy as np
 
     names = list(columns)
-    data = [np.atleast_1d(np.asarray(v, dtype=float)) for v in columns.values()]
+    data = []
+    for v in columns.values():
+        a = np.atleast_1d(np.asarray(v))
+        data.append(a if a.dtype.kind in "USO" else a.astype(float))  # text stays text
     lengths = {len(d) for d in data}
     if len(lengths) != 1:
         raise ValueError(f"CSV columns differ in length: {[len(d) for d in data]}")
+
+    def cell(x):
+        if isinstance(x, str):
+            return x
+        return repr(float(x)) if np.isfinite(x) else ""
 
     def write(tmp):
         with open(tmp, "w", newline="") as f:
             out = csv.writer(f)
             out.writerow(names)
             for row in zip(*data, strict=True):
-                out.writerow([repr(float(x)) if np.isfinite(x) else "" for x in row])
+                out.writerow([cell(x) for x in row])
 
     write_atomic(path, write)

@@ -37,7 +37,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks, _linear, local_level, schuler
+from . import _checks, _linear, local_level, schuler, units
 from ._config import DTYPE, ensure_x64
 from .earth import WGS84, Earth
 from .local_level.augmented import LABELS as _LABELS
@@ -45,12 +45,14 @@ from .sensors import IMUSpec
 
 __all__ = [
     "Covariance",
+    "GradeTable",
     "InitialUncertainty",
     "Model",
     "augmented_system",
     "covariance",
     "from_aided",
     "from_system",
+    "grade_table",
     "radial_quantile",
     "trajectory_step",
 ]
@@ -449,3 +451,124 @@ def from_system(system: _linear.LinearSystem, t, *, model: Model = "local-level"
         cep50 = np.asarray(radial_quantile(cov2, 0.5))
         r95 = np.asarray(radial_quantile(cov2, 0.95))
     return Covariance(tt, outputs, total, contributions, pos_sigma, drms, cep50, r95, model)
+
+
+# --- every catalog grade, like for like ---------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class GradeTable:
+    """R95 of every catalog grade at a few times, and when it reaches a radius (SI).
+
+    Attributes:
+        grades: the grade names, in catalog order.
+        times: (K,) the times of ``r95`` [s].
+        r95: (G, K) horizontal R95 [m] of each grade at ``times``.
+        radius: [m]; time_to_radius: (G,) first time R95 reaches it [s] (inf: not within
+            ``horizon``), interpolated on a geometric grid of 1 % steps.
+        horizon: the longest time looked at [s]; model: the error model.
+
+    An R95 beyond 1 % of the Earth radius (64 km) has left the linear error model's regime
+    (``linear`` False there): :meth:`text` says so instead of printing it as an answer.
+    """
+
+    grades: tuple
+    times: np.ndarray
+    r95: np.ndarray
+    radius: float
+    time_to_radius: np.ndarray
+    horizon: float
+    model: str
+
+    @property
+    def linear(self) -> np.ndarray:
+        """(G, K) whether each R95 is within the linear model's regime."""
+        return self.r95 <= _checks.POSITION_LIMIT * float(WGS84.radius)
+
+    def text(self, length_unit: str = "m") -> str:
+        """The table as aligned text, lengths in ``length_unit`` (``"m"``, ``"km"``, ``"nmi"``)."""
+        scale = {"m": 1.0, "km": 1e3, "nmi": units.NMI}[length_unit]
+        heads = ["grade", *(f"R95 at {_fmt_t(t)} [{length_unit}]" for t in self.times)]
+        heads.append(f"time to R95 = {self.radius / scale:.4g} {length_unit}")
+        rows = []
+        for i, g in enumerate(self.grades):
+            reach = self.time_to_radius[i]
+            cells = [
+                f"{v / scale:.4g}" if ok else "nonlinear*"
+                for v, ok in zip(self.r95[i], self.linear[i], strict=True)
+            ]
+            when = _fmt_t(reach) if math.isfinite(reach) else f"> {_fmt_t(self.horizon)}"
+            rows.append([g, *cells, when])
+        width = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(heads)]
+        out = ["  ".join(h.ljust(w) for h, w in zip(heads, width, strict=True))]
+        out.append("  ".join("-" * w for w in width))
+        out += ["  ".join(c.ljust(w) for c, w in zip(r, width, strict=True)) for r in rows]
+        if not self.linear.all():
+            out.append(
+                f"* beyond {100 * _checks.POSITION_LIMIT:g} % of the Earth radius "
+                f"({_checks.POSITION_LIMIT * float(WGS84.radius) / 1000:.0f} km): the linear "
+                "error model no longer holds there (treat it as indicative)"
+            )
+        return "\n".join(line.rstrip() for line in out)
+
+
+def _fmt_t(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.3g} s"
+    if seconds < 2 * 3600:
+        return f"{seconds / 60:.3g} min"
+    return f"{seconds / 3600:.3g} h"
+
+
+def grade_table(
+    latitude,
+    *,
+    times=(60.0, 600.0, 3600.0),
+    radius: float = units.NMI,
+    horizon: float = 24 * 3600.0,
+    model: Model = "local-level",
+    catalog=None,
+    earth: Earth = WGS84,
+) -> GradeTable:
+    """Free-inertial R95 of every catalog grade, like for like: each grade's turn-on biases
+    and random walks (:func:`inspro.sensors.from_grade`) and nothing else, from zero initial
+    error, at ``times`` [s], and the first time R95 reaches ``radius`` [m] within
+    ``horizon`` [s].
+
+    Example:
+        >>> from inspro import covariance, units
+        >>> g = covariance.grade_table(45 * units.DEG, times=(60.0,), horizon=3600.0)
+        >>> g.grades[0], bool(g.time_to_radius[0] < g.time_to_radius[-1])
+        ('consumer', True)
+    """
+    from . import catalog as catalog_module
+    from .sensors import from_grade
+
+    _checks.check_latitude(latitude)
+    times = np.asarray(times, dtype=float)
+    if times.ndim != 1 or times.size == 0 or np.any(times <= 0):
+        raise ValueError(f"times={times.tolist()!r} must be positive times [s]")
+    if not (math.isfinite(radius) and radius > 0):
+        raise ValueError(f"radius={radius!r} m must be positive")
+    if not (math.isfinite(horizon) and horizon >= times.max()):
+        raise ValueError(f"horizon={horizon!r} s must cover the times (up to {times.max()!r} s)")
+    cat = catalog or catalog_module.load()
+    grid = np.unique(np.concatenate([np.geomspace(1.0, horizon, 1000), times]))
+    at = np.searchsorted(grid, times)
+    r95, reach = [], []
+    for g in cat.grades:
+        cov = covariance(from_grade(g, cat), grid, latitude, model=model, earth=earth)
+        r95.append(cov.r95[at])
+        over = np.flatnonzero(cov.r95 >= radius)
+        if over.size == 0:
+            reach.append(math.inf)
+        elif over[0] == 0:
+            reach.append(float(grid[0]))
+        else:
+            k = over[0]
+            f = (radius - cov.r95[k - 1]) / (cov.r95[k] - cov.r95[k - 1])
+            reach.append(float(grid[k - 1] + f * (grid[k] - grid[k - 1])))
+    return GradeTable(
+        tuple(cat.grades), times, np.array(r95), float(radius), np.array(reach), float(horizon),
+        model,
+    )  # fmt: skip

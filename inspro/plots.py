@@ -148,8 +148,9 @@ def channel_responses(
             y = np.asarray(getattr(state, field)) / scale
             if name == "total":
                 ax.plot(th, y, color="k", lw=1.6, label="total")
-            else:
-                ax.plot(th, y, lw=1.2, color=source_color(name), label=_label(name))
+            else:  # psi0 and eps_a coincide at the navigation-grade defaults: dash psi0
+                style = "--" if name == "psi0" else "-"
+                ax.plot(th, y, style, lw=1.2, color=source_color(name), label=_label(name))
         ax.axhline(0.0, color="0.3", lw=0.5)
         caption = _mark_schuler(ax, th[-1], earth, tunit)
         ax.set_ylabel(ylabel)
@@ -159,7 +160,22 @@ def channel_responses(
     axes[-1].set_xlim(th[0], th[-1])
     if title:
         fig.suptitle(title)
+    _say_validity(axes[-1], float(np.asarray(t)[-1]), th)
     return fig
+
+
+def _say_validity(ax, duration: float, th) -> None:
+    """Shade the part of a single-channel figure past its range and say so on it."""
+    from .local_level import SINGLE_CHANNEL_VALID, single_channel_note
+
+    if single_channel_note(duration) is None:
+        return
+    start = SINGLE_CHANNEL_VALID / duration * float(th[-1])
+    ax.axvspan(start, float(th[-1]), color="0.85", alpha=0.5, lw=0, zorder=0)
+    ax.set_xlabel(
+        f"{ax.get_xlabel()}\nshaded: the single channel past {SINGLE_CHANNEL_VALID / 3600:g} h,"
+        " where the 3D model differs by tens of %"
+    )
 
 
 def position_errors(
@@ -170,6 +186,7 @@ def position_errors(
     length_unit: str = "nmi",
     log: bool = False,
     title: str | None = None,
+    single_channel: bool = False,
 ) -> Figure:
     """|position error| vs time for several curves (sources, models, methods).
 
@@ -177,6 +194,8 @@ def position_errors(
         t: times [s], shape (n,).
         positions: ``{label: position error [m], shape (n,)}``.
         log: log-log axes (shows growth orders as slopes).
+        single_channel: the curves are the single channel's: the part past its range
+            (:data:`inspro.local_level.SINGLE_CHANNEL_VALID`) is shaded and said so.
     """
     if length_unit not in _LENGTH_UNITS:
         raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
@@ -197,6 +216,8 @@ def position_errors(
     _legend_beside(fig, ax)
     if title:
         ax.set_title(title)
+    if single_channel:
+        _say_validity(ax, float(np.asarray(t)[-1]), th)
     return fig
 
 
@@ -277,10 +298,15 @@ def budget_allocation(
             color=source_color(name),
             label=f"{name} {allocation.specs_display.get(name, '')}",
         )
-    for tc in allocation.critical_times:
-        ax.axvline(tc / tscale, color="tab:red", lw=0.6, alpha=0.5)
-    ax.set_xlabel(f"time [{tunit}]   (red: active constraints)")
-    ax.set_ylabel(f"position error [{length_unit}]")
+    crit = np.asarray(allocation.critical_times, dtype=float)
+    if crit.size:  # on the curve, where the bound is met with equality (not on the frame)
+        on = np.interp(crit, allocation.times, allocation.achieved)
+        ax.plot(crit / tscale, on / scale, "o", color="tab:red", ms=6, zorder=5,
+                label="active constraint")  # fmt: skip
+    ax.set_xlabel(f"time [{tunit}]")
+    ax.set_ylabel(
+        f"position error [{length_unit}]\n(sources: each one's share at the {allocation.statistic})"
+    )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     if pareto is not None:
@@ -290,7 +316,7 @@ def budget_allocation(
         ax2.semilogy(s[ok], c[ok], "o-", ms=3)
         ax2.axvline(1.0, color="0.5", ls=":")
         ax2.set_xlabel("bound / required bound")
-        ax2.set_ylabel("minimum cost")
+        ax2.set_ylabel("minimum cost\n(the cost models' currency)")
         ax2.set_title("Pareto front (infeasible scales omitted)", fontsize=10)
         ax2.grid(alpha=0.3, which="both")
     if title:

@@ -30,6 +30,7 @@ README_COMMANDS = [
     "inspro budget",
     "inspro budget examples/ship-24h.toml --plot ship.png",
     "inspro budget examples/cruise-4h.toml --json",
+    "inspro budget --latitude 0,45,75 --model single-channel,local-level",
     "inspro report examples/cruise-4h.toml -o report.html",
     "inspro allan examples/static-mems.npy --rate 20Hz --columns gx,gy,gz,ax,ay,az "
     "--units gyro=deg/s,accel=g --plot allan.png --imu-out imu-fit.toml --kalibr-out imu.yaml",

@@ -3,6 +3,7 @@ closed-form Lagrangian and brute force, duals against finite differences."""
 
 import dataclasses
 import itertools
+import json
 import math
 
 import numpy as np
@@ -496,3 +497,84 @@ def test_feasible_means_the_bound_holds_everywhere_by_an_independent_model():
     drms = horizontal_at_specs(alloc.specs, t, m.latitude, "self")
     err = budget.STATISTICS_RADIAL["95%"] * drms
     assert np.max(err / req.bound_at(t)) <= 1 + 1e-6
+
+
+# --- sweeps and what-ifs (issue 17) ------------------------------------------------------
+def test_a_sweep_row_is_the_study_run_with_those_values():
+    """Every row equals run_study on the study with the same fields replaced (an independent
+    path: a fresh Allocator per combination), and the 3D default bounds more than one axis:
+    the single channel of the same study is cheaper at every latitude."""
+    import dataclasses
+
+    from inspro import budget, units
+
+    study = budget.load_study()
+    short = dataclasses.replace(study, mission=dataclasses.replace(study.mission, points=61))
+    lats = [0.0, 60 * units.DEG]
+    s = budget.sweep(short, latitude=lats, model=["single-channel", "local-level"], catalog=False)
+    assert len(s) == 4 and list(s.columns["model"]) == ["single-channel"] * 2 + ["local-level"] * 2
+    for i, (model, lat) in enumerate(
+        [(m, la) for m in ("single-channel", "local-level") for la in lats]
+    ):
+        m = dataclasses.replace(short.mission, latitude=lat, model=model)
+        one = budget.run_study(dataclasses.replace(short, mission=m), pareto_points=None)
+        assert s.columns["cost"][i] == pytest.approx(one.allocation.cost, rel=1e-9)
+        assert s.columns["eps_g [deg/h]"][i] == pytest.approx(
+            one.allocation.specs["eps_g"] / units.DEG_PER_HOUR, rel=1e-9
+        )
+    cost = s.columns["cost"]
+    assert np.all(cost[:2] < cost[2:])  # one axis is cheaper to bound than the radial error
+    arr = s.array()
+    assert arr.shape == (4,) and "margin [nmi]" in arr.dtype.names
+    assert "latitude [deg]" in s.text().splitlines()[0]
+
+
+def test_a_sweep_refuses_bad_values_by_name():
+    from inspro import budget
+
+    study = budget.load_study()
+    with pytest.raises(ValueError, match="give rate or bound, not both"):
+        budget.sweep(study, rate=[1.0], bound=[1000.0])
+    with pytest.raises(ValueError, match="latitude=\\[\\]"):
+        budget.sweep(study, latitude=[])
+    with pytest.raises(ValueError, match="within the requirement's grace"):
+        budget.sweep(study, duration=[1800.0])
+    with pytest.raises(ValueError, match=r"sweep .*'model': 'spherical'"):
+        budget.sweep(study, model=["spherical"])
+
+
+def test_budget_what_ifs_on_the_command_line(capsys, tmp_path):
+    from inspro import budget, cli, units
+
+    # one value: the study with it replaced, printed as a normal budget
+    assert cli.main(["budget", "--latitude", "60", "--duration", "2h", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    import dataclasses
+
+    study = budget.load_study()
+    m = dataclasses.replace(study.mission, latitude=60 * units.DEG, duration=2 * units.HOUR)
+    want = budget.run_study(dataclasses.replace(study, mission=m), pareto_points=None)
+    assert data["cost"] == pytest.approx(want.allocation.cost, rel=1e-9)
+    assert data["mission"]["latitude_deg"] == pytest.approx(60.0)
+    # several values: a sweep table, a CSV of it, exit 0 when all are feasible
+    csv = tmp_path / "sweep.csv"
+    code = cli.main(["budget", "--bound", "2 nmi,4 nmi", "--statistic", "1-sigma",
+                     "--model", "single-channel", "--csv", str(csv)])  # fmt: skip
+    out = capsys.readouterr().out
+    assert code == 0 and "2 combinations" in out and "bound [nmi]" in out
+    lines = csv.read_text().splitlines()
+    assert lines[0].startswith("model,statistic,latitude [deg]") and len(lines) == 3
+    # an impossible what-if exits 1, a bad one 2 with one line naming the flag
+    assert cli.main(["budget", "--rate", "0.0001 nmi/h,1 nmi/h"]) == 1
+    capsys.readouterr()
+    for argv, msg in (
+        (["--latitude", "95"], "--latitude: '95' is outside"),
+        (["--model", "flat"], "--model: 'flat'; expected one of"),
+        (["--rate", "1 nmi/h", "--bound", "2 nmi"], "--rate and --bound: give one"),
+        (["--duration", "2 deg"], "--duration:"),
+        (["--statistic", "99%,90%"], "--statistic: "),
+        (["--latitude", "0,30", "--plot", str(tmp_path / "x.png")], "--plot: a sweep prints"),
+    ):
+        assert cli.main(["budget", *argv]) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and msg in err[0], (argv, err)

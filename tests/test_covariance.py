@@ -1,6 +1,7 @@
 """Covariance analysis against analytic stochastic laws, limits and independent paths."""
 
 import itertools
+import json
 import math
 
 import numpy as np
@@ -229,3 +230,38 @@ def test_budget_table_refuses_a_time_not_analysed():
         cov.budget_table(1300.0)
     with pytest.raises(ValueError, match="not a time of the analysis"):
         cov.budget_table(7200.0)  # beyond the grid: no longer clamped to the last time
+
+
+def test_the_grade_table_is_each_grade_alone_and_its_crossing_time_is_where_r95_meets_the_radius(
+    capsys,
+):
+    """Every row is the covariance of that grade's spec (from_grade) at those times, computed
+    here on a grid of its own; the time to the radius is where that covariance's R95 equals
+    the radius; better grades take longer; cells past the linear regime are not printed as
+    numbers."""
+    from inspro import catalog, cli, sensors
+
+    lat = math.radians(45.0)
+    table = covariance.grade_table(lat, times=(60.0, 600.0), horizon=2 * 3600.0)
+    cat = catalog.load()
+    assert table.grades == tuple(cat.grades)
+    for i, g in enumerate(table.grades):
+        own = covariance.covariance(sensors.from_grade(g), np.array([0.0, 60.0, 600.0]), lat)
+        np.testing.assert_allclose(table.r95[i], own.r95[1:], rtol=1e-6)
+        reach = table.time_to_radius[i]
+        if math.isfinite(reach):
+            at = covariance.covariance(sensors.from_grade(g), np.array([0.0, reach]), lat)
+            assert at.r95[-1] == pytest.approx(units.NMI, rel=2e-3), g
+    finite = table.time_to_radius[np.isfinite(table.time_to_radius)]
+    assert np.all(np.diff(finite) > 0)  # consumer first ... navigation last
+    assert not math.isfinite(table.time_to_radius[-1])  # strategic: not within 2 h
+    assert not table.linear[0, 1] and table.linear[-1].all()  # consumer at 10 min: > 64 km
+    text = table.text("nmi")
+    assert "nonlinear*" in text and "no longer holds" in text and "> 2 h" in text
+    with pytest.raises(ValueError, match="horizon"):
+        covariance.grade_table(lat, times=(7200.0,), horizon=3600.0)
+    assert cli.main(["covariance", "--grades", "--marks", "1 min", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [g["grade"] for g in data["grades"]] == list(cat.grades)
+    assert data["grades"][2]["r95_m"][0] == pytest.approx(table.r95[2, 0], rel=1e-6)
+    assert cli.main(["covariance", "--grades", "--grade", "tactical"]) == 2

@@ -147,7 +147,7 @@ def test_the_cli_takes_the_ellipsoid_and_says_so(capsys):
 def test_a_study_budgets_on_the_ellipsoid_when_it_says_so(tmp_path):
     from inspro import budget
 
-    text = budget.DEFAULT_STUDY.replace("points = 241", 'points = 41\nmodel = "local-level"')
+    text = budget.DEFAULT_STUDY.replace("points = 241", "points = 41")
     on_sphere = tmp_path / "sphere.toml"
     on_sphere.write_text(text)
     on_ellipsoid = tmp_path / "ellipsoid.toml"
@@ -160,7 +160,9 @@ def test_a_study_budgets_on_the_ellipsoid_when_it_says_so(tmp_path):
     assert spec_s != spec_e and abs(spec_e / spec_s - 1) < 0.05  # the same answer to a few %
     bad = tmp_path / "bad.toml"
     bad.write_text(
-        budget.DEFAULT_STUDY.replace("points = 241", 'points = 41\nearth = "wgs84-ellipsoid"')
+        budget.DEFAULT_STUDY.replace('model = "local-level"', 'model = "single-channel"').replace(
+            "points = 241", 'points = 41\nearth = "wgs84-ellipsoid"'
+        )
     )
     with pytest.raises(ValueError, match='needs model = "local-level"'):
         budget.load_study(bad)

@@ -81,6 +81,8 @@ from .specs import display_spec as display_spec
 from .study import DEFAULT_STUDY as DEFAULT_STUDY
 from .study import Study as Study
 from .study import load_study as load_study
+from .sweep import Sweep as Sweep
+from .sweep import sweep as sweep
 
 __all__ = [
     "ALIGNMENTS",
@@ -107,6 +109,7 @@ __all__ = [
     "Statistic",
     "Study",
     "StudyResult",
+    "Sweep",
     "allocate",
     "allocate_aided",
     "allocate_catalog",
@@ -121,4 +124,5 @@ __all__ = [
     "rows_at",
     "run_study",
     "sensitivity_rows",
+    "sweep",
 ]

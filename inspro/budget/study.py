@@ -35,12 +35,15 @@ SOURCE_DIMENSION = {
     "psi_z0": "angle",
 }
 
-#: The built-in study of ``inspro budget`` with no file (same as examples/cruise-4h.toml).
+#: The built-in study of ``inspro budget`` with no file (same as examples/cruise-4h.toml):
+#: on the 3D model, so the requirement bounds the horizontal (radial) error; the single
+#: channel (``model = "single-channel"``) bounds one axis and answers cheaper.
 DEFAULT_STUDY = """
 [mission]
 duration = "4 h"
 latitude = "45 deg"
 alignment = "given"
+model = "local-level"
 points = 241
 
 [requirement]

@@ -60,8 +60,97 @@ def add_budget_parser(sub) -> None:
         help="aided missions: also find the cheapest catalog grades (gyro, accelerometer) "
         "whose IMU meets the requirements",
     )
+    what_if = p.add_argument_group(
+        "what-ifs on top of the study (a comma-separated list sweeps: one row per combination)"
+    )
+    what_if.add_argument("--latitude", metavar="LAT", help="e.g. '60 deg' or '0,30,60' (degrees)")
+    what_if.add_argument("--duration", metavar="T", help="e.g. '8 h' or '2,4,8' (hours)")
+    what_if.add_argument("--rate", metavar="V", help="requirement drift rate, e.g. '1 nmi/h'")
+    what_if.add_argument("--bound", metavar="L", help="requirement bound, e.g. '2 nmi'")
+    what_if.add_argument(
+        "--statistic", metavar="S", help="e.g. '95%%', '1-sigma', 'CEP50', 'worst-case'"
+    )
+    what_if.add_argument(
+        "--model", metavar="M", help="'single-channel' or 'local-level' (the 3D model)"
+    )
     add_csv_flag(p)
     p.set_defaults(run=_run_budget)
+
+
+#: --flag: (dimension, unit of a bare number) of the what-if overrides.
+_WHAT_IF = {
+    "--latitude": ("angle", "deg"),
+    "--duration": ("time", "h"),
+    "--rate": ("velocity", None),
+    "--bound": ("length", None),
+    "--statistic": (None, None),
+    "--model": (None, None),
+}
+
+
+def _what_ifs(args) -> dict:
+    """``{field: [values, SI]}`` of the overrides given (one-line errors naming the flag)."""
+    from ..budget import MODELS, STATISTICS
+
+    out: dict[str, list] = {}
+    for flag, (dim, default_unit) in _WHAT_IF.items():
+        text = getattr(args, flag[2:])
+        if text is None:
+            continue
+        items = [t.strip() for t in str(text).split(",")]
+        if not all(items):
+            raise UsageError(f"{flag}: {text!r} has an empty item")
+        if flag == "--model":
+            bad = [t for t in items if t not in MODELS]
+            if bad:
+                raise UsageError(f"{flag}: {bad[0]!r}; expected one of {', '.join(MODELS)}")
+            out["model"] = items
+            continue
+        if flag == "--statistic":
+            bad = [t for t in items if t not in STATISTICS]
+            if bad:
+                raise UsageError(f"{flag}: {bad[0]!r}; expected one of {', '.join(STATISTICS)}")
+            out["statistic"] = items
+            continue
+        values = []
+        for t in items:
+            try:
+                values.append(units.parse(t, dim, default_unit=default_unit))
+            except ValueError as err:
+                raise UsageError(f"{flag}: {err}") from None
+        if flag == "--latitude" and any(abs(v) > math.pi / 2 for v in values):
+            raise UsageError(f"{flag}: {text!r} is outside [-90, 90] deg")
+        if flag != "--latitude" and any(not v > 0 for v in values):
+            raise UsageError(f"{flag}: {text!r} must be positive")
+        out[flag[2:]] = values
+    if "rate" in out and "bound" in out:
+        raise UsageError("--rate and --bound: give one (the requirement is a rate or a bound)")
+    return out
+
+
+def _apply_what_ifs(study, what: dict):
+    """The study with single-valued overrides applied (a ValueError becomes one line)."""
+    import dataclasses
+
+    m_kw = {k: what[k][0] for k in ("latitude", "duration", "model") if k in what}
+    r_kw: dict = {}
+    if "statistic" in what:
+        r_kw["statistic"] = what["statistic"][0]
+    if "rate" in what:
+        r_kw |= {"rate": what["rate"][0], "bound": None, "profile": None}
+    if "bound" in what:
+        r_kw |= {"bound": what["bound"][0], "rate": None, "profile": None}
+    try:
+        mission = dataclasses.replace(study.mission, **m_kw)
+        req = dataclasses.replace(study.requirement, **r_kw)
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+    if req.rate is not None and not req.grace < mission.duration:
+        raise UsageError(
+            f"--duration: {fmt_time(mission.duration)} is within the requirement's grace "
+            f"({fmt_time(req.grace)}): nothing to bound"
+        )
+    return dataclasses.replace(study, mission=mission, requirement=req)
 
 
 def _run_budget(args) -> int:
@@ -77,12 +166,16 @@ def _run_budget(args) -> int:
         return run_aided_budget(args, plot, csv)
     if args.grades:
         raise UsageError("--grades: applies to aided missions (files with [[aid]])")
+    what = _what_ifs(args)
     try:
         study = budget.load_study(args.study)
     except ValueError as err:
         raise UsageError(str(err)) from None
     check_memory("budget", study.mission.points, "mission.points", "use fewer constraint times")
     name = args.study or "built-in study"
+    if any(len(v) > 1 for v in what.values()):
+        return _run_sweep(args, study, name, what, plot, csv)
+    study = _apply_what_ifs(study, what)
     result = budget.run_study(
         study,
         name=name,
@@ -110,6 +203,40 @@ def _run_budget(args) -> int:
         csv=csv,
     )
     return 0 if alloc.feasible else 1
+
+
+def _run_sweep(args, study, name, what, plot, csv) -> int:
+    """A comma-separated what-if: one allocation per combination, printed as a table."""
+    from .. import budget
+    from ..progress import TqdmProgress
+
+    if plot is not None:
+        raise UsageError("--plot: a sweep prints a table (give one value per what-if to plot)")
+    count = math.prod(len(v) for v in what.values())
+    if count > 2000:
+        raise UsageError(f"the what-ifs make {count} combinations; sweep at most 2000")
+    try:
+        table = budget.sweep(study, progress=TqdmProgress(), **what)
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+    if csv is not None:
+        write_csv(csv, table.columns)
+    if args.json:
+
+        def plain(v):
+            v = v.item() if hasattr(v, "item") else v
+            return None if isinstance(v, float) and not math.isfinite(v) else v
+
+        rows = [{k: plain(col[i]) for k, col in table.columns.items()} for i in range(len(table))]
+        print(json.dumps({"study": name, "sweep": rows, "diagnoses": list(table.diagnoses)}))
+    else:
+        print(f"inspro budget: {name}: {len(table)} combinations (what-ifs on the study)")
+        print(f"requirement: {study.requirement.describe()}; specs in datasheet units")
+        print()
+        print(table.text())
+        if csv is not None:
+            print(f"\ncsv: {csv}")
+    return 0 if bool(table.columns["feasible"].all()) else 1
 
 
 #: Times of the --csv curve through the mission (the constraint times are added to them).
@@ -160,6 +287,13 @@ def _budget_text(name, study, alloc, derivative, cat) -> str:
             f"  3D: horizontal radial error, stationary, level, heading north; the bound holds "
             f"{k:.4g} x DRMS (valid for any N/E error ellipse)"
         )
+    if m.model == "single-channel":
+        from ..local_level import single_channel_note
+
+        lines.append("  single channel: the bound holds one axis, not the horizontal error")
+        note = single_channel_note(m.duration)
+        if note is not None:
+            lines.append("  note: " + note.replace("--model local-level", 'model = "local-level"'))
     lines.append("")
     if not alloc.feasible:
         lines.append(alloc.diagnosis)

@@ -80,10 +80,7 @@ def ensure_finite(result) -> None:
         )
 
 
-#: Where the linear (small-angle, small-error) models stop being trustworthy: an attitude
-#: error above this many degrees, a position error above this fraction of the Earth radius.
-ANGLE_LIMIT_DEG = 5.0
-POSITION_LIMIT = 0.01
+from .._checks import ANGLE_LIMIT_DEG, POSITION_LIMIT  # noqa: E402  (the linear regime)
 
 
 def warn_if_nonlinear(command: str, position_m: float, angle_rad: float = 0.0) -> None:

@@ -209,6 +209,13 @@ def _defaults_line(inputs: DriftInputs) -> list[str]:
     ]
 
 
+def _validity_line(duration: float) -> list[str]:
+    from ..local_level import single_channel_note
+
+    note = single_channel_note(duration)
+    return [] if note is None else [f"note: {note}"]
+
+
 def _fmt_source_value(field: str, value: float) -> str:
     from ..schuler import DISPLAY_UNITS
 
@@ -227,6 +234,7 @@ def _drift_text(table, length_unit: str, inputs: DriftInputs) -> str:
         f"{float(table.earth.schuler_period) / 60:.2f} min",
         f"position error [{length_unit}] of each source alone; maxima over a {table.step:g} s grid",
         *_defaults_line(inputs),
+        *_validity_line(table.duration),
         "",
     ]
     heads = ["source", "value", "growth", *inputs.labels, "max |x|"]
@@ -280,9 +288,11 @@ def _drift_source(table, i: int, s: str) -> dict:
 
 
 def _drift_json(table, inputs: DriftInputs) -> dict:
+    from ..local_level import single_channel_note
 
     return {
         "model": "single-channel",
+        "validity_note": single_channel_note(table.duration),
         **_drift_header(table),
         "schuler_period_s": float(table.earth.schuler_period),
         "marks_s": [float(m) for m in table.marks],

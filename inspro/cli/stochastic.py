@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 
 import numpy as np
@@ -22,6 +23,7 @@ from .common import (
     field_attr,
     fmt_time,
     mission_grid,
+    parse_flag,
     parse_marks,
     plot_path,
     text_table,
@@ -190,12 +192,20 @@ def _earth_note(args) -> str:
     return ", on the WGS84 ellipsoid (normal gravity)" if args.earth != "sphere" else ""
 
 
+def _model_note(model: str, duration: float) -> list[str]:
+    from ..local_level import single_channel_note
+
+    note = single_channel_note(duration) if model == "single-channel" else None
+    return [] if note is None else [f"note: {note}"]
+
+
 def _covariance_lines(args, cov, imu_lines, idx, labels, latitude, scale) -> list:
     """The text output of ``inspro covariance``."""
     lines = [
         f"inspro covariance: {args.model} model, latitude {math.degrees(latitude):.4g} deg, "
         f"{fmt_time(float(cov.t[-1]))}, exact (Van Loan) discretisation{_earth_note(args)}",
         *imu_lines,
+        *_model_note(args.model, float(cov.t[-1])),
         "",
         f"horizontal error [{args.unit}] (2-D distribution of the correlated N/E error)",
     ]
@@ -225,9 +235,75 @@ def _covariance_lines(args, cov, imu_lines, idx, labels, latitude, scale) -> lis
     return lines
 
 
+def _run_grades(args) -> int:
+    """``inspro covariance --grades``: every catalog grade's R95 like for like."""
+    from .. import covariance
+
+    given = [f for f, *_ in _IMU_FLAGS if getattr(args, field_attr(f)) is not None]
+    if args.imu or args.grade or args.plot or args.csv or given:
+        raise UsageError(
+            "--grades: compares the catalog's own grades (no --imu, --grade, sensor flags, "
+            "--plot or --csv)"
+        )
+    latitude = parse_flag(args, "--latitude", "angle", "deg")
+    if abs(latitude) > math.pi / 2:
+        raise UsageError(f"--latitude: {args.latitude!r} is outside [-90, 90] deg")
+    radius = parse_flag(args, "--radius", "length", None)
+    if not radius > 0:
+        raise UsageError(f"--radius: {args.radius!r} must be positive")
+    if args.marks:
+        try:
+            times = [
+                units.parse(m.strip(), "time", default_unit="s") for m in args.marks.split(",")
+            ]
+        except ValueError as err:
+            raise UsageError(f"--marks: {err}") from None
+        if any(not m > 0 for m in times):
+            raise UsageError(f"--marks: {args.marks!r} must be positive times")
+    else:
+        times = [60.0, 600.0, 3600.0]
+    horizon = max(24 * 3600.0, *times)
+    table = covariance.grade_table(
+        latitude, times=times, radius=radius, horizon=horizon, model=args.model,
+        earth=earth_choice(args, args.model),
+    )  # fmt: skip
+    if args.json:
+        data = {
+            "model": args.model,
+            "latitude_deg": math.degrees(latitude),
+            "radius_m": radius,
+            "times_s": [float(x) for x in table.times],
+            "grades": [
+                {
+                    "grade": g,
+                    "r95_m": [float(v) for v in table.r95[i]],
+                    "linear": [bool(v) for v in table.linear[i]],
+                    "time_to_radius_s": (
+                        float(table.time_to_radius[i])
+                        if math.isfinite(table.time_to_radius[i])
+                        else None
+                    ),
+                }
+                for i, g in enumerate(table.grades)
+            ],
+        }
+        print(json.dumps(data, indent=2))
+        return 0
+    print(
+        f"inspro covariance: every catalog grade, like for like (turn-on biases and random "
+        f"walks only, no initial error), {args.model} model, latitude "
+        f"{math.degrees(latitude):.4g} deg; free-inertial from turn-on"
+    )
+    print()
+    print(table.text(args.unit))
+    return 0
+
+
 def _run_covariance(args) -> int:
     from .. import covariance
 
+    if args.grades:
+        return _run_grades(args)
     imu, origin, latitude, t, plot = _stochastic_inputs(args)
     idx, labels = _marks(args, t)
     try:
@@ -399,6 +475,7 @@ def _run_montecarlo(args) -> int:
             f"inspro montecarlo: {mc.n_samples:,} samples ({mc.path} path, {mc.devices} device(s)), "
             f"{args.model} model, latitude {math.degrees(latitude):.4g} deg{_earth_note(args)}",
             *_imu_lines(imu, origin),
+            *_model_note(args.model, float(mc.t[-1])),
             "",
         ]
         rows = []
@@ -427,12 +504,19 @@ def _run_montecarlo(args) -> int:
 
 
 def add_covariance_parser(sub) -> None:
-    _stochastic_parser(
+    p = _stochastic_parser(
         sub,
         "covariance",
         "error budget of a stochastic IMU spec by linear covariance (DRMS, CEP50, R95)",
         _run_covariance,
     )
+    p.add_argument(
+        "--grades",
+        action="store_true",
+        help="instead: every catalog grade like for like (its biases and random walks): R95 "
+        "at the --marks (default 1, 10, 60 min) and the time until R95 reaches --radius",
+    )
+    p.add_argument("--radius", default="1 nmi", metavar="L", help="with --grades [default '1 nmi']")
 
 
 def add_montecarlo_parser(sub) -> None:

@@ -58,6 +58,7 @@ Inertial Navigation Technology*, 2nd ed., IET 2004; W. S. Widnall and P. K. Sinh
 "Optimizing the gains of the baro-inertial vertical channel", J. Guidance Control 3(2), 1980.
 """
 
+from .analysis import SINGLE_CHANNEL_VALID as SINGLE_CHANNEL_VALID
 from .analysis import DriftTable as DriftTable
 from .analysis import ModelComparison as ModelComparison
 from .analysis import Modes as Modes
@@ -66,6 +67,7 @@ from .analysis import drift_table as drift_table
 from .analysis import growth as growth
 from .analysis import growth_kinds as growth_kinds
 from .analysis import modes as modes
+from .analysis import single_channel_note as single_channel_note
 from .analysis import to_ins_errors as to_ins_errors
 from .augmented import AugmentedModel as AugmentedModel
 from .augmented import augmented_matrix as augmented_matrix
@@ -92,6 +94,7 @@ from .trajectory import Trajectory as Trajectory
 from .trajectory import body_rate as body_rate
 
 __all__ = [
+    "SINGLE_CHANNEL_VALID",
     "SOURCES",
     "STATE_NAMES",
     "VERTICAL",
@@ -122,6 +125,7 @@ __all__ = [
     "modes",
     "propagate",
     "sensitivity",
+    "single_channel_note",
     "stationary_response",
     "to_ins_errors",
 ]

@@ -136,6 +136,23 @@ def to_ins_errors(errors: schuler.ChannelErrors) -> INSErrors:
     )
 
 
+#: How long the single channel holds [s]: its gyro-drift responses are good to about a
+#: percent for 1-2 h at mid latitudes and off by tens of percent after 4-8 h (Earth-rate
+#: coupling, Foucault; tested in tests/test_local_level.py and by :func:`compare_models`).
+SINGLE_CHANNEL_VALID = 2 * 3600.0
+
+
+def single_channel_note(duration: float) -> str | None:
+    """What to say of a single-channel result over ``duration`` [s] (None within its range)."""
+    if not duration > SINGLE_CHANNEL_VALID * (1 + 1e-9):
+        return None
+    return (
+        f"single channel past {SINGLE_CHANNEL_VALID / 3600:g} h: the 3D model (Earth-rate "
+        "coupling, Foucault, the 24 h mode) differs by tens of percent here; "
+        "--model local-level gives it"
+    )
+
+
 def compare_models(
     errors: schuler.ChannelErrors, t, latitude, *, fraction: float = 0.1, earth: Earth = WGS84
 ) -> ModelComparison:

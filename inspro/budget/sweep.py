@@ -1,0 +1,218 @@
+"""What-ifs without editing code: a study swept over latitude, duration, requirement,
+statistic and model, one allocation (and catalog choice) per combination, as a table.
+
+Each combination is the study with those fields replaced (:func:`dataclasses.replace` on its
+mission and requirement); the forward model's compiled functions are shared by every
+combination of one model (latitude and duration are traced arguments, so no combination
+recompiles), and the rows are the same exact propagations as :func:`run_study`'s.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from .. import units
+from .allocate import Allocator
+from .milp import allocate_catalog
+from .specs import SPEC_UNITS
+from .study import Study
+
+__all__ = ["Sweep", "sweep"]
+
+_AXES = ("model", "statistic", "latitude", "duration", "rate", "bound")
+
+
+@dataclasses.dataclass(frozen=True)
+class Sweep:
+    """One row per combination; columns named with their units.
+
+    Attributes:
+        columns: ``{name: (N,) array}``: the swept values (``latitude [deg]``,
+            ``duration [h]``, ``rate [nmi/h]`` or ``bound [nmi]``, ``statistic``,
+            ``model``), then ``feasible``, ``cost``, ``margin [nmi]`` (NaN where
+            infeasible), one ``SOURCE [unit]`` per allocated source (its spec in its datasheet
+            unit), and with a catalog ``grade SLOT`` per slot and ``catalog cost``.
+        diagnoses: (N,) why a combination is infeasible ('' where feasible).
+    """
+
+    columns: dict
+    diagnoses: tuple
+
+    def __len__(self) -> int:
+        return len(self.diagnoses)
+
+    def array(self) -> np.ndarray:
+        """The table as a NumPy structured array (``pandas.DataFrame(sweep.array())`` works)."""
+        dtype = [(k, v.dtype) for k, v in self.columns.items()]
+        out = np.empty(len(self), dtype=dtype)
+        for k, v in self.columns.items():
+            out[k] = v
+        return out
+
+    def text(self) -> str:
+        """The table as aligned text (what ``inspro budget`` prints for a sweep)."""
+        heads = list(self.columns)
+        rows = []
+        for i in range(len(self)):
+            row = []
+            for k in heads:
+                v = self.columns[k][i]
+                if isinstance(v, (bool, np.bool_)):
+                    row.append("yes" if v else "no")
+                elif isinstance(v, (float, np.floating)):
+                    row.append("-" if not math.isfinite(v) else _fmt(k, float(v)))
+                else:
+                    row.append(str(v))
+            rows.append(row)
+        width = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(heads)]
+        lines = ["  ".join(h.ljust(w) for h, w in zip(heads, width, strict=True))]
+        lines.append("  ".join("-" * w for w in width))
+        lines += ["  ".join(c.ljust(w) for c, w in zip(r, width, strict=True)) for r in rows]
+        return "\n".join(line.rstrip() for line in lines)
+
+
+def _fmt(name: str, v: float) -> str:
+    if "cost" in name:
+        return f"{v:,.0f}"
+    if name.startswith("margin") and abs(v) < 1e-6:
+        return "0"  # met with equality where active (the solver's last digits)
+    return f"{v:.4g}"
+
+
+def _values(name: str, given) -> list:
+    if given is None:
+        return [None]
+    vals = [given] if isinstance(given, (str, float, int)) else list(given)
+    if not vals:
+        raise ValueError(f"{name}=[]: give at least one value (or None to keep the study's)")
+    return vals
+
+
+def sweep(
+    study: Study,
+    *,
+    latitude: Sequence[float] | float | None = None,
+    duration: Sequence[float] | float | None = None,
+    rate: Sequence[float] | float | None = None,
+    bound: Sequence[float] | float | None = None,
+    statistic: Sequence[str] | str | None = None,
+    model: Sequence[str] | str | None = None,
+    catalog: bool = True,
+    progress=None,
+) -> Sweep:
+    """Allocate ``study`` for every combination of the values given (the others kept).
+
+    Args:
+        study: a :class:`~inspro.budget.study.Study` (:func:`inspro.budget.load_study`).
+        latitude: [rad], one value or several.
+        duration: [s].
+        rate: requirement drift rate [m/s] (replaces the study's bound or rate).
+        bound: requirement bound [m] (replaces the study's bound or rate).
+        statistic: ``"95%"``, ``"1-sigma"``, ``"CEP50"``, ``"worst-case"``, ...
+        model: ``"single-channel"`` or ``"local-level"``.
+        catalog: choose catalog grades too (when the study has a catalog).
+        progress: an :class:`inspro.progress.ProgressMeter` (one step per combination).
+
+    Returns:
+        A :class:`Sweep`, rows in the order of the product model x statistic x latitude x
+        duration x rate (or bound).
+
+    Example:
+        >>> from inspro import budget, units
+        >>> s = budget.sweep(budget.load_study(), latitude=[0.0, 60 * units.DEG], catalog=False)
+        >>> [round(float(c)) for c in s.columns["latitude [deg]"]], bool(s.columns["feasible"].all())
+        ([0, 60], True)
+    """
+    from ..progress import as_meter
+
+    if not isinstance(study, Study):
+        raise ValueError(f"study must be an inspro.budget.Study, got {type(study).__name__}")
+    if rate is not None and bound is not None:
+        raise ValueError("give rate or bound, not both (the requirement is one or the other)")
+    axes = {
+        "model": _values("model", model),
+        "statistic": _values("statistic", statistic),
+        "latitude": _values("latitude", latitude),
+        "duration": _values("duration", duration),
+        "rate": _values("rate", rate),
+        "bound": _values("bound", bound),
+    }
+    combos = list(itertools.product(*(axes[a] for a in _AXES)))
+    cases = [_case(study, dict(zip(_AXES, c, strict=True))) for c in combos]  # checked first
+    meter = as_meter(progress)
+    names = [s for s, sb in study.sources.items() if sb.fixed is None]
+    rows, diagnoses = [], []
+    meter.start(len(cases), "sweep")
+    try:
+        for mission, req in cases:
+            alloc = Allocator(mission, req, study.sources).solve()
+            row: dict = {
+                "model": mission.model,
+                "statistic": req.statistic,
+                "latitude [deg]": math.degrees(mission.latitude),
+                "duration [h]": mission.duration / units.HOUR,
+            }
+            if req.rate is not None:
+                row["rate [nmi/h]"] = req.rate / units.NMI_PER_HOUR
+            else:
+                row["bound [nmi]"] = (req.bound or math.nan) / units.NMI
+            row["feasible"] = bool(alloc.feasible)
+            row["cost"] = alloc.cost if alloc.feasible else math.nan
+            row["margin [nmi]"] = alloc.margin / units.NMI if alloc.feasible else math.nan
+            for s in names:
+                unit = SPEC_UNITS.get(s)
+                value = alloc.specs.get(s, math.nan) if alloc.feasible else math.nan
+                key = f"{s} [{unit}]" if unit else f"{s} [SI]"
+                row[key] = units.to(value, unit) if unit and math.isfinite(value) else value
+            if catalog and study.catalog is not None:
+                fixed = {s: sb.fixed for s, sb in study.sources.items() if sb.fixed is not None}
+                cat = allocate_catalog(mission, req, study.catalog, study.slots, fixed)
+                for slot in study.slots or {}:
+                    row[f"grade {slot}"] = cat.grades.get(slot, "-") if cat.feasible else "-"
+                row["catalog cost"] = cat.cost if cat.feasible else math.nan
+            rows.append(row)
+            diagnoses.append("" if alloc.feasible else str(alloc.diagnosis))
+            meter.update()
+    finally:
+        meter.close()
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    columns = {k: _column([r.get(k) for r in rows]) for k in keys}
+    return Sweep(columns, tuple(diagnoses))
+
+
+def _column(values: list) -> np.ndarray:
+    if all(isinstance(v, bool) for v in values):
+        return np.array(values, dtype=bool)
+    if all(isinstance(v, (int, float)) for v in values):
+        return np.array(values, dtype=float)
+    return np.array(["-" if v is None else str(v) for v in values])
+
+
+def _case(study: Study, values: dict):
+    """(mission, requirement) of one combination; a bad value is a ValueError naming it."""
+    m, r = study.mission, study.requirement
+    mission_kw = {k: values[k] for k in ("latitude", "duration", "model") if values[k] is not None}
+    req_kw: dict = {}
+    if values["statistic"] is not None:
+        req_kw["statistic"] = values["statistic"]
+    if values["rate"] is not None:
+        req_kw |= {"rate": float(values["rate"]), "bound": None, "profile": None}
+    if values["bound"] is not None:
+        req_kw |= {"bound": float(values["bound"]), "rate": None, "profile": None}
+    try:
+        mission = dataclasses.replace(m, **mission_kw)
+        req = dataclasses.replace(r, **req_kw)
+    except (ValueError, TypeError) as err:
+        shown = {k: v for k, v in values.items() if v is not None}
+        raise ValueError(f"sweep {shown}: {err}") from None
+    if req.rate is not None and not req.grace < mission.duration:
+        raise ValueError(
+            f"duration={mission.duration!r} s is within the requirement's grace "
+            f"({req.grace!r} s): nothing to bound"
+        )
+    return mission, req
