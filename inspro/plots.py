@@ -95,9 +95,12 @@ _SCHULER_CAPTION = "   (dotted: multiples of the Schuler period)"
 
 def _mark_schuler(ax, t_end: float, earth: Earth, unit: str = "h") -> str:
     """Dotted lines at multiples of the Schuler period (``t_end`` in ``unit``); returns the
-    caption for the time axis, empty when the run is shorter than one period (nothing drawn)."""
+    caption for the time axis, empty when the run is shorter than one period or longer than
+    a dozen (nothing drawn: 34 lines on a 48 h plot hide the curves)."""
     period = float(earth.schuler_period) / _TIME_SCALE[unit]
     count = int(t_end / period)
+    if count > 12:
+        return ""
     for k in range(1, count + 1):
         ax.axvline(k * period, color="0.6", lw=0.8, ls=":", zorder=0)
     return _SCHULER_CAPTION if count else ""
@@ -245,8 +248,10 @@ def monte_carlo_check(
         strict=True,
     ):
         a, b = np.asarray(a), np.asarray(b)
-        top.plot(th, a / scale, color=color, lw=1.4, label=f"{name} Monte Carlo")
-        top.plot(th, b / scale, color=color, lw=1.2, ls="--", label=f"{name} covariance")
+        # the covariance thin and solid, the Monte Carlo dashed on top (they coincide)
+        top.plot(th, b / scale, color=color, lw=1.0, label=f"{name} covariance", zorder=2)
+        top.plot(th, a / scale, color=color, lw=2.0, ls="--", label=f"{name} Monte Carlo",
+                 zorder=3, dashes=(4, 3), alpha=0.8)  # fmt: skip
         ok = b > 0
         bottom.plot(th[ok], 100 * (a[ok] / b[ok] - 1), color=color, lw=1.0, label=name)
     caption = _mark_schuler(top, th[-1], earth, tunit)
@@ -367,7 +372,7 @@ def ned_errors(
     return fig
 
 
-def model_comparison(comparison, *, length_unit: str = "nmi") -> Figure:
+def model_comparison(comparison, *, length_unit: str = "nmi", title: str | None = None) -> Figure:
     """Single-channel vs 3D north error per source (:func:`inspro.compare_models`), with the
     time at which they part by the comparison's fraction marked."""
     scale = _LENGTH_UNITS[length_unit]
@@ -395,6 +400,8 @@ def model_comparison(comparison, *, length_unit: str = "nmi") -> Figure:
         ax.grid(alpha=0.3)
     _legend_beside(fig, axes[0])
     axes[-1].set_xlabel(f"time [{tunit}]")
+    if title:
+        fig.suptitle(title)
     return fig
 
 
