@@ -78,7 +78,7 @@ nav:
       - covariance, montecarlo: api/stochastic.md
       - aided: api/aided.md
       - budget: api/budget.md
-      - plots, report, progress: api/outputs.md
+      - plots, report, progress, explore: api/outputs.md
   - Benchmarks: benchmarks.md
   - Architecture: architecture.md
   - Changelog: changelog.md

@@ -148,6 +148,24 @@ def bench_3d() -> None:
     )
 
 
+def bench_sweep():
+    """A 100-point what-if sweep of the built-in study (3D): latitude x duration."""
+    study = budget.load_study()
+    budget.sweep(study, latitude=[0.5], catalog=False)  # warm the compiled forward model
+    t0 = time.perf_counter()
+    s = budget.sweep(
+        study,
+        latitude=np.radians(np.linspace(0, 80, 10)),
+        duration=np.linspace(2, 10, 10) * 3600.0,
+        catalog=False,
+    )
+    dt = time.perf_counter() - t0
+    print(
+        f"   sweep, 100 combinations (10 latitudes x 10 durations), warm: {dt:.1f} s ({1e3 * dt / len(s):.0f} ms per row)"
+    )
+
+
 if __name__ == "__main__":
     main()
     bench_3d()
+    bench_sweep()

@@ -23,7 +23,7 @@ MODULES = (
     "inspro", "inspro.units", "inspro.earth", "inspro.schuler", "inspro.local_level",
     "inspro.sensors", "inspro.allan", "inspro.formats", "inspro.covariance",
     "inspro.montecarlo", "inspro.aided", "inspro.aided.measurements", "inspro.budget",
-    "inspro.catalog", "inspro.plots", "inspro.report", "inspro.progress",
+    "inspro.catalog", "inspro.plots", "inspro.report", "inspro.progress", "inspro.explore",
 )  # fmt: skip
 
 
