@@ -69,7 +69,9 @@ def test_monte_carlo_figure_pairs_each_statistic_with_its_prediction():
     lines = {ln.get_label(): ln for ln in top.get_lines()}
     for name, values in (("DRMS", mc.drms), ("R95", mc.r95)):
         sample, pred = lines[f"{name} Monte Carlo"], lines[f"{name} covariance"]
-        assert sample.get_color() == pred.get_color() and pred.get_linestyle() == "--"
+        # the Monte Carlo dashed over the solid prediction (issue 17: it hid under it)
+        assert sample.get_color() == pred.get_color() and sample.get_linestyle() == "--"
+        assert pred.get_linestyle() == "-" and sample.get_zorder() > pred.get_zorder()
         assert np.allclose(sample.get_ydata(), values)
     assert top.get_xlabel() == "" and bottom.get_xlabel().startswith("time [s]")
 

@@ -100,17 +100,12 @@ def _what_ifs(args) -> dict:
         items = [t.strip() for t in str(text).split(",")]
         if not all(items):
             raise UsageError(f"{flag}: {text!r} has an empty item")
-        if flag == "--model":
-            bad = [t for t in items if t not in MODELS]
+        choices = {"--model": tuple(MODELS), "--statistic": tuple(STATISTICS)}.get(flag)
+        if choices is not None:  # a word from a list
+            bad = [t for t in items if t not in choices]
             if bad:
-                raise UsageError(f"{flag}: {bad[0]!r}; expected one of {', '.join(MODELS)}")
-            out["model"] = items
-            continue
-        if flag == "--statistic":
-            bad = [t for t in items if t not in STATISTICS]
-            if bad:
-                raise UsageError(f"{flag}: {bad[0]!r}; expected one of {', '.join(STATISTICS)}")
-            out["statistic"] = items
+                raise UsageError(f"{flag}: {bad[0]!r}; expected one of {', '.join(choices)}")
+            out[flag[2:]] = items
             continue
         values = []
         for t in items:

@@ -12,7 +12,7 @@ import numpy as np
 from .. import _checks
 from .._config import DTYPE
 from ..earth import WGS84, Earth
-from .dynamics import dcm
+from .dynamics import dcm, rates
 
 
 @dataclasses.dataclass(frozen=True)
@@ -272,11 +272,11 @@ def body_rate(env: dict, earth: Earth, turn_rate=None) -> np.ndarray:
     """(..., 3) body-axis inertial angular rate C^T (Omega + rho + turn rate) [rad/s] at the
     samples ``env`` (lat, alt, vel, euler) and the turn rate (body relative to NED, in NED;
     None: zero)."""
-    lat, vel = np.asarray(env["lat"]), np.asarray(env["vel"])
-    rn, re = (np.asarray(x) for x in earth.radii(lat, np.asarray(env["alt"])))
-    omega = float(earth.rate) * np.stack([np.cos(lat), 0 * lat, -np.sin(lat)], -1)
-    rho = np.stack([vel[..., 1] / re, -vel[..., 0] / rn, -vel[..., 1] * np.tan(lat) / re], -1)
-    w_n = omega + rho + (0.0 if turn_rate is None else np.asarray(turn_rate))
+    _r, _g, omega, rho = rates(
+        jnp.asarray(env["lat"], DTYPE), jnp.asarray(env["alt"], DTYPE),
+        jnp.asarray(env["vel"], DTYPE), earth,
+    )  # fmt: skip
+    w_n = np.asarray(omega + rho) + (0.0 if turn_rate is None else np.asarray(turn_rate))
     return np.einsum("...ji,...j->...i", np.asarray(_dcm(env["euler"])), w_n)
 
 
