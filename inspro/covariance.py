@@ -54,6 +54,7 @@ __all__ = [
     "from_system",
     "grade_table",
     "radial_quantile",
+    "sweep",
     "trajectory_step",
 ]
 
@@ -572,3 +573,67 @@ def grade_table(
         tuple(cat.grades), times, np.array(r95), float(radius), np.array(reach), float(horizon),
         model,
     )  # fmt: skip
+
+
+def sweep(
+    imu: IMUSpec,
+    *,
+    latitude=(45 * units.DEG,),
+    duration=(3600.0,),
+    model=("local-level",),
+    initial: InitialUncertainty | None = None,
+    earth: Earth = WGS84,
+):
+    """Horizontal DRMS, CEP50 and R95 at the end of each combination of latitude [rad],
+    duration [s] and model, with the dominant source and its share of the variance: the
+    what-if table of one IMU (an :class:`inspro.budget.Sweep`-like table, ``text()``,
+    ``array()``). Each case is :func:`covariance` on 121 uniform times (exact at any step),
+    so one model compiles once. Past 1 % of the Earth radius ``linear`` is False.
+
+    Example:
+        >>> from inspro import covariance, sensors, units
+        >>> s = covariance.sweep(sensors.from_grade("navigation"), latitude=[0.0, 1.0],
+        ...                      duration=[3600.0])
+        >>> len(s), bool(s.columns["R95 [m]"][0] > s.columns["DRMS [m]"][0])
+        (2, True)
+    """
+    import itertools
+
+    from ._table import Table, column
+
+    def listed(v) -> list:
+        return [v] if isinstance(v, (int, float, str)) else list(v)
+
+    lats = [float(x) for x in listed(latitude)]
+    durs = [float(x) for x in listed(duration)]
+    models = [str(x) for x in listed(model)]
+    for name, vals in (("latitude", lats), ("duration", durs), ("model", models)):
+        if not vals:
+            raise ValueError(f"{name}=[]: give at least one value")
+    for lat in lats:
+        _checks.check_latitude(lat)
+    bad = [d for d in durs if not (math.isfinite(d) and d > 0)]
+    if bad:
+        raise ValueError(f"duration={bad[0]!r} s must be positive")
+    known = ("single-channel", "local-level")
+    unknown = [m for m in models if m not in known]
+    if unknown:
+        raise ValueError(f"model={unknown[0]!r}; expected one of {', '.join(known)}")
+    rows = []
+    for mdl, lat, dur in itertools.product(models, lats, durs):
+        cov = covariance(imu, np.linspace(0.0, dur, 121), lat, model=mdl,  # type: ignore[arg-type]
+                         initial=initial, earth=earth)  # fmt: skip
+        top = cov.budget_table()[0] if cov.contributions else ("-", 0.0, 0.0)
+        rows.append({
+            "model": mdl,
+            "latitude [deg]": math.degrees(lat),
+            "duration [h]": dur / 3600.0,
+            "DRMS [m]": float(cov.drms[-1]),
+            "CEP50 [m]": float(cov.cep50[-1]),
+            "R95 [m]": float(cov.r95[-1]),
+            "dominant": top[0],
+            "share [%]": 100.0 * top[2],
+            "linear": bool(cov.r95[-1] <= _checks.POSITION_LIMIT * float(WGS84.radius)),
+        })  # fmt: skip
+    keys = list(rows[0])
+    return Table({k: column([r[k] for r in rows]) for k in keys}, ("",) * len(rows))

@@ -265,3 +265,23 @@ def test_the_grade_table_is_each_grade_alone_and_its_crossing_time_is_where_r95_
     assert [g["grade"] for g in data["grades"]] == list(cat.grades)
     assert data["grades"][2]["r95_m"][0] == pytest.approx(table.r95[2, 0], rel=1e-6)
     assert cli.main(["covariance", "--grades", "--grade", "tactical"]) == 2
+
+
+def test_a_covariance_sweep_row_is_that_covariance():
+    from inspro import sensors
+
+    imu = sensors.from_grade("tactical")
+    s = covariance.sweep(imu, latitude=[0.0, math.radians(60.0)], duration=[300.0, 600.0],
+                         model=["single-channel", "local-level"])  # fmt: skip
+    assert len(s) == 8 and list(s.columns["model"][:4]) == ["single-channel"] * 4
+    for i in (1, 7):
+        lat = math.radians(s.columns["latitude [deg]"][i])
+        dur = s.columns["duration [h]"][i] * 3600.0
+        own = covariance.covariance(imu, np.array([0.0, dur]), lat, model=s.columns["model"][i])
+        assert s.columns["R95 [m]"][i] == pytest.approx(own.r95[-1], rel=1e-9)
+        assert s.columns["DRMS [m]"][i] == pytest.approx(own.drms[-1], rel=1e-9)
+    assert s.columns["linear"].all() and "R95 [m]" in s.text().splitlines()[0]
+    with pytest.raises(ValueError, match="model='flat'"):
+        covariance.sweep(imu, model=["flat"])
+    with pytest.raises(ValueError, match=r"duration=-1\.0 s"):
+        covariance.sweep(imu, duration=[-1.0])

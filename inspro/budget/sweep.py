@@ -14,9 +14,8 @@ import itertools
 import math
 from collections.abc import Sequence
 
-import numpy as np
-
 from .. import units
+from .._table import Table, column
 from .allocate import Allocator
 from .milp import allocate_catalog
 from .specs import SPEC_UNITS
@@ -27,8 +26,7 @@ __all__ = ["Sweep", "sweep"]
 _AXES = ("model", "statistic", "latitude", "duration", "rate", "bound")
 
 
-@dataclasses.dataclass(frozen=True)
-class Sweep:
+class Sweep(Table):
     """One row per combination; columns named with their units.
 
     Attributes:
@@ -39,49 +37,6 @@ class Sweep:
             unit), and with a catalog ``grade SLOT`` per slot and ``catalog cost``.
         diagnoses: (N,) why a combination is infeasible ('' where feasible).
     """
-
-    columns: dict
-    diagnoses: tuple
-
-    def __len__(self) -> int:
-        return len(self.diagnoses)
-
-    def array(self) -> np.ndarray:
-        """The table as a NumPy structured array (``pandas.DataFrame(sweep.array())`` works)."""
-        dtype = [(k, v.dtype) for k, v in self.columns.items()]
-        out = np.empty(len(self), dtype=dtype)
-        for k, v in self.columns.items():
-            out[k] = v
-        return out
-
-    def text(self) -> str:
-        """The table as aligned text (what ``inspro budget`` prints for a sweep)."""
-        heads = list(self.columns)
-        rows = []
-        for i in range(len(self)):
-            row = []
-            for k in heads:
-                v = self.columns[k][i]
-                if isinstance(v, (bool, np.bool_)):
-                    row.append("yes" if v else "no")
-                elif isinstance(v, (float, np.floating)):
-                    row.append("-" if not math.isfinite(v) else _fmt(k, float(v)))
-                else:
-                    row.append(str(v))
-            rows.append(row)
-        width = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(heads)]
-        lines = ["  ".join(h.ljust(w) for h, w in zip(heads, width, strict=True))]
-        lines.append("  ".join("-" * w for w in width))
-        lines += ["  ".join(c.ljust(w) for c, w in zip(r, width, strict=True)) for r in rows]
-        return "\n".join(line.rstrip() for line in lines)
-
-
-def _fmt(name: str, v: float) -> str:
-    if "cost" in name:
-        return f"{v:,.0f}"
-    if name.startswith("margin") and abs(v) < 1e-6:
-        return "0"  # met with equality where active (the solver's last digits)
-    return f"{v:.4g}"
 
 
 def _values(name: str, given) -> list:
@@ -181,16 +136,8 @@ def sweep(
     finally:
         meter.close()
     keys = list(dict.fromkeys(k for r in rows for k in r))
-    columns = {k: _column([r.get(k) for r in rows]) for k in keys}
+    columns = {k: column([r.get(k) for r in rows]) for k in keys}
     return Sweep(columns, tuple(diagnoses))
-
-
-def _column(values: list) -> np.ndarray:
-    if all(isinstance(v, bool) for v in values):
-        return np.array(values, dtype=bool)
-    if all(isinstance(v, (int, float)) for v in values):
-        return np.array(values, dtype=float)
-    return np.array(["-" if v is None else str(v) for v in values])
 
 
 def _case(study: Study, values: dict):
