@@ -365,7 +365,10 @@ class Allocator:
             return None
         if getattr(self, "_check", None) is None:
             t = np.linspace(float(self.times[0]), float(self.times[-1]), CHECK_POINTS)
-            self._check = (t, self._rows_at(t))
+            assert self.mission is not None
+            rows = rows_at(self.mission, t, self.mission.latitude, statistical=self.statistical,
+                           uniform=True)  # fmt: skip
+            self._check = (t, self._mission_rows(t, np.asarray(rows)))
         return self._check
 
     def _rows_at(self, times) -> dict:

@@ -49,17 +49,27 @@ def sensitivity_rows(mission: Mission, requirement: Requirement, latitude, durat
     return t, rows_at(mission, t, latitude, statistical=requirement.k is not None)
 
 
-def rows_at(mission: Mission, t, latitude, *, statistical: bool):
+def rows_at(mission: Mission, t, latitude, *, statistical: bool, uniform: bool = False):
     """(T, n_budget) sensitivities of the mission's model at the times ``t`` [s], one column
     per budget source (:func:`budget_sources`): the single channel's signed position
-    sensitivities, or the 3D model's horizontal ones (see :func:`_rows_local_level`)."""
+    sensitivities, or the 3D model's horizontal ones (see :func:`_rows_local_level`).
+    ``uniform``: ``t`` is a concrete uniform grid (the 3D rows then take one transition and
+    its powers instead of one per interval)."""
     earth = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), mission.earth)
-    t = jnp.asarray(t, DTYPE)
     lat = jnp.asarray(latitude, DTYPE)
     names = budget_sources(mission.alignment)
     if mission.model == "local-level":
-        return _rows_jit(t, lat, earth, mission.alignment, statistical, names)
-    return _rows_single_jit(t, lat, earth, mission.alignment)
+        if uniform:
+            flat = np.asarray(t, dtype=float)
+            span = (
+                jnp.asarray(flat[0], DTYPE),
+                jnp.asarray((flat[-1] - flat[0]) / (len(flat) - 1), DTYPE),
+            )
+            return _rows_jit(
+                span, lat, earth, mission.alignment, statistical, names, uniform=len(flat)
+            )
+        return _rows_jit(jnp.asarray(t, DTYPE), lat, earth, mission.alignment, statistical, names)
+    return _rows_single_jit(jnp.asarray(t, DTYPE), lat, earth, mission.alignment)
 
 
 def _rows_single_channel(t, latitude, earth, alignment: str):
@@ -87,7 +97,9 @@ SOURCES_3D = {
 _FIELD_OFFSET = {"gyro_bias": 0, "accel_bias": 3, "attitude0": 6, "velocity0": 9}
 
 
-def _rows_local_level(t, latitude, earth, alignment: str, statistical: bool, names: tuple):
+def _rows_local_level(
+    t, latitude, earth, alignment: str, statistical: bool, names: tuple, uniform=None
+):
     """(T, n_budget) horizontal sensitivities of the 3D model, one column per budget source.
 
     Each axis j of a source has the horizontal sensitivity h_j = |d (N, E) / d e_j|: the
@@ -107,7 +119,7 @@ def _rows_local_level(t, latitude, earth, alignment: str, statistical: bool, nam
         if alignment == "levelled":  # levelling only: the heading error stays given
             a = a.at[:, 2].set(eye[:, 8])
         e = dataclasses.replace(e, attitude0=a)
-    pos = local_level.stationary_response(e, t, latitude, earth=earth).position
+    pos = local_level.stationary_response(e, t, latitude, earth=earth, uniform=uniform).position
     jac = jnp.moveaxis(pos[..., :2], 0, -1)  # (T, 2, 12)
     h2 = jac[:, 0] ** 2 + jac[:, 1] ** 2
     cols = []
@@ -121,7 +133,9 @@ def _rows_local_level(t, latitude, earth, alignment: str, statistical: bool, nam
     return jnp.stack(cols, axis=1)
 
 
-_rows_jit = jax.jit(_rows_local_level, static_argnames=("alignment", "statistical", "names"))
+_rows_jit = jax.jit(
+    _rows_local_level, static_argnames=("alignment", "statistical", "names", "uniform")
+)
 
 # --- noise terms from the covariance analysis -------------------------------------------------
 

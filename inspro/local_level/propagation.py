@@ -348,20 +348,37 @@ def stationary_response(
     vertical: Vertical = "none",
     baro_time_constant: float = 100.0,
     earth: Earth = WGS84,
+    uniform: int | None = None,
 ) -> NavErrors:
     """Errors of a stationary, level vehicle at ``heading`` [rad]: :func:`propagate` as a pure
     function of ``t`` [s], ``latitude`` [rad], ``heading`` and ``earth``, all of which may be
     traced (differentiate through it with ``jax.jacfwd``; a traced ``t`` is propagated one
     interval at a time). Used by the sensitivities below and by the budget's 3D rows.
 
+    ``uniform=n``: ``t`` is ``(t0, dt)`` (may be traced) and the output times are
+    t0 + k dt, k < n: one transition and its powers instead of n of them (the budget's dense
+    re-check).
+
     Jit-safe: yes (values are checked only when concrete)."""
     ensure_x64()
-    if np.ndim(t) > 1:
-        raise ValueError("t must be a scalar or a 1-d grid")
-    # the time grid and static choices (the Earth may be traced: it enters the env below)
-    errs, tparams, _env, _out, _earth, tau, static = prepare(
-        errors, t, 0.0, vertical, (0.0, 0.0, 0.0), WGS84, baro_time_constant
-    )
+    if uniform is not None:
+        if not (isinstance(uniform, int) and uniform >= 2):
+            raise ValueError(f"uniform={uniform!r} must be an integer >= 2 (the number of times)")
+        t0, dt = t
+        errs, _tp, _env, _out, _earth, tau, static = prepare(
+            errors, np.arange(uniform, dtype=float), 0.0, vertical, (0.0, 0.0, 0.0), WGS84,
+            baro_time_constant,
+        )  # fmt: skip
+        block = max(1, min(uniform, math.isqrt(uniform - 1) + 1))
+        static = dataclasses.replace(static, grid=_linear.Grid(True, uniform, block, False))
+        tparams = (jnp.asarray(t0, DTYPE), jnp.asarray(dt, DTYPE))
+    else:
+        if np.ndim(t) > 1:
+            raise ValueError("t must be a scalar or a 1-d grid")
+        # the time grid and static choices (the Earth may be traced: it enters the env below)
+        errs, tparams, _env, _out, _earth, tau, static = prepare(
+            errors, t, 0.0, vertical, (0.0, 0.0, 0.0), WGS84, baro_time_constant
+        )
     zero = jnp.zeros((), DTYPE)
     env = stationary_env(latitude, jnp.stack([zero, zero, jnp.asarray(heading, DTYPE)]))
     g = jnp.asarray(earth.gravity_at(jnp.asarray(latitude, DTYPE)), DTYPE)
