@@ -578,3 +578,17 @@ def test_budget_what_ifs_on_the_command_line(capsys, tmp_path):
         assert cli.main(["budget", *argv]) == 2, argv
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and msg in err[0], (argv, err)
+
+
+def test_the_dense_re_checks_uniform_path_equals_the_per_interval_one():
+    """rows_at(uniform=True) (one transition and its powers) against the per-interval
+    propagation of the same times: the same exact solution, to round-off."""
+    study = budget.load_study()
+    t = np.linspace(1800.0, 4 * 3600.0, 257)
+    a = np.asarray(budget.rows_at(study.mission, t, study.mission.latitude, statistical=True))
+    b = np.asarray(
+        budget.rows_at(study.mission, t, study.mission.latitude, statistical=True, uniform=True)
+    )
+    np.testing.assert_allclose(b, a, rtol=1e-11, atol=1e-12 * np.abs(a).max())
+    with pytest.raises(ValueError, match="uniform=1 must be an integer >= 2"):
+        local_level.stationary_response(local_level.INSErrors(), (0.0, 1.0), 0.5, uniform=1)
