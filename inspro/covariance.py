@@ -466,7 +466,9 @@ class GradeTable:
         times: (K,) the times of ``r95`` [s].
         r95: (G, K) horizontal R95 [m] of each grade at ``times``.
         radius: [m]; time_to_radius: (G,) first time R95 reaches it [s] (inf: not within
-            ``horizon``), interpolated on a geometric grid of 1 % steps.
+            ``horizon``), interpolated linearly on a geometric grid of ``points`` times from
+            1 s (1000 over 24 h: 1.1 % steps; second order in the step where R95 grows
+            smoothly, a fraction of a step where the 24 h mode bends it).
         horizon: the longest time looked at [s]; model: the error model.
 
     An R95 beyond 1 % of the Earth radius (64 km) has left the linear error model's regime
@@ -527,6 +529,7 @@ def grade_table(
     times=(60.0, 600.0, 3600.0),
     radius: float = units.NMI,
     horizon: float = 24 * 3600.0,
+    points: int = 1000,
     model: Model = "local-level",
     catalog=None,
     earth: Earth = WGS84,
@@ -554,7 +557,9 @@ def grade_table(
     if not (math.isfinite(horizon) and horizon >= times.max()):
         raise ValueError(f"horizon={horizon!r} s must cover the times (up to {times.max()!r} s)")
     cat = catalog or catalog_module.load()
-    grid = np.unique(np.concatenate([np.geomspace(1.0, horizon, 1000), times]))
+    if not (isinstance(points, int) and points >= 10):
+        raise ValueError(f"points={points!r} must be an integer >= 10")
+    grid = np.unique(np.concatenate([np.geomspace(1.0, horizon, points), times]))
     at = np.searchsorted(grid, times)
     r95, reach = [], []
     for g in cat.grades:

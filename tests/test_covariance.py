@@ -242,7 +242,7 @@ def test_the_grade_table_is_each_grade_alone_and_its_crossing_time_is_where_r95_
     from inspro import catalog, cli, sensors
 
     lat = math.radians(45.0)
-    table = covariance.grade_table(lat, times=(60.0, 600.0), horizon=2 * 3600.0)
+    table = covariance.grade_table(lat, times=(60.0, 600.0), horizon=2 * 3600.0, points=300)
     cat = catalog.load()
     assert table.grades == tuple(cat.grades)
     for i, g in enumerate(table.grades):
