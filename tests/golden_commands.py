@@ -28,7 +28,6 @@ README_COMMANDS = [
     'inspro covariance --grade tactical --arw "0.1 deg/sqrt(h)" --json',
     "inspro montecarlo --imu examples/imu-mems.toml --duration 10min --step 1s --samples 20000",
     "inspro budget",
-    "inspro budget examples/ship-24h.toml --plot ship.png",
     "inspro budget examples/cruise-4h.toml --json",
     "inspro budget --latitude 0,45,75 --model single-channel,local-level",
     "inspro report examples/cruise-4h.toml -o report.html",

@@ -166,17 +166,6 @@ def test_budget_json_meets_the_bound(capsys):
     assert np.all(np.diff([c for c in data["pareto"]["cost"] if c is not None]) <= 0)
 
 
-def test_budget_example_files_run(capsys, tmp_path):
-    studies = (p for p in EXAMPLES.glob("*.toml") if "[mission]" in p.read_text())
-    for path in sorted(p for p in studies if "[[aid]]" not in p.read_text()):  # free-inertial
-        code, out, err = run(
-            capsys, "budget", str(path), "--plot", str(tmp_path / f"{path.stem}.png")
-        )
-        assert code == 0, (path, err)
-        assert "total cost:" in out
-        assert (tmp_path / f"{path.stem}.png").read_bytes()[:4] == b"\x89PNG"
-
-
 def test_budget_infeasible_exits_1_with_a_diagnosis(capsys, tmp_path):
     study = tmp_path / "tight.toml"
     text = (

@@ -5,6 +5,7 @@ float may move with the XLA version; a changed answer may not)."""
 
 import json
 import math
+from pathlib import Path
 
 import golden_commands as gc
 import pytest
@@ -28,7 +29,14 @@ def _close(a, b, path="$"):
 @pytest.mark.parametrize("cmd", gc.commands(), ids=gc.golden_name)
 def test_cli_output_is_unchanged(cmd, tmp_path):
     expected = (gc.GOLDENS / gc.golden_name(cmd)).read_text()
-    _code, got = gc.run(cmd, tmp_path)
+    code, got = gc.run(cmd, tmp_path)
+    if code in (0, 1):  # every file the command was asked to write is there, whole
+        for arg in gc.argv_for(cmd, tmp_path):
+            if arg.startswith(str(tmp_path)):
+                data = Path(arg).read_bytes()
+                assert data, arg
+                if arg.endswith(".png"):
+                    assert data[:4] == b"\x89PNG", arg
     if "--json" in cmd:
         head_e, body_e = expected.split("\n", 2)[:2], expected.split("\n", 2)[2]
         head_g, body_g = got.split("\n", 2)[:2], got.split("\n", 2)[2]
@@ -36,3 +44,13 @@ def test_cli_output_is_unchanged(cmd, tmp_path):
         _close(json.loads(body_g), json.loads(body_e))
     else:
         assert got == expected
+
+
+def test_every_example_study_and_mission_is_run_by_a_golden():
+    """The example files are run through the goldens (which replaced a separate loop over
+    them): a new example file must appear in a documented command."""
+    commands = " ".join(gc.commands())
+    for path in sorted((gc.ROOT / "examples").glob("*.toml")):
+        text = path.read_text()
+        if "[mission]" in text:  # a study or an aided mission (the IMU files are inputs)
+            assert f"examples/{path.name}" in commands, path.name
