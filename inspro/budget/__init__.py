@@ -83,6 +83,7 @@ from .study import Study as Study
 from .study import load_study as load_study
 from .sweep import Sweep as Sweep
 from .sweep import sweep as sweep
+from .sweep import what_if as what_if
 
 __all__ = [
     "ALIGNMENTS",
@@ -125,4 +126,5 @@ __all__ = [
     "run_study",
     "sensitivity_rows",
     "sweep",
+    "what_if",
 ]

@@ -21,7 +21,7 @@ from .milp import allocate_catalog
 from .specs import SPEC_UNITS
 from .study import Study
 
-__all__ = ["Sweep", "sweep"]
+__all__ = ["Sweep", "sweep", "what_if"]
 
 _AXES = ("model", "statistic", "latitude", "duration", "rate", "bound")
 
@@ -98,13 +98,21 @@ def sweep(
         "bound": _values("bound", bound),
     }
     combos = list(itertools.product(*(axes[a] for a in _AXES)))
-    cases = [_case(study, dict(zip(_AXES, c, strict=True))) for c in combos]  # checked first
+    cases = []  # every combination checked before any work
+    for combo in combos:
+        values = dict(zip(_AXES, combo, strict=True))
+        try:
+            cases.append(what_if(study, **values))
+        except ValueError as err:
+            shown = {k: v for k, v in values.items() if v is not None}
+            raise ValueError(f"sweep {shown}: {err}") from None
     meter = as_meter(progress)
     names = [s for s, sb in study.sources.items() if sb.fixed is None]
     rows, diagnoses = [], []
     meter.start(len(cases), "sweep")
     try:
-        for mission, req in cases:
+        for case in cases:
+            mission, req = case.mission, case.requirement
             alloc = Allocator(mission, req, study.sources).solve()
             row: dict = {
                 "model": mission.model,
@@ -140,26 +148,39 @@ def sweep(
     return Sweep(columns, tuple(diagnoses))
 
 
-def _case(study: Study, values: dict):
-    """(mission, requirement) of one combination; a bad value is a ValueError naming it."""
-    m, r = study.mission, study.requirement
-    mission_kw = {k: values[k] for k in ("latitude", "duration", "model") if values[k] is not None}
+def what_if(
+    study: Study,
+    *,
+    latitude: float | None = None,
+    duration: float | None = None,
+    rate: float | None = None,
+    bound: float | None = None,
+    statistic: str | None = None,
+    model: str | None = None,
+) -> Study:
+    """``study`` with the fields given replaced (SI: latitude [rad], duration [s], rate
+    [m/s] or bound [m], which replaces the requirement's rate, bound or profile); the others
+    kept. A bad value is a ValueError naming it, as is a duration within the requirement's
+    grace (nothing left to bound). One row of :func:`sweep`; ``inspro budget``'s overrides."""
+    if rate is not None and bound is not None:
+        raise ValueError("give rate or bound, not both (the requirement is one or the other)")
+    given: dict = {"latitude": latitude, "duration": duration, "model": model}
+    mission_kw = {k: v for k, v in given.items() if v is not None}
     req_kw: dict = {}
-    if values["statistic"] is not None:
-        req_kw["statistic"] = values["statistic"]
-    if values["rate"] is not None:
-        req_kw |= {"rate": float(values["rate"]), "bound": None, "profile": None}
-    if values["bound"] is not None:
-        req_kw |= {"bound": float(values["bound"]), "rate": None, "profile": None}
+    if statistic is not None:
+        req_kw["statistic"] = statistic
+    if rate is not None:
+        req_kw |= {"rate": float(rate), "bound": None, "profile": None}
+    if bound is not None:
+        req_kw |= {"bound": float(bound), "rate": None, "profile": None}
     try:
-        mission = dataclasses.replace(m, **mission_kw)
-        req = dataclasses.replace(r, **req_kw)
-    except (ValueError, TypeError) as err:
-        shown = {k: v for k, v in values.items() if v is not None}
-        raise ValueError(f"sweep {shown}: {err}") from None
+        mission = dataclasses.replace(study.mission, **mission_kw)
+        req = dataclasses.replace(study.requirement, **req_kw)
+    except TypeError as err:
+        raise ValueError(str(err)) from None
     if req.rate is not None and not req.grace < mission.duration:
         raise ValueError(
-            f"duration={mission.duration!r} s is within the requirement's grace "
-            f"({req.grace!r} s): nothing to bound"
+            f"duration={mission.duration / 3600:g} h is within the requirement's grace "
+            f"({req.grace / 3600:g} h): nothing to bound"
         )
-    return mission, req
+    return dataclasses.replace(study, mission=mission, requirement=req)

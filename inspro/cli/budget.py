@@ -125,27 +125,12 @@ def _what_ifs(args) -> dict:
 
 def _apply_what_ifs(study, what: dict):
     """The study with single-valued overrides applied (a ValueError becomes one line)."""
-    import dataclasses
+    from ..budget import what_if
 
-    m_kw = {k: what[k][0] for k in ("latitude", "duration", "model") if k in what}
-    r_kw: dict = {}
-    if "statistic" in what:
-        r_kw["statistic"] = what["statistic"][0]
-    if "rate" in what:
-        r_kw |= {"rate": what["rate"][0], "bound": None, "profile": None}
-    if "bound" in what:
-        r_kw |= {"bound": what["bound"][0], "rate": None, "profile": None}
     try:
-        mission = dataclasses.replace(study.mission, **m_kw)
-        req = dataclasses.replace(study.requirement, **r_kw)
+        return what_if(study, **{k: v[0] for k, v in what.items()})
     except ValueError as err:
         raise UsageError(str(err)) from None
-    if req.rate is not None and not req.grace < mission.duration:
-        raise UsageError(
-            f"--duration: {fmt_time(mission.duration)} is within the requirement's grace "
-            f"({fmt_time(req.grace)}): nothing to bound"
-        )
-    return dataclasses.replace(study, mission=mission, requirement=req)
 
 
 def _run_budget(args) -> int:
