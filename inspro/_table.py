@@ -43,11 +43,16 @@ class Table:
                 else:
                     row.append(str(v))
             rows.append(row)
-        width = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(heads)]
-        lines = ["  ".join(h.ljust(w) for h, w in zip(heads, width, strict=True))]
-        lines.append("  ".join("-" * w for w in width))
-        lines += ["  ".join(c.ljust(w) for c, w in zip(r, width, strict=True)) for r in rows]
-        return "\n".join(line.rstrip() for line in lines)
+        return "\n".join(aligned(heads, rows))
+
+
+def aligned(heads: list[str], rows: list[list[str]]) -> list[str]:
+    """Left-aligned text columns under a rule of dashes (trailing blanks stripped)."""
+    width = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(heads)]
+    lines = ["  ".join(h.ljust(w) for h, w in zip(heads, width, strict=True))]
+    lines.append("  ".join("-" * w for w in width))
+    lines += ["  ".join(c.ljust(w) for c, w in zip(r, width, strict=True)) for r in rows]
+    return [line.rstrip() for line in lines]
 
 
 def fmt(name: str, v: float) -> str:

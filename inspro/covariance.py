@@ -502,17 +502,16 @@ class GradeTable:
             ]
             when = _fmt_t(reach) if math.isfinite(reach) else f"> {_fmt_t(self.horizon)}"
             rows.append([g, *cells, when])
-        width = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(heads)]
-        out = ["  ".join(h.ljust(w) for h, w in zip(heads, width, strict=True))]
-        out.append("  ".join("-" * w for w in width))
-        out += ["  ".join(c.ljust(w) for c, w in zip(r, width, strict=True)) for r in rows]
+        from ._table import aligned
+
+        out = aligned(heads, rows)
         if not self.linear.all():
             out.append(
                 f"* beyond {100 * _checks.POSITION_LIMIT:g} % of the Earth radius "
                 f"({_checks.POSITION_LIMIT * float(WGS84.radius) / 1000:.0f} km): the linear "
                 "error model no longer holds there (treat it as indicative)"
             )
-        return "\n".join(line.rstrip() for line in out)
+        return "\n".join(out)
 
 
 def _fmt_t(seconds: float) -> str:
