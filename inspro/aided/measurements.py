@@ -37,6 +37,7 @@ import numpy as np
 from .._config import DTYPE
 from .._linear import skew
 from ..local_level import dcm, euler_errors
+from ..local_level.dynamics import rates
 
 __all__ = [
     "AidState",
@@ -211,8 +212,7 @@ def _lever_states(m, label: str, earth) -> tuple[AidState, ...]:
 def _earth_relative_rate(env, earth):
     """omega_eb^b [rad/s]: the body's rate relative to the Earth, in body axes (the body
     rate ``env["rate"]`` less the Earth rate), what turns a lever arm."""
-    lat = env["lat"]
-    omega = earth.rate * jnp.stack([jnp.cos(lat), jnp.zeros_like(lat), -jnp.sin(lat)])
+    _r, _g, omega, _rho = rates(env["lat"], env["alt"], env["vel"], earth)
     return env["rate"] - dcm(env["euler"]).T @ omega
 
 
