@@ -251,18 +251,8 @@ def _run_grades(args) -> int:
     radius = parse_flag(args, "--radius", "length", None)
     if not radius > 0:
         raise UsageError(f"--radius: {args.radius!r} must be positive")
-    if args.marks:
-        try:
-            times = [
-                units.parse(m.strip(), "time", default_unit="s") for m in args.marks.split(",")
-            ]
-        except ValueError as err:
-            raise UsageError(f"--marks: {err}") from None
-        if any(not m > 0 for m in times):
-            raise UsageError(f"--marks: {args.marks!r} must be positive times")
-    else:
-        times = [60.0, 600.0, 3600.0]
-    horizon = max(24 * 3600.0, *times)
+    horizon = 24 * 3600.0  # --marks as on every command (a bare number is hours)
+    times, _labels = parse_marks(args, horizon, (60.0, 600.0, 3600.0))
     table = covariance.grade_table(
         latitude, times=times, radius=radius, horizon=horizon, model=args.model,
         earth=earth_choice(args, args.model),
