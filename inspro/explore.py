@@ -120,11 +120,11 @@ class DriftPanel:
         unit = self._responses()
         values = self.values()
         parts = {s: unit[s] * values[s] for s in DRIFT_SOURCES}
-        total = sum(parts.values())
-        self.curves = {s: np.linalg.norm(p, axis=1) for s, p in parts.items()}
-        self.curves["total"] = np.linalg.norm(total, axis=1)
+        parts["total"] = sum(parts.values())
         if self.controls["model"].value == "single-channel":  # signed, as the notes draw it
-            self.curves = {s: p[:, 0] for s, p in parts.items()} | {"total": total[:, 0]}
+            self.curves = {s: p[:, 0] for s, p in parts.items()}
+        else:  # the horizontal error
+            self.curves = {s: np.linalg.norm(p, axis=1) for s, p in parts.items()}
         self._draw()
         self.image.value = _png(self.figure)
         self.last_update_s = time.perf_counter() - start
@@ -195,12 +195,18 @@ class BudgetPanel:
         w = _widgets()
         self._base = study
         req = study.requirement
-        self._rate = req.rate is not None
-        base = (req.rate / units.NMI_PER_HOUR) if self._rate else (req.bound or 0.0) / units.NMI
+        # the slider in the requirement's own terms (a profile: a scale of it)
+        if req.rate is not None:
+            base, label = req.rate / units.NMI_PER_HOUR, "nmi/h"
+        elif req.bound is not None:
+            base, label = req.bound / units.NMI, "bound [nmi]"
+        else:
+            base, label = 1.0, "bound x"
+        self._reference = base
         self.controls = {
             "bound": w.FloatSlider(
                 value=base, min=base / 4, max=base * 4, step=base / 40,
-                description="nmi/h" if self._rate else "bound [nmi]", readout_format=".3g",
+                description=label, readout_format=".3g",
             ),
             "statistic": w.Dropdown(
                 options=list(budget_module.STATISTICS), value=req.statistic,
@@ -250,8 +256,7 @@ class BudgetPanel:
             )
             self._structure = structure
         req = study.requirement
-        base = (req.rate / units.NMI_PER_HOUR) if self._rate else (req.bound or 1.0) / units.NMI
-        scale = self.controls["bound"].value / base
+        scale = self.controls["bound"].value / self._reference
         alloc = self._allocator.solve(bound_scale=scale)
         cat = None
         if study.catalog is not None:

@@ -365,12 +365,11 @@ def stationary_response(
         if not (isinstance(uniform, int) and uniform >= 2):
             raise ValueError(f"uniform={uniform!r} must be an integer >= 2 (the number of times)")
         t0, dt = t
-        errs, _tp, _env, _out, _earth, tau, static = prepare(
+        # 0, 1, ..., n-1 s gives the static uniform grid of n times; (t0, dt) then place it
+        errs, _unit, _env, _out, _earth, tau, static = prepare(
             errors, np.arange(uniform, dtype=float), 0.0, vertical, (0.0, 0.0, 0.0), WGS84,
             baro_time_constant,
         )  # fmt: skip
-        block = max(1, min(uniform, math.isqrt(uniform - 1) + 1))
-        static = dataclasses.replace(static, grid=_linear.Grid(True, uniform, block, False))
         tparams = (jnp.asarray(t0, DTYPE), jnp.asarray(dt, DTYPE))
     else:
         if np.ndim(t) > 1:
