@@ -42,14 +42,20 @@ def _mix64(x):
     return x ^ (x >> 31)
 
 
-def normal(key, shape) -> jax.Array:
-    """Unit normal variates of ``shape`` (float64) from a ``jax.random`` key."""
-    size = math.prod(shape)
+def lattice(key, size: int) -> jax.Array:
+    """The first ``size`` 24-bit integers k of the stream of ``key`` (int32, 0 <= k < 2^24):
+    integer arithmetic only, so the same on every machine (the tests pin them)."""
     words = -(-size // 2)
     seed = jax.random.bits(key, (), jnp.uint64)
     counter = jnp.arange(1, words + 1, dtype=jnp.uint64)
     x = _mix64(seed + counter * jnp.uint64(_GAMMA))
     k = jnp.stack([(x >> 40), (x >> 16) & jnp.uint64(0xFFFFFF)], axis=-1).astype(jnp.int32)
+    return k.reshape(-1)[:size]
+
+
+def normal(key, shape) -> jax.Array:
+    """Unit normal variates of ``shape`` (float64) from a ``jax.random`` key."""
+    k = lattice(key, math.prod(shape))
     v = (2 * k + (1 - (1 << 24))).astype(jnp.float32) * jnp.float32(2.0**-24)
     z = jnp.float32(math.sqrt(2.0)) * jax.scipy.special.erfinv(v)
-    return z.reshape(-1)[:size].reshape(shape).astype(DTYPE)
+    return z.reshape(shape).astype(DTYPE)

@@ -231,8 +231,7 @@ def _on_trajectory(key, imu, t, trajectory, n_samples, initial, sampler, chunk, 
         qds = jnp.broadcast_to(steps.qd.sum(0), phis.shape)
     else:
         qds = steps.qd.sum(1)
-    w, v = jnp.linalg.eigh(0.5 * (qds + jnp.swapaxes(qds, 1, 2)))
-    lqs = v * jnp.sqrt(jnp.clip(w, 0.0, None))[:, None, :]
+    lqs = jax.vmap(_linear.cholesky_factor)(qds)
     s0 = jnp.asarray(_linear.psd_factor(np.asarray(run.arrays["p0"]).sum(0)), DTYPE)
     scale = jnp.asarray(run.d[:2], DTYPE)
     r_max_np = np.maximum(_SPAN * cov.drms, 1e-9)
@@ -328,7 +327,7 @@ def monte_carlo(
     its numerical rank (the random-constant states get no noise), and the K = 32 steps of a
     block applied as one exact matrix product (``inspro._linear.block_matrix``).
 
-    Example:
+    Examples:
         >>> import jax, numpy as np
         >>> from inspro import montecarlo, sensors, units
         >>> imu = sensors.IMUSpec.from_datasheet(gyro_bias="0.01 deg/h", accel_bias="50 ug")
@@ -415,9 +414,8 @@ def monte_carlo(
         phi0, qd0 = _linear.van_loan(
             jnp.asarray(fs), qcs, t_np[0], _linear.doublings(norm_f, t_np[0])
         )
-        rank_tol = len(d) * np.finfo(float).eps
-        lq = _linear.psd_factor(np.asarray(qd), rank_tol)
-        l0 = _linear.psd_factor(np.asarray(qd0), rank_tol)
+        lq = _linear.psd_factor(np.asarray(qd), reduced=True)
+        l0 = _linear.psd_factor(np.asarray(qd0), reduced=True)
         if l0.shape[1] == 0:  # t0 = 0
             l0 = np.zeros((len(d), 1))
         s0 = _linear.psd_factor(d[:, None] * p0 * d[None, :])

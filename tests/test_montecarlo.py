@@ -236,6 +236,6 @@ def test_noise_factor_on_the_numerical_rank_is_exact():
     qc = d[:, None] * sum(g[1] for g in system.groups.values()) * d[None, :]
     _, qd = _linear.van_loan(jax.numpy.asarray(d[:, None] * system.F / d[None, :]), qc, 1.0)
     qd = np.asarray(qd)
-    lq = _linear.psd_factor(qd, len(d) * np.finfo(float).eps)
+    lq = _linear.psd_factor(qd, reduced=True)
     assert lq.shape[1] < len(d)  # the constant states are not driven
     assert np.max(np.abs(lq @ lq.T - qd)) < 1e-14 * np.max(np.abs(qd))

@@ -40,6 +40,7 @@ from .series import discretize_series as discretize_series
 from .series import expm as expm
 from .series import series_plan as series_plan
 from .simulation import block_matrix as block_matrix
+from .simulation import cholesky_factor as cholesky_factor
 from .simulation import psd_factor as psd_factor
 from .system import LinearSystem as LinearSystem
 from .system import as_f64 as as_f64
@@ -56,6 +57,7 @@ __all__ = [
     "advance",
     "as_f64",
     "block_matrix",
+    "cholesky_factor",
     "constant_group_covariances",
     "discretize_series",
     "doublings",

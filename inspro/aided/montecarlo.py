@@ -23,7 +23,7 @@ import numpy as np
 from jax import lax
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from .. import _rng
+from .. import _linear, _rng
 from .._config import DTYPE, ensure_x64
 from ..covariance import InitialUncertainty
 from ..earth import WGS84, Earth
@@ -58,24 +58,21 @@ class AidedMonteCarlo:
     covariance: AidedCovariance
 
 
-def _psd_factor(m):
-    w, v = jnp.linalg.eigh(0.5 * (m + m.T))
-    return v * jnp.sqrt(jnp.clip(w, 0.0, None))[None, :]
-
-
 def _noise_factors(spec, xs, a):
     """The square roots of the true process and measurement noise and of P0: (steps or 1,
-    n, n), (steps or 1, r, r), (n, n). Computed once, outside the sharded run: the
-    eigenvectors of a degenerate eigenvalue are not unique, and a factor computed inside
-    each partitioned program could differ between device counts (the samples with it)."""
+    n, n), (steps or 1, r, r), (n, n): Cholesky factors, unique, so the samples do not
+    depend on the machine or the device count. Computed once, outside the sharded run."""
     if spec.constant:
         s = step_matrices(spec, (xs[0], xs[1], xs[2], xs[3][0]), a)
-        lq, lr = _psd_factor(s.qd.sum(0))[None], _psd_factor(s.r.sum(0))[None]
+        lq, lr = (
+            _linear.cholesky_factor(s.qd.sum(0))[None],
+            _linear.cholesky_factor(s.r.sum(0))[None],
+        )
     else:
         steps = jax.vmap(lambda x: step_matrices(spec, x, a))(xs)
-        lq = jax.vmap(_psd_factor)(steps.qd.sum(1))
-        lr = jax.vmap(_psd_factor)(steps.r.sum(1))
-    return lq, lr, _psd_factor(a["p0"].sum(0))
+        lq = jax.vmap(_linear.cholesky_factor)(steps.qd.sum(1))
+        lr = jax.vmap(_linear.cholesky_factor)(steps.r.sum(1))
+    return lq, lr, _linear.cholesky_factor(a["p0"].sum(0))
 
 
 _factors_jit = jax.jit(_noise_factors, static_argnames=("spec",))
