@@ -10,7 +10,7 @@ the file; its costs are placeholders to replace. A user catalog has the same lay
     gyro_bias = "0.01 deg/h"
     gyro_cost = 50000
 
-Example:
+Examples:
     >>> from inspro import catalog, units
     >>> c = catalog.load()
     >>> list(c.grades)[:2], round(c.spec("navigation", "eps_g") / units.DEG_PER_HOUR, 4)

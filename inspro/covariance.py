@@ -344,7 +344,7 @@ def covariance(
     Returns:
         :class:`Covariance`.
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> from inspro import covariance, sensors, units
         >>> imu = sensors.IMUSpec.from_datasheet(gyro_bias="0.01 deg/h", accel_bias="50 ug")
@@ -538,7 +538,7 @@ def grade_table(
     error, at ``times`` [s], and the first time R95 reaches ``radius`` [m] within
     ``horizon`` [s].
 
-    Example:
+    Examples:
         >>> from inspro import covariance, units
         >>> g = covariance.grade_table(45 * units.DEG, times=(60.0,), horizon=3600.0)
         >>> g.grades[0], bool(g.time_to_radius[0] < g.time_to_radius[-1])
@@ -594,7 +594,7 @@ def sweep(
     ``array()``). Each case is :func:`covariance` on 121 uniform times (exact at any step),
     so one model compiles once. Past 1 % of the Earth radius ``linear`` is False.
 
-    Example:
+    Examples:
         >>> from inspro import covariance, sensors, units
         >>> s = covariance.sweep(sensors.from_grade("navigation"), latitude=[0.0, 1.0],
         ...                      duration=[3600.0])

@@ -60,7 +60,7 @@ class Earth:
         flattening: f of the ellipsoid (0 for the sphere).
         shape: ``"sphere"`` or ``"ellipsoid"`` (static: a choice of model).
 
-    Example:
+    Examples:
         >>> from inspro import WGS84
         >>> round(WGS84.schuler_period / 60, 2)     # minutes
         84.45

@@ -169,7 +169,7 @@ def drift_panel(
 ) -> DriftPanel:
     """A live drift panel (display ``panel.widget`` in a notebook).
 
-    Example:
+    Examples:
         >>> from inspro import explore
         >>> p = explore.drift_panel(duration_h=1.0)
         >>> p.controls["eps_g"].value = 0.02          # the curves follow
@@ -315,7 +315,7 @@ def _summary_html(alloc, cat) -> str:
 def budget_panel(study=None) -> BudgetPanel:
     """A live budget panel on ``study`` (default the built-in one; display ``panel.widget``).
 
-    Example:
+    Examples:
         >>> from inspro import explore
         >>> p = explore.budget_panel()
         >>> p.controls["bound"].value = 2.0            # 2 nmi/h: the problem re-solves

@@ -63,7 +63,7 @@ def source_color(name: str) -> str:
     sources and covariance groups (``"eps_g"``, ``"accel misalignment"``, ...), a stable
     hash of the name otherwise. ``"total"`` is black.
 
-    Example:
+    Examples:
         >>> from inspro import plots
         >>> plots.source_color("eps_g") == plots.source_color("eps_g"), plots.source_color("total")
         (True, 'k')

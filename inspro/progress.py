@@ -5,7 +5,7 @@ with ``start(total, desc)``, ``update(n)`` and ``close()`` (:class:`ProgressMete
 library's default is :class:`NoProgress`; the CLI passes a :class:`TqdmProgress`, which
 draws a bar on stderr only once a run has lasted ``delay`` seconds (short runs stay quiet).
 
-Example:
+Examples:
     >>> from inspro import progress
     >>> meter = progress.NoProgress()
     >>> meter.start(10, "work"); meter.update(10); meter.close()

@@ -132,7 +132,7 @@ class ChannelErrors:
         v0: initial velocity error [m/s].
         psi_z0: initial azimuth error [rad].
 
-    Example:
+    Examples:
         >>> from inspro import units
         >>> from inspro.schuler import ChannelErrors
         >>> e = ChannelErrors(eps_g=0.01 * units.DEG_PER_HOUR, eps_a=50 * units.MICRO_G)
@@ -308,7 +308,7 @@ def propagate(errors: ChannelErrors, t, latitude, earth: Earth = WGS84) -> Chann
     Jit-safe: yes (pure JAX; differentiable in the errors, ``latitude``, ``earth`` and, for a
     traced ``t``, the times).
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> from inspro import units, schuler
         >>> t = np.arange(0.0, 4 * units.HOUR + 1, 60.0)
@@ -434,7 +434,7 @@ def sensitivity(t, latitude, earth: Earth = WGS84, *, output: Output = "position
         :class:`ChannelErrors` whose fields are arrays of ``t``'s shape, in output unit per
         source unit (e.g. position: m/rad for psi0, s^2 for eps_a, m s/rad for eps_g).
 
-    Example:
+    Examples:
         >>> from inspro import units, schuler
         >>> s = schuler.sensitivity(1 * units.HOUR, 45 * units.DEG)
         >>> round(float(s.eps_g) * 0.01 * units.DEG_PER_HOUR / units.NMI, 3)   # nmi after 1 h
@@ -488,7 +488,7 @@ def growth(
     (see :mod:`inspro._growth`): 0 bounded ("first kind" in the lecture notes), 1 linear
     ("second kind"), 2 quadratic ("third kind").
 
-    Example:
+    Examples:
         >>> from inspro import schuler, units
         >>> print("; ".join(str(schuler.growth(s, 45 * units.DEG)) for s in ("psi0", "eps_g", "eps_gz")))
         bounded (first kind); linear (second kind); quadratic (third kind)

@@ -106,7 +106,7 @@ class SensorSpec:
 class IMUSpec:
     """Gyro and accelerometer triads.
 
-    Example:
+    Examples:
         >>> from inspro.sensors import IMUSpec
         >>> imu = IMUSpec.from_datasheet(gyro_bias="0.01 deg/h", arw="0.002 deg/sqrt(h)",
         ...                              accel_bias="25 ug", vrw="0.005 m/s/sqrt(h)")
@@ -258,7 +258,7 @@ def datasheet(spec: IMUSpec) -> dict[str, dict[str, str]]:
     time is listed only beside a non-zero instability. Scalar fields are written as
     :func:`load_imu` reads them.
 
-    Example:
+    Examples:
         >>> datasheet(IMUSpec.from_datasheet(gyro_bias="0.01 deg/h", vrw="0.005 m/s/sqrt(h)"))
         {'gyro': {'bias': '0.01 deg/h'}, 'accel': {'random_walk': '0.005 m/s/sqrt(h)'}}
     """
@@ -337,7 +337,7 @@ def parts() -> dict[str, str]:
     datasheets; each is an IMU file with its citation (``inspro/data/parts/*.toml``) and can
     be named wherever an IMU file is read (``--imu stim300``).
 
-    Example:
+    Examples:
         >>> "stim300" in parts() and "hg9900" in parts()
         True
     """

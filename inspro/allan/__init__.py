@@ -10,7 +10,7 @@
   bias instability as the Gauss-Markov process the analyses use;
 - :func:`simulate` (:mod:`.simulate`): synthetic logs with known terms.
 
-Example:
+Examples:
     >>> from inspro import allan, units
     >>> y = allan.simulate(1 << 16, 100.0, random_walk=0.15 * units.DEG_PER_SQRT_HOUR, seed=1)
     >>> f = allan.fit(allan.deviation(y, 100.0, axes=("gx",)), "gx")

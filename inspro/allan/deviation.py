@@ -39,7 +39,7 @@ def tau_grid(samples: int, per_octave: int = 1) -> np.ndarray:
     ``per_octave`` points per octave from 1 up to the largest m that leaves one second
     difference (``m <= samples // 2``).
 
-    Example:
+    Examples:
         >>> tau_grid(20).tolist()
         [1, 2, 4, 8]
         >>> tau_grid(20, per_octave=2).tolist()
@@ -220,7 +220,7 @@ def deviation(
             from the local slope of each curve.
         progress: a progress meter (:mod:`inspro.progress`), one unit per axis.
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> y = np.random.default_rng(1).standard_normal(100_000)   # white rate, 1 Hz
         >>> adev = deviation(y, 1.0)

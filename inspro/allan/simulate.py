@@ -38,7 +38,7 @@ def simulate(
     """A static rate log [SI] with the given terms (Q, N, B, K, R in the units of
     :mod:`inspro.allan.fit`), shape (samples, axes); the axes are independent draws.
 
-    Example:
+    Examples:
         >>> y = simulate(1000, 100.0, random_walk=1e-3, seed=1)
         >>> y.shape, round(float(y.std() * math.sqrt(0.01)), 4)   # N ~ sigma sqrt(tau0)
         ((1000, 1), 0.001)

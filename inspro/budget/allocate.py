@@ -139,7 +139,7 @@ class Allocator:
         sources: ``{source: SourceBudget}``; sources of the mission left out are assumed
             error-free (listed in :attr:`Allocation.assumed_zero`).
 
-    Example:
+    Examples:
         >>> from inspro import budget, units
         >>> m = budget.Mission(duration=4 * units.HOUR, latitude=45 * units.DEG)
         >>> r = budget.Requirement(rate=1 * units.NMI_PER_HOUR, statistic="95%")

@@ -64,7 +64,7 @@ def run_study(
         curve_points: uniform times over (0, duration] at which to re-evaluate the forward
             model with the allocated specs (None: none), for figures of the whole mission.
 
-    Example:
+    Examples:
         >>> from inspro import budget
         >>> r = budget.run_study(budget.load_study(), pareto_points=None)
         >>> r.feasible, sorted(r.catalog.grades)

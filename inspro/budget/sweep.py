@@ -77,7 +77,7 @@ def sweep(
         A :class:`Sweep`, rows in the order of the product model x statistic x latitude x
         duration x rate (or bound).
 
-    Example:
+    Examples:
         >>> from inspro import budget, units
         >>> s = budget.sweep(budget.load_study(), latitude=[0.0, 60 * units.DEG], catalog=False)
         >>> [round(float(c)) for c in s.columns["latitude [deg]"]], bool(s.columns["feasible"].all())

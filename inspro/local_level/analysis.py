@@ -198,7 +198,7 @@ def growth(
     from the system matrix (see :mod:`inspro._growth`); :func:`inspro.schuler.growth` takes
     the same two forms.
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> from inspro import local_level, units
         >>> e_east = local_level.INSErrors(gyro_bias=np.array([0.0, 1e-7, 0.0]))
@@ -233,7 +233,7 @@ def growth_kinds(
     """:func:`growth` for every single-channel source: ``{source: Growth}`` (the 3D
     counterpart of :func:`inspro.schuler.growth_kinds`).
 
-    Example:
+    Examples:
         >>> from inspro import local_level, units
         >>> local_level.growth_kinds(45 * units.DEG)["eps_g"].label   # linear in 1-D
         'bounded'

@@ -233,7 +233,7 @@ def propagate(
     Returns:
         :class:`NavErrors` with fields of shape ``batch + t.shape + (3,)``.
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> from inspro import local_level, units
         >>> e = local_level.INSErrors(gyro_bias=np.array([0.0, 0.0, 0.01]) * units.DEG_PER_HOUR)
