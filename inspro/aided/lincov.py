@@ -138,6 +138,18 @@ class AidedCovariance:
         """(T,) true DRMS / the filter's own DRMS: > 1 where the filter is overconfident."""
         return self.drms / np.maximum(self.drms_filter, 1e-300)
 
+    def overconfidence(self, tol: float = 1e-6) -> tuple[float, float | None]:
+        """The largest :attr:`consistency` after the first time, and the first time [s] it is
+        reached (to 1e-9 relative), or None for the time where it does not exceed 1 by more
+        than ``tol``: a ratio of 1 to round-off is a consistent filter, and the time of its
+        maximum would be the argmax of round-off."""
+        ratio = self.consistency[1:]
+        worst = float(np.max(ratio))
+        if worst <= 1.0 + tol:
+            return worst, None
+        j = int(np.flatnonzero(ratio >= worst * (1.0 - 1e-9))[0])
+        return worst, float(self.t[1 + j])
+
     def index(self, time: float) -> int:
         """The grid index of ``time`` [s] (a time of the grid, to 1e-9 s)."""
         k = int(np.argmin(np.abs(self.t - time)))
@@ -402,7 +414,7 @@ def aided_covariance(
     Returns:
         :class:`AidedCovariance`.
 
-    Example:
+    Examples:
         >>> from inspro import aided, sensors, units
         >>> imu = sensors.IMUSpec.from_datasheet(gyro_bias="1 deg/h", accel_bias="1 mg",
         ...                                      arw="0.1 deg/sqrt(h)")

@@ -116,8 +116,8 @@ def _run_aided(args) -> int:
             "consistency": {
                 "true_drms_m": float(run.drms[k]),
                 "filter_drms_m": float(run.drms_filter[k]),
-                "max_ratio": float(np.max(run.consistency[1:])),
-                "max_ratio_time_s": float(run.t[1 + int(np.argmax(run.consistency[1:]))]),
+                "max_ratio": run.overconfidence()[0],
+                "max_ratio_time_s": run.overconfidence()[1],  # null: never > 1 + 1e-6
             },
             "requirements": [
                 {
@@ -177,13 +177,16 @@ def _run_aided(args) -> int:
             [[g, f"{s / scale:.4g}", f"{100 * f:.1f} %"] for g, s, f in budget],
             1,
         )
-        ratio = run.consistency[1:]
-        j = 1 + int(np.argmax(ratio))
+        peak, peak_at = run.overconfidence()
+        overall = (
+            "never above 1 (+1e-6): the filter is nowhere overconfident"
+            if peak_at is None
+            else f"largest {peak:.4g} at {fmt_time(peak_at)} (> 1: the filter is overconfident)"
+        )
         lines += [
             "",
             f"filter consistency: true / filter DRMS = {run.drms[k] / max(run.drms_filter[k], 1e-300):.3g} "
-            f"there; largest {ratio[j - 1]:.3g} at {fmt_time(float(run.t[j]))} (> 1: the filter is "
-            "overconfident)",
+            f"there; {overall}",
         ]
         if checks:
             lines += ["", "requirements:"]
