@@ -42,6 +42,7 @@ import dataclasses
 import math
 
 import numpy as np
+import scipy.optimize
 
 from .correlation import correlation, correlation_moments
 from .deviation import AllanDeviation, edf
@@ -178,11 +179,20 @@ class NoiseFit:
         interval: the spread is the one the hypothesised value implies)."""
         c = float(self.unconstrained[k])
 
-        def inside(v: float) -> bool:
-            return abs(c - v) <= z * self._stderr_at(k, v)
+        def excess(v: float) -> float:  # <= 0 inside; continuous (the profile refit is)
+            return abs(c - v) - z * self._stderr_at(k, v)
 
-        def edge(a: float, b: float) -> float:  # inside(a) != inside(b)
-            for _ in range(40):  # 1e-12 of the bracket
+        def inside(v: float) -> bool:
+            return excess(v) <= 0.0
+
+        def edge(a: float, b: float) -> float:  # inside(a) != inside(b), as a rule
+            fa, fb = excess(a), excess(b)
+            if fa == 0.0 or fb == 0.0:
+                return a if fa == 0.0 else b
+            if (fa < 0.0) != (fb < 0.0):  # Brent's method on the continuous excess: 1e-12
+                # of the bracket in ~10 profile refits instead of the bisection's 40
+                return float(scipy.optimize.brentq(excess, a, b, xtol=1e-12 * abs(b - a)))
+            for _ in range(40):  # no sign change in the bracket: the bisection's answer
                 mid = 0.5 * (a + b)
                 if inside(mid) == inside(a):
                     a = mid
