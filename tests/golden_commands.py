@@ -1,6 +1,7 @@
 """The CLI commands whose output is kept as goldens (tests/goldens/): every command of the
 documentation pages (docs/guides) and examples/README.md, and the two of ``make demo``. Plots go to a placeholder
-directory, replaced by ``{tmp}`` in the stored text.
+directory, replaced by ``{tmp}`` in the stored text. tests/test_goldens.py compares them number by
+number to the printed resolution, not byte for byte.
 
 Regenerate (only when an output change is intended, and say so in the commit):
 ``python tests/golden_commands.py``.

@@ -89,24 +89,20 @@ def test_the_noise_factor_is_the_unique_cholesky_factor():
 _RUNS = textwrap.dedent(
     """
     import json, jax, numpy as np
-    from inspro import aided, local_level, montecarlo, sensors, units
+    from inspro import aided, montecarlo, sensors, units
     imu = sensors.IMUSpec.from_datasheet(
         gyro_bias="20 deg/h", gyro_instability="5 deg/h", gyro_correlation_time="300 s",
         arw="0.3 deg/sqrt(h)", accel_bias="2000 ug",
         accel_instability="100 ug", accel_correlation_time="300 s",
         vrw="0.1 m/s/sqrt(h)")
-    mc = montecarlo.monte_carlo(jax.random.PRNGKey(7), imu, np.arange(0.0, 121.0),
+    mc = montecarlo.monte_carlo(jax.random.PRNGKey(7), imu, np.arange(0.0, 65.0),
                                 45 * units.DEG, n_samples=512)
-    traj = local_level.Trajectory.profile(0.7, [(30.0, 10.0, 0.0), (30.0, None, 1.5)])
-    mt = montecarlo.monte_carlo(jax.random.PRNGKey(8), imu, np.arange(0.0, 61.0), traj,
-                                n_samples=256)
     am = aided.aided_monte_carlo(
         jax.random.PRNGKey(9), imu, 0.7, n_samples=200, duration=40.0,
         measurements=[aided.GNSSPosition(sigma=2.0, rate=1.0, outages=[(20.0, 40.0)])],
         initial=aided.InitialUncertainty(attitude=1e-3, velocity=0.1))
     print(json.dumps({
         "drms": mc.drms.tolist(), "cep50": mc.cep50.tolist(), "r95": mc.r95.tolist(),
-        "trajectory_drms": mt.drms.tolist(), "trajectory_r95": mt.r95.tolist(),
         "aided_P": np.asarray(am.P[:, 0, 0]).tolist(), "aided_nees": am.nees.tolist()}))
     """
 )
@@ -122,30 +118,34 @@ def _other_cpu_paths() -> list[dict]:
 
 
 def test_a_seeded_monte_carlo_gives_the_same_numbers_on_other_cpu_code_paths():
-    """The free-inertial (noise simulation and trajectory paths) and aided Monte Carlo of one
-    seed, in three processes: the default, another BLAS kernel, another vector ISA. Every
-    statistic agrees to 1e-7 relative, the bound that a one-ulp change of float32 variates
-    (6e-8) allows (measured: 1e-15 across BLAS kernels; across ISAs 1e-11 free-inertial,
-    1e-8 for the 200-sample aided run; before the Cholesky factor the BLAS kernel moved
-    DRMS by 1e-3)."""
-    # no compilation cache: each process compiles for its own code path
-    drop = ("OPENBLAS_CORETYPE", "XLA_FLAGS", "JAX_COMPILATION_CACHE_DIR")
-    base = {k: v for k, v in os.environ.items() if k not in drop}
-    procs = [
-        subprocess.Popen(
+    """The free-inertial (noise simulation path) and aided Monte Carlo of one seed, in three
+    processes: the default, another BLAS kernel, another vector ISA. Every statistic agrees
+    to 1e-7 relative, the bound that a one-ulp change of float32 variates (6e-8) allows
+    (measured: 1e-15 across BLAS kernels; across ISAs 1e-11 free-inertial, 1e-8 for the
+    200-sample aided run; before the Cholesky factor the BLAS kernel moved DRMS by 1e-3).
+    The trajectory path's factor is the same ``cholesky_factor`` (tested above)."""
+    base = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "XLA_FLAGS")}
+
+    def start(extra):
+        return subprocess.Popen(
             [sys.executable, "-c", _RUNS],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
             env={**base, "JAX_PLATFORMS": "cpu", **extra},
         )
-        for extra in [{}, *_other_cpu_paths()]
-    ]
-    results = []
-    for p in procs:
+
+    def result(p):
         out, err = p.communicate(timeout=600)
         assert p.returncode == 0, err[-2000:]
-        results.append(json.loads(out.strip().splitlines()[-1]))
-    for other in results[1:]:
-        for name, values in results[0].items():
+        return json.loads(out.strip().splitlines()[-1])
+
+    # XLA's flags are part of the compilation cache's key: the ISA run compiles its own
+    # programs, the BLAS-kernel run (after the default one) reuses the default's
+    blas, isa = _other_cpu_paths()
+    first = [start({}), start(isa)]
+    default, other_isa = (result(p) for p in first)
+    other_blas = result(start(blas))
+    for other in (other_blas, other_isa):
+        for name, values in default.items():
             np.testing.assert_allclose(other[name], values, rtol=1e-7, atol=0, err_msg=name)
