@@ -327,6 +327,12 @@ def monte_carlo(
     its numerical rank (the random-constant states get no noise), and the K = 32 steps of a
     block applied as one exact matrix product (``inspro._linear.block_matrix``).
 
+    Same key, same numbers on any CPU: L is the (unique) Cholesky factor, so the samples do
+    not depend on the machine's LAPACK; what differs between CPU code paths is the round-off
+    of the float32 variates (one ulp, 6e-8, where XLA fuses a multiply-add), so the moments
+    agree to 1e-7 relative (measured 1e-15 to 1e-8), and a quantile moves only where a
+    sample lies within round-off of a histogram bin edge (one sample's weight).
+
     Examples:
         >>> import jax, numpy as np
         >>> from inspro import montecarlo, sensors, units

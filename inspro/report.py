@@ -15,7 +15,6 @@ import html
 import io
 import math
 
-import numpy as np
 from matplotlib.figure import Figure
 
 from . import __version__, budget, plots, schuler, units
@@ -120,7 +119,7 @@ def render(result: budget.StudyResult) -> str:
         "<h2>Allocation</h2>",
     ]
     if alloc.feasible:
-        i = int(np.argmin(alloc.bound - alloc.achieved))
+        i = alloc.tightest_index()
         rows = []
         for s in alloc.specs:
             rows.append(

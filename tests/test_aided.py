@@ -322,6 +322,7 @@ def test_monte_carlo_on_a_trajectory_matches_the_covariance():
 
 def test_the_filters_monte_carlo_does_not_depend_on_the_device_count():
     import json
+    import os
     import subprocess
     import sys
     import textwrap
@@ -342,8 +343,11 @@ def test_the_filters_monte_carlo_does_not_depend_on_the_device_count():
                           "nees": float(np.max(np.abs(one.nees - four.nees)) / np.max(one.nees))}))
         """
     )
-    env = {"XLA_FLAGS": "--xla_force_host_platform_device_count=4", "JAX_PLATFORMS": "cpu",
-           "PATH": "/usr/bin:/bin"}  # fmt: skip
+    env = {
+        "XLA_FLAGS": os.environ["XLA_FLAGS"] + " --xla_force_host_platform_device_count=4",
+        "JAX_PLATFORMS": "cpu",
+        "PATH": "/usr/bin:/bin",
+    }
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300
     )

@@ -112,9 +112,12 @@ def _other_cpu_paths() -> list[dict]:
     """Environments that take other machine code paths on this machine: another OpenBLAS
     kernel (LAPACK's eigen-solver changed the samples through it) and XLA's code without
     AVX2 / FMA (which rounds the float32 erfinv differently)."""
+    flags = os.environ.get("XLA_FLAGS", "")  # the test run's own (conftest)
     if platform.machine() in ("x86_64", "AMD64"):
-        return [{"OPENBLAS_CORETYPE": "Prescott"}, {"XLA_FLAGS": "--xla_cpu_max_isa=SSE4_2"}]
-    return [{"OPENBLAS_CORETYPE": "ARMV8"}, {"XLA_FLAGS": "--xla_cpu_enable_fast_min_max=false"}]
+        isa = {"XLA_FLAGS": f"{flags} --xla_cpu_max_isa=SSE4_2"}
+        return [{"OPENBLAS_CORETYPE": "Prescott"}, isa]
+    # ARM: XLA has no ISA cap for it; two OpenBLAS kernels
+    return [{"OPENBLAS_CORETYPE": "ARMV8"}, {"OPENBLAS_CORETYPE": "NEOVERSEN1"}]
 
 
 def test_a_seeded_monte_carlo_gives_the_same_numbers_on_other_cpu_code_paths():
@@ -124,7 +127,7 @@ def test_a_seeded_monte_carlo_gives_the_same_numbers_on_other_cpu_code_paths():
     (measured: 1e-15 across BLAS kernels; across ISAs 1e-11 free-inertial, 1e-8 for the
     200-sample aided run; before the Cholesky factor the BLAS kernel moved DRMS by 1e-3).
     The trajectory path's factor is the same ``cholesky_factor`` (tested above)."""
-    base = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "XLA_FLAGS")}
+    base = {k: v for k, v in os.environ.items() if k != "OPENBLAS_CORETYPE"}
 
     def start(extra):
         return subprocess.Popen(

@@ -90,6 +90,15 @@ class Allocation:
     # result's value: a later solve of the same allocator must not change this one's)
     _solution: tuple | None = dataclasses.field(default=None, repr=False, compare=False)
 
+    def tightest_index(self, tol: float = 1e-6) -> int:
+        """The index of the constraint time where the error comes closest to the bound: the
+        latest of the times whose achieved / bound is within ``tol`` of the largest. Two
+        constraints active together (1 h and 4 h of a rate requirement) have ratios equal to
+        round-off, and an argmax of them would pick one by the last bits (another CPU
+        printed the shares at 1 h instead of 4 h)."""
+        ratio = self.achieved / self.bound
+        return int(np.flatnonzero(ratio >= np.max(ratio) - tol)[-1])
+
 
 def _check_sources(mission: Mission, sources: dict, statistical: bool) -> None:
     if not isinstance(sources, dict) or not sources:

@@ -291,7 +291,7 @@ def run_aided_budget(args, plot, csv) -> int:
         if not alloc.feasible:
             lines.append(alloc.diagnosis or "infeasible")
             return "\n".join(lines)
-        i = int(np.argmin(alloc.bound - alloc.achieved))
+        i = alloc.tightest_index()
         total2 = alloc.achieved[i] ** 2
         lines.append(f"allocation (share of the variance at {fmt_time(float(alloc.times[i]))})")
         lines += text_table(

@@ -278,7 +278,7 @@ def _budget_text(name, study, alloc, derivative, cat) -> str:
     if not alloc.feasible:
         lines.append(alloc.diagnosis)
         return "\n".join(lines)
-    i = int(np.argmin(alloc.bound - alloc.achieved))
+    i = alloc.tightest_index()
     tc = alloc.times[i]
     if alloc.statistic == "worst-case":
         shares = {s: c[i] / alloc.achieved[i] for s, c in alloc.contributions.items()}
