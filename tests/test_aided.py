@@ -344,7 +344,9 @@ def test_the_filters_monte_carlo_does_not_depend_on_the_device_count():
         """
     )
     env = {
-        "XLA_FLAGS": os.environ["XLA_FLAGS"] + " --xla_force_host_platform_device_count=4",
+        "XLA_FLAGS": (
+            os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4"
+        ).strip(),
         "JAX_PLATFORMS": "cpu",
         "PATH": "/usr/bin:/bin",
     }

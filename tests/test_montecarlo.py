@@ -144,7 +144,9 @@ def test_sharded_run_equals_single_device_run():
         """
     )
     env = {
-        "XLA_FLAGS": os.environ["XLA_FLAGS"] + " --xla_force_host_platform_device_count=4",
+        "XLA_FLAGS": (
+            os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4"
+        ).strip(),
         "JAX_PLATFORMS": "cpu",
         "PATH": "/usr/bin:/bin",
     }
