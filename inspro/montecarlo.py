@@ -226,12 +226,11 @@ def _on_trajectory(key, imu, t, trajectory, n_samples, initial, sampler, chunk, 
     flat = cov.t
     steps = jax.jit(jax.vmap(lambda x: step_matrices(run.spec, x, run.arrays)))(run.xs)
     phis = steps.phi
-    if phis.ndim == 2:  # constant dynamics: one step, repeated
+    if phis.ndim == 2:  # constant dynamics: one step (and one noise factor), repeated
         phis = jnp.broadcast_to(phis, (len(flat) - 1, *phis.shape))
-        qds = jnp.broadcast_to(steps.qd.sum(0), phis.shape)
+        lqs = jnp.broadcast_to(_linear.cholesky_factor(steps.qd.sum(0)), phis.shape)
     else:
-        qds = steps.qd.sum(1)
-    lqs = jax.vmap(_linear.cholesky_factor)(qds)
+        lqs = jax.vmap(_linear.cholesky_factor)(steps.qd.sum(1))
     s0 = jnp.asarray(_linear.psd_factor(np.asarray(run.arrays["p0"]).sum(0)), DTYPE)
     scale = jnp.asarray(run.d[:2], DTYPE)
     r_max_np = np.maximum(_SPAN * cov.drms, 1e-9)

@@ -2,8 +2,11 @@
 JAX compilation cache for the whole run (the xdist workers, the notebook kernels and the CLI
 subprocesses compile many of the same programs; the cache starts empty on a clean clone)."""
 
+import json
 import os
 import pathlib
+import subprocess
+import sys
 
 _CACHE = pathlib.Path(__file__).resolve().parent.parent / ".pytest_cache" / "jax-cache"
 for _name, _value in (
@@ -29,3 +32,23 @@ jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 @pytest.fixture(scope="session")
 def rng():
     return np.random.default_rng(20261213)
+
+
+def _on_four_host_devices(code: str) -> dict:
+    """Run ``code`` in a fresh interpreter with 4 host devices (XLA's flag must be set before
+    JAX starts) and return the JSON object its last printed line holds."""
+    env = {
+        "XLA_FLAGS": "--xla_force_host_platform_device_count=4",
+        "JAX_PLATFORMS": "cpu",
+        "PATH": "/usr/bin:/bin",
+    }
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+@pytest.fixture(scope="session")
+def on_four_host_devices():
+    return _on_four_host_devices

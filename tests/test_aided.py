@@ -320,11 +320,7 @@ def test_monte_carlo_on_a_trajectory_matches_the_covariance():
     assert mc.r95[150] == pytest.approx(mc.covariance.r95[150], rel=0.1)
 
 
-def test_the_filters_monte_carlo_does_not_depend_on_the_device_count():
-    import json
-    import os
-    import subprocess
-    import sys
+def test_the_filters_monte_carlo_does_not_depend_on_the_device_count(on_four_host_devices):
     import textwrap
 
     code = textwrap.dedent(
@@ -343,16 +339,5 @@ def test_the_filters_monte_carlo_does_not_depend_on_the_device_count():
                           "nees": float(np.max(np.abs(one.nees - four.nees)) / np.max(one.nees))}))
         """
     )
-    env = {
-        "XLA_FLAGS": (
-            os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4"
-        ).strip(),
-        "JAX_PLATFORMS": "cpu",
-        "PATH": "/usr/bin:/bin",
-    }
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300
-    )
-    assert out.returncode == 0, out.stderr[-3000:]
-    res = json.loads(out.stdout.strip().splitlines()[-1])
+    res = on_four_host_devices(code)
     assert res["p"] < 1e-12 and res["nees"] < 1e-12

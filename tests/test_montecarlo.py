@@ -1,10 +1,6 @@
 """Monte Carlo against covariance with statistical bounds, linearity, sharding."""
 
-import json
 import math
-import os
-import subprocess
-import sys
 import textwrap
 
 import jax
@@ -127,7 +123,7 @@ def test_chunking_does_not_change_the_statistics():
     assert a.n_samples == b.n_samples == 4000
 
 
-def test_sharded_run_equals_single_device_run():
+def test_sharded_run_equals_single_device_run(on_four_host_devices):
     code = textwrap.dedent(
         """
         import json, jax, numpy as np
@@ -143,18 +139,7 @@ def test_sharded_run_equals_single_device_run():
                           "qdiff": float(np.max(np.abs(one.cep50 - four.cep50)) / np.max(one.cep50))}))
         """
     )
-    env = {
-        "XLA_FLAGS": (
-            os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4"
-        ).strip(),
-        "JAX_PLATFORMS": "cpu",
-        "PATH": "/usr/bin:/bin",
-    }
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300
-    )
-    assert out.returncode == 0, out.stderr
-    res = json.loads(out.stdout.strip().splitlines()[-1])
+    res = on_four_host_devices(code)
     assert res["devices"] == 4
     assert res["diff"] < 1e-12 and res["qdiff"] < 1e-12
 

@@ -2,8 +2,8 @@
 
 z_{k+1} = Phi z_k + L w_k with Q_d = L L^T (Van Loan) is exact in distribution at any step;
 :func:`block_matrix` applies K such steps as one matrix product (BLAS-3 instead of K
-BLAS-2 products), :func:`psd_factor` gives L on Q_d's numerical rank (the Cholesky factor: unique, so the
-samples do not depend on the machine's LAPACK).
+BLAS-2 products), :func:`psd_factor` gives L on Q_d's numerical rank (the Cholesky factor:
+unique, so the samples do not depend on the machine's LAPACK).
 """
 
 from __future__ import annotations

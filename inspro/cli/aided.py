@@ -87,6 +87,7 @@ def _run_aided(args) -> int:
     at = worst.end if worst is not None else float(run.t[-1])
     budget = run.budget_table(at)
     k = run.index(at)
+    peak, peak_at = run.overconfidence()
     ok = all(c.met for c in checks)
 
     def as_json():
@@ -116,8 +117,8 @@ def _run_aided(args) -> int:
             "consistency": {
                 "true_drms_m": float(run.drms[k]),
                 "filter_drms_m": float(run.drms_filter[k]),
-                "max_ratio": run.overconfidence()[0],
-                "max_ratio_time_s": run.overconfidence()[1],  # null: never > 1 + 1e-6
+                "max_ratio": peak,
+                "max_ratio_time_s": peak_at,  # null: never > 1 + 1e-6
             },
             "requirements": [
                 {
@@ -177,7 +178,6 @@ def _run_aided(args) -> int:
             [[g, f"{s / scale:.4g}", f"{100 * f:.1f} %"] for g, s, f in budget],
             1,
         )
-        peak, peak_at = run.overconfidence()
         overall = (
             "never above 1 (+1e-6): the filter is nowhere overconfident"
             if peak_at is None
