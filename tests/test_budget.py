@@ -90,10 +90,34 @@ def test_closed_form_lagrangian_one_active_time():
     lam = (sum(a[s] * w[s] for s in src) / b) ** (p + 1)
     spec = {s: w[s] / lam ** (1 / (p + 1)) for s in src}
     cost = sum(src[s].cost * (src[s].reference / spec[s]) ** p for s in src)
+    # the interior-point answer (~1e-8) is taken to the round-off by Newton's method
     for s in src:
-        assert alloc.specs[s] == pytest.approx(spec[s], rel=1e-5), s
-    assert alloc.cost == pytest.approx(cost, rel=1e-6)
-    assert alloc.shadow_price == pytest.approx(-lam, rel=1e-4)  # d cost*/d b = -lambda
+        assert alloc.specs[s] == pytest.approx(spec[s], rel=1e-12), s
+    assert alloc.cost == pytest.approx(cost, rel=1e-12)
+    assert alloc.shadow_price == pytest.approx(-lam, rel=1e-10)  # d cost*/d b = -lambda
+
+
+def test_the_allocation_is_the_optimum_to_round_off_by_weak_duality(allocator, solved):
+    """A certificate that does not use the solver: for any duals mu >= 0 the Lagrangian's
+    minimum over the box (separable, in closed form) is a lower bound on the optimal cost,
+    and the allocation's cost an upper one. With the allocation's own duals (from its
+    shadow prices) the two meet to 1e-11 (the interior-point answer alone: ~1e-8)."""
+    k = budget.STATISTICS["95%"]
+    b = solved.bound
+    mu = -np.asarray(solved.shadow_prices) * k**2 / (2 * b)  # duals of the rows in v = s^2
+    fixed = sum((allocator.sens[s] * solved.specs[s]) ** 2 for s in allocator.fixed)
+    rhs = (b / k) ** 2 - fixed  # sum_s sens_s(t)^2 v_s <= rhs_t
+    lower = -float(mu @ rhs)
+    for s in allocator.free:
+        src = allocator.sources[s]
+        c, p, ref = src.cost, src.exponent, src.reference
+        g = float(mu @ allocator.sens[s] ** 2)  # d L / d v_s of the rows
+        lo, hi = src.limits[0] ** 2, src.limits[1] ** 2
+        # min over v in [lo, hi] of c (ref^2 / v)^(p/2) + g v
+        v = np.clip((c * p / 2 * ref**p / g) ** (1 / (p / 2 + 1)), lo, hi)
+        lower += c * (ref**2 / v) ** (p / 2) + g * v
+    assert np.all(mu >= 0) and lower <= solved.cost * (1 + 1e-12)
+    assert solved.cost - lower <= 1e-11 * solved.cost
 
 
 def test_shadow_price_matches_finite_differences(allocator, solved):
@@ -497,6 +521,14 @@ def test_feasible_means_the_bound_holds_everywhere_by_an_independent_model():
     drms = horizontal_at_specs(alloc.specs, t, m.latitude, "self")
     err = budget.STATISTICS_RADIAL["95%"] * drms
     assert np.max(err / req.bound_at(t)) <= 1 + 1e-6
+    # the refinement put several times on the same peak of error / bound; one row a peak
+    # carries its dual, and the shadow prices are the derivative of the optimal cost (here
+    # by re-solving at 1 -+ 1e-3 of the bound: d cost / d scale = sum_t shadow_t b_t)
+    crit = np.asarray(alloc.critical_times)
+    assert np.all(np.diff(crit) >= 0.999 * (m.duration - a.times[0]) / (m.points - 1))
+    h = 1e-3
+    fd = (a.solve(1 + h).cost - a.solve(1 - h).cost) / (2 * h)
+    assert float(alloc.shadow_prices @ alloc.bound) == pytest.approx(fd, rel=1e-3)
 
 
 # --- sweeps and what-ifs (issue 17) ------------------------------------------------------

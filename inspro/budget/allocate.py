@@ -1,6 +1,7 @@
 """The continuous allocation: a convex program compiled once with cvxpy Parameters (DPP) and
-re-solved (Pareto fronts), shadow prices from its duals, and the derivatives of the optimal
-cost by the envelope theorem. Nothing here is jit-safe (cvxpy)."""
+re-solved (Pareto fronts), its answer taken to round-off by Newton's method on the optimality
+conditions, shadow prices from the duals, and the derivatives of the optimal cost by the
+envelope theorem. Nothing here is jit-safe (cvxpy)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import cvxpy as cp
 import jax
 import jax.numpy as jnp
 import numpy as np
+import scipy.optimize
 
 from .. import schuler, units
 from .._config import DTYPE
@@ -175,6 +177,7 @@ class Allocator:
         self._noise = {n: sb for n, sb in sources.items() if n in NOISE_SOURCES}
         self._unit_of = {n: tie[0] for n, tie in self._ties.items()}
         sens = self._mission_rows(np.asarray(t), np.asarray(s_budget))
+        self._grid_times = np.asarray(t)  # the mission's constraint times (before refinement)
         self._setup(
             np.asarray(t), sens, requirement, sources, radial=mission.model == "local-level"
         )
@@ -285,6 +288,7 @@ class Allocator:
         self._rows = self._a @ self._u <= self._rhs
         self._problem = cp.Problem(cp.Minimize(cost), [self._rows, self._u >= lo, self._u <= hi])
         self._lo, self._hi = lo, hi
+        self._cost_ref, self._q = cost_ref, q
 
     # row weights and right-hand sides in normalised form (divided by the bound term)
     def _weights(self, bound):
@@ -405,18 +409,19 @@ class Allocator:
         t, sens = check
         ratio = self._ratio(sens, t, specs, bound_scale)
         over = ratio > 1 + FEASIBILITY_TOLERANCE
-        if not np.any(over):
-            return np.zeros(0)
         inner = np.arange(1, len(t) - 1)
         peak = inner[(ratio[inner] >= ratio[inner - 1]) & (ratio[inner] >= ratio[inner + 1])]
-        peak = peak[over[peak]]
-        peak = peak[np.argsort(-ratio[peak])][:_PEAKS]
-        # the parabola through the three grid values puts each peak between grid points
+        # the parabola through the three grid values puts each peak between grid points,
+        # and its top may exceed the tolerance where no grid value does
         y0, y1, y2 = ratio[peak - 1], ratio[peak], ratio[peak + 1]
         den = y0 - 2 * y1 + y2
-        frac = np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
-        dt = t[1] - t[0]
-        out = t[peak] + np.clip(frac, -0.5, 0.5) * dt
+        frac = np.clip(np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0),
+                       -0.5, 0.5)  # fmt: skip
+        top = np.maximum(y1 + 0.25 * (y2 - y0) * frac, y1)
+        keep = top > 1 + FEASIBILITY_TOLERANCE
+        peak, frac, top = peak[keep], frac[keep], top[keep]
+        order = np.argsort(-top)[:_PEAKS]
+        out = t[peak[order]] + frac[order] * (t[1] - t[0])
         ends = [t[i] for i in (0, len(t) - 1) if over[i]]
         return np.unique(np.concatenate([out, ends]))
 
@@ -534,10 +539,6 @@ class Allocator:
                 diagnosis=f"infeasible: the solver ended with status {self._problem.status!r}",
             )
         u = np.clip(np.asarray(self._u.value), self._lo, self._hi)
-        ref = self._ref
-        spec = ref * (np.sqrt(u) if self.statistical else u)
-        specs = dict(zip(self.free, spec.tolist(), strict=True)) | fixed_specs
-        achieved, contrib = self.achieved(specs)
         lam = np.maximum(np.asarray(self._rows.dual_value), 0.0)
         # d cost*/d b_t for the un-normalised rows (see the module docstring)
         # active: (numerically) zero slack in the normalised row; the interior-point duals of
@@ -545,10 +546,95 @@ class Allocator:
         slack = np.asarray(rhs - w @ u)
         active = (slack < 1e-5) & (lam > 0)
         lam = np.where(active, lam, 0.0)
+        lam, active = self._merged_duals(u, w, slack, lam, active)
+        u, lam, active = self._newton_polished(u, w, rhs, lam, active)
+        spec = self._ref * (np.sqrt(u) if self.statistical else u)
+        specs = dict(zip(self.free, spec.tolist(), strict=True)) | fixed_specs
+        achieved, contrib = self.achieved(specs)
         dcost_db = -(2.0 if self.statistical else 1.0) * lam / bound
         costs = {s: self.sources[s].cost_of(specs[s]) for s in self.free}
         costs |= {s: 0.0 for s in self.fixed}
         return self._allocation(specs, costs, bound, achieved, contrib, active, dcost_db, lam)
+
+    def _merged_duals(self, u, w, slack, lam, active):
+        """Duals that do not depend on round-off where the re-check added times next to each
+        other (the refinement chases the peak of error / bound between constraint times, so
+        several active rows, added times and the mission's times beside them, may sit on
+        the same peak, closer than the mission's spacing: nearly equal rows, whose
+        interior-point duals split in a way set by round-off, and even their sum moves by
+        ~1e-3). Each such cluster keeps one row, the tightest; the duals
+        of the kept rows come from the stationarity condition at the solution,
+        sum_t lam_t w_t = -grad cost(u) on the variables inside their limits (non-negative
+        least squares). Where that is not determined (more kept rows than such variables, or
+        a residual above 1e-6 of the gradient) the clusters' summed duals are kept."""
+        idx = np.flatnonzero(active)
+        grid = getattr(self, "_grid_times", None)  # None: built from sensitivities, not refined
+        if grid is None or grid.size < 2 or np.all(np.isin(self.times[idx], grid)):
+            return lam, active
+        gap = 0.999 * float(np.min(np.diff(grid)))  # two mission times are two rows
+        groups = np.split(idx, np.flatnonzero(np.diff(self.times[idx]) >= gap) + 1)
+        if all(g.size == 1 for g in groups):
+            return lam, active
+        reps = np.array([g[np.argmin(slack[g])] for g in groups])
+        grad = self._cost_ref * self._q * u ** (-self._q - 1.0)  # -d cost / d u
+        inside = (u > self._lo * (1 + 1e-9)) & (u < self._hi * (1 - 1e-9))
+        merged = np.array([lam[g].sum() for g in groups])
+        if reps.size <= int(inside.sum()):
+            sol, resid = scipy.optimize.nnls(w[reps][:, inside].T, grad[inside])
+            if resid <= 1e-6 * float(np.linalg.norm(grad[inside])):
+                merged = sol
+        out = np.zeros_like(lam)
+        out[reps] = merged
+        return out, out > 0
+
+    def _newton_polished(self, u, w, rhs, lam, active):
+        """The solver's answer taken to the round-off of its optimality conditions.
+
+        The interior-point solution is accurate to ~1e-8 (the same rows, equal to the last
+        bit, gave costs 5e-8 apart on two CPU code paths). With its active rows (those
+        carrying a dual above 1e-9 of the largest) held as equalities and the variables at
+        their limits held there, Newton's method on the stationarity and equality
+        conditions (cost sum_i c_i u_i^-q_i: a diagonal Hessian; the least-squares step,
+        so equal rows share their dual) converges quadratically from it. The result replaces the solver's only when Newton converged (a step below
+        1e-13 of u within 12 iterations) and the result is still a KKT point: u within its
+        limits, duals >= 0, every other row met to 1e-12; else the solver's answer stays."""
+        rows = np.flatnonzero(active & (lam > 1e-9 * float(np.max(lam, initial=0.0))))
+        inside = (u > self._lo * (1 + 1e-9)) & (u < self._hi * (1 - 1e-9))
+        nf, nr = int(inside.sum()), rows.size
+        if nr == 0 or nr > nf:
+            return u, lam, active
+        c, q = self._cost_ref[inside], self._q[inside]
+        x, mu = u.copy(), lam[rows].copy()
+        a = w[rows][:, inside]
+        for _ in range(12):
+            xi = x[inside]
+            grad = -c * q * xi ** (-q - 1.0)
+            hess = c * q * (q + 1.0) * xi ** (-q - 2.0)
+            kkt = np.block([[np.diag(hess), a.T], [a, np.zeros((nr, nr))]])
+            res = np.concatenate([grad + a.T @ mu, w[rows] @ x - rhs[rows]])
+            try:  # least squares: equal rows (a repeated time) leave the system singular
+                step = np.linalg.lstsq(kkt, -res, rcond=None)[0]
+            except np.linalg.LinAlgError:
+                return u, lam, active
+            if not np.all(np.isfinite(step)):
+                return u, lam, active
+            x[inside] = xi + step[:nf]
+            mu = mu + step[nf:]
+            if np.max(np.abs(step[:nf]) / x[inside]) < 1e-13:
+                break
+        else:
+            return u, lam, active
+        ok = (
+            np.all(x >= self._lo * (1 - 1e-12))
+            and np.all(x <= self._hi * (1 + 1e-12))
+            and np.all(mu >= 0)
+            and np.all(w @ x <= rhs + 1e-12 * np.maximum(np.abs(rhs), 1.0))
+        )
+        if not ok:
+            return u, lam, active
+        out = np.zeros_like(lam)
+        out[rows] = mu
+        return x, out, out > 0
 
     def _allocation(self, specs, costs, bound, achieved, contrib, active, dcost_db, lam):
         return Allocation(
@@ -663,17 +749,21 @@ class Allocator:
             bound[-1] / np.asarray(self.requirement.bound_at(self.times[-1]))
         )
 
-        # the constraint times move with the duration as constraint_times() does (refined
-        # times keep their relative place between the first time and the end)
+        # the mission's constraint times move with the duration as constraint_times() does;
+        # a time the re-check added is a peak of error / bound between them and stays where
+        # it is (envelope theorem over t: at a peak d g / d t = 0, and the re-solve at
+        # another duration finds the same peak)
         mission = self.mission
         first0 = float(self.times[0])
         u = (self.times - first0) / (mission.duration - first0)
+        peak = jnp.asarray(~np.isin(self.times, self._grid_times))
         start = self.requirement.start(float(mission.duration))
 
         def g(theta):
             lat, dur = theta[0], theta[1]
             first = jnp.maximum(start, dur / mission.points)
-            t = first + (dur - first) * jnp.asarray(u, DTYPE)
+            moving = first + (dur - first) * jnp.asarray(u, DTYPE)
+            t = jnp.where(peak, jnp.asarray(self.times, DTYPE), moving)
             sb = rows_at(mission, t, lat, statistical=self.statistical)
             cols = {s: sb[:, i] for i, s in enumerate(self._budget_names)}
             cols = combine_tied(cols, self._ties, self.statistical)
