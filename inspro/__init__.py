@@ -1,7 +1,8 @@
 """inspro: differentiable error budgets and sensitivities for inertial navigation systems.
 
-Importing inspro turns on JAX's float64 mode (see :mod:`inspro._config`). The budget layer
-(:mod:`inspro.budget`, which imports cvxpy) is loaded on first use.
+Importing inspro turns on JAX's float64 mode (see :mod:`inspro._config`). Every public module
+is an attribute; the heavier ones (the analyses, the budget layer with cvxpy, the plots with
+matplotlib) are loaded on first use.
 """
 
 import os as _os
@@ -24,6 +25,7 @@ from . import earth as earth
 from . import local_level as local_level
 from . import progress as progress
 from . import schuler as schuler
+from . import sensors as sensors
 from . import units as units
 from ._growth import Growth as Growth
 from .earth import MEAN_SPHERE as MEAN_SPHERE
@@ -58,12 +60,20 @@ __all__ = [
     "local_level",
     "progress",
     "schuler",
+    "sensors",
     "units",
 ]
 
 
+#: The public modules loaded on first use (each imports more: cvxpy, matplotlib, SciPy).
+_ON_FIRST_USE = (
+    "aided", "allan", "budget", "cli", "covariance", "explore", "formats", "montecarlo",
+    "plots", "report",
+)  # fmt: skip
+
+
 def __getattr__(name):
-    if name in ("budget", "aided", "allan", "formats"):
+    if name in _ON_FIRST_USE:
         import importlib
 
         return importlib.import_module(f".{name}", __name__)

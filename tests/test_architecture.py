@@ -36,6 +36,13 @@ def _private(name: str) -> bool:
     return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
 
 
+def _from(node: ast.ImportFrom, module: str, is_package: bool) -> str:
+    """The module a ``from ... import`` reads from, absolute."""
+    if node.level:
+        return _resolve(module, is_package, node.level, node.module)
+    return node.module or ""
+
+
 def _violations(source: str, module: str, is_package: bool) -> list[str]:
     """Imports of another module's underscore name, and ``mod._name`` on an imported module
     (a private *module*, such as ``inspro._linear``, imported for its public names is fine)."""
@@ -43,11 +50,7 @@ def _violations(source: str, module: str, is_package: bool) -> list[str]:
     found, aliases = [], {}
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
-            src = (
-                _resolve(module, is_package, node.level, node.module)
-                if node.level
-                else node.module or ""
-            )
+            src = _from(node, module, is_package)
             for a in node.names:
                 full = f"{src}.{a.name}"
                 if _is_module(full):
@@ -138,3 +141,131 @@ def test_every_public_name_is_exported_and_documented():
                 and not isinstance(obj, type(mod))
             ):
                 assert attr in exported, f"{name}.{attr} is public but not in __all__"
+
+
+# --- the import graph: layers and no cycles -------------------------------------------------
+
+#: Each top-level module or package of inspro, by layer: the foundations (units, Earth, the
+#: private linear engine and file helpers), the models and what the analyses share, the
+#: analyses, the budget layer over them, the faces. An import may go down or sideways
+#: (within a layer, without a cycle), never up.
+LAYERS = {
+    "foundation": ("inspro._config", "inspro._pytree", "inspro.earth", "inspro._checks",
+                   "inspro.units", "inspro._files", "inspro._io", "inspro._table",
+                   "inspro._growth", "inspro._rng", "inspro.progress", "inspro._linear"),
+    "models": ("inspro.schuler", "inspro.local_level", "inspro.sensors", "inspro.catalog",
+               "inspro._cost", "inspro._uncertainty"),
+    "analyses": ("inspro.aided", "inspro.covariance", "inspro.montecarlo", "inspro.allan"),
+    "budget": ("inspro.budget",),
+    "faces": ("inspro.cli", "inspro.plots", "inspro.report", "inspro.explore", "inspro.formats"),
+}  # fmt: skip
+
+
+def _imports(source: str, module: str, is_package: bool) -> set[str]:
+    """Every inspro module ``source`` imports, at the top or inside a function (an import
+    placed in a function to dodge a cycle is still an edge)."""
+    found = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.ImportFrom):
+            src = _from(node, module, is_package)
+            for a in node.names:
+                found.add(f"{src}.{a.name}" if _is_module(f"{src}.{a.name}") else src)
+        elif isinstance(node, ast.Import):
+            found |= {a.name for a in node.names}
+    return {m for m in found if m.startswith("inspro.") and m != module}
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components with more than one member (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    out: list[list[str]] = []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def _graph() -> dict[str, set[str]]:
+    return {module: _imports(path.read_text(), module, pkg) for path, module, pkg in _sources()}
+
+
+def _unit(module: str) -> str:
+    return ".".join(module.split(".")[:2])
+
+
+def test_the_import_graph_has_no_cycle():
+    graph = _graph()
+    assert not _cycles(graph), _cycles(graph)
+
+
+def test_no_import_goes_up_a_layer_and_every_module_has_one():
+    rank = {unit: i for i, units in enumerate(LAYERS.values()) for unit in units}
+    graph = _graph()
+    placed = {_unit(m) for m in graph} - {"inspro"}
+    assert placed <= set(rank), f"give these a layer in LAYERS: {sorted(placed - set(rank))}"
+    up = sorted(
+        f"{m} -> {t}"
+        for m, targets in graph.items()
+        for t in targets
+        if m != "inspro" and rank[_unit(t)] > rank[_unit(m)]
+    )
+    assert not up, "\n".join(up)
+
+
+@pytest.mark.parametrize(
+    ("graph", "expected"),
+    [
+        ({"a": {"b"}, "b": {"c"}, "c": set()}, []),
+        ({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}, [["a", "b", "c"]]),
+        ({"a": {"b"}, "b": {"a"}, "c": {"d"}, "d": {"c"}}, [["a", "b"], ["c", "d"]]),
+    ],
+)
+def test_the_cycle_check_finds_what_it_should(graph, expected):
+    assert sorted(_cycles(graph)) == expected
+
+
+def test_a_lazy_import_is_an_edge():
+    src = "def f():\n    from ..budget.study import parse_source\n"
+    assert _imports(src, "inspro.aided.mission", False) == {"inspro.budget.study"}
+
+
+def test_every_public_module_is_an_attribute_of_the_package():
+    """``import inspro; inspro.sensors`` (it raised AttributeError unless another module had
+    imported it), in a fresh interpreter so that nothing is loaded yet."""
+    import subprocess
+    import sys
+
+    names = sorted(
+        p.stem if p.suffix == ".py" else p.name
+        for p in PKG.iterdir()
+        if not p.name.startswith("_") and (p.suffix == ".py" or (p / "__init__.py").is_file())
+    )
+    code = (
+        "import inspro\n"
+        f"for n in {names!r}:\n"
+        "    assert getattr(inspro, n).__name__ == 'inspro.' + n, n\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]

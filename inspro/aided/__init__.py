@@ -10,7 +10,7 @@ the true covariance of the estimation error, the filter's own, each source's con
 study: trajectory, IMU, aids, filter design and requirements (``inspro aided``).
 """
 
-from ..covariance import InitialUncertainty as InitialUncertainty
+from .._uncertainty import InitialUncertainty as InitialUncertainty
 from .design import FilterDesign as FilterDesign
 from .lincov import AidedCovariance as AidedCovariance
 from .lincov import Outage as Outage

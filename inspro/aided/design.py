@@ -7,7 +7,7 @@ import dataclasses
 
 import numpy as np
 
-from ..covariance import InitialUncertainty
+from .._uncertainty import InitialUncertainty
 from ..sensors import IMUSpec
 
 __all__ = ["FilterDesign"]

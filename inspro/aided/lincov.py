@@ -30,7 +30,7 @@ from jax import lax
 
 from .. import _checks, _linear, local_level
 from .._config import DTYPE, ensure_x64
-from ..covariance import InitialUncertainty, radial_quantile
+from .._uncertainty import InitialUncertainty, radial_quantile
 from ..earth import WGS84, Earth
 from ..local_level import Trajectory
 from ..local_level.augmented import AugmentedModel, GroupNoise, SensorState

@@ -39,8 +39,9 @@ from pathlib import Path
 import numpy as np
 
 from .. import sensors, units
+from .._cost import parse_source
 from .._files import check_keys, parse_value, read_toml
-from ..covariance import InitialUncertainty
+from .._uncertainty import InitialUncertainty
 from ..earth import WGS84, Earth, earth_named
 from ..local_level import Trajectory
 from . import measurements as meas
@@ -398,8 +399,6 @@ def _requirement(table, where: str) -> MissionRequirement:
 
 def load_mission(path) -> AidedMission:
     """Read an aided mission file (schema in the module docstring and docs/guides/aided.md)."""
-    from ..budget.study import parse_source
-
     raw, where, base = read_toml(path, "mission"), str(path), Path(path).parent
     check_keys(raw, _TABLES, where, "table")
     for section in ("trajectory", "imu", "aid"):

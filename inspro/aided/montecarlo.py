@@ -25,7 +25,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from .. import _linear, _rng
 from .._config import DTYPE, ensure_x64
-from ..covariance import InitialUncertainty
+from .._uncertainty import InitialUncertainty
 from ..earth import WGS84, Earth
 from ..progress import ProgressMeter, as_meter
 from ..sensors import IMUSpec

@@ -8,7 +8,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._config import DTYPE
-from ..covariance import InitialUncertainty, radial_quantile
+from .._uncertainty import InitialUncertainty, radial_quantile
 from ..earth import WGS84, Earth
 from ..sensors import IMUSpec
 from .design import FilterDesign

@@ -13,10 +13,10 @@ import cvxpy as cp
 import jax
 import jax.numpy as jnp
 import numpy as np
-import scipy.optimize
 
 from .. import schuler, units
 from .._config import DTYPE
+from . import optimality
 from .rows import combine_tied, noise_rows, rows_at, sensitivity_rows
 from .specs import (
     NOISE_SOURCES,
@@ -288,7 +288,7 @@ class Allocator:
         self._rows = self._a @ self._u <= self._rhs
         self._problem = cp.Problem(cp.Minimize(cost), [self._rows, self._u >= lo, self._u <= hi])
         self._lo, self._hi = lo, hi
-        self._cost_ref, self._q = cost_ref, q
+        self._program = optimality.Program(cost_ref, q, lo, hi)
 
     # row weights and right-hand sides in normalised form (divided by the bound term)
     def _weights(self, bound):
@@ -408,22 +408,7 @@ class Allocator:
             return np.zeros(0)
         t, sens = check
         ratio = self._ratio(sens, t, specs, bound_scale)
-        over = ratio > 1 + FEASIBILITY_TOLERANCE
-        inner = np.arange(1, len(t) - 1)
-        peak = inner[(ratio[inner] >= ratio[inner - 1]) & (ratio[inner] >= ratio[inner + 1])]
-        # the parabola through the three grid values puts each peak between grid points,
-        # and its top may exceed the tolerance where no grid value does
-        y0, y1, y2 = ratio[peak - 1], ratio[peak], ratio[peak + 1]
-        den = y0 - 2 * y1 + y2
-        frac = np.clip(np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0),
-                       -0.5, 0.5)  # fmt: skip
-        top = np.maximum(y1 + 0.25 * (y2 - y0) * frac, y1)
-        keep = top > 1 + FEASIBILITY_TOLERANCE
-        peak, frac, top = peak[keep], frac[keep], top[keep]
-        order = np.argsort(-top)[:_PEAKS]
-        out = t[peak[order]] + frac[order] * (t[1] - t[0])
-        ends = [t[i] for i in (0, len(t) - 1) if over[i]]
-        return np.unique(np.concatenate([out, ends]))
+        return optimality.peaks_above(t, ratio, 1 + FEASIBILITY_TOLERANCE, _PEAKS)
 
     def refine_where_violated(self, specs: dict, bound_scale: float = 1.0) -> bool:
         """Re-check ``specs`` between the constraint times (mission-based allocators) and add
@@ -546,8 +531,12 @@ class Allocator:
         slack = np.asarray(rhs - w @ u)
         active = (slack < 1e-5) & (lam > 0)
         lam = np.where(active, lam, 0.0)
-        lam, active = self._merged_duals(u, w, slack, lam, active)
-        u, lam, active = self._newton_polished(u, w, rhs, lam, active)
+        grid = getattr(self, "_grid_times", None)  # None: built from sensitivities
+        if grid is not None:  # the re-check may have put several times on one peak
+            lam, active = optimality.merged_duals(
+                self.times, grid, u, w, slack, lam, active, self._program
+            )
+        u, lam, active = optimality.newton_polished(u, w, rhs, lam, active, self._program)
         spec = self._ref * (np.sqrt(u) if self.statistical else u)
         specs = dict(zip(self.free, spec.tolist(), strict=True)) | fixed_specs
         achieved, contrib = self.achieved(specs)
@@ -555,86 +544,6 @@ class Allocator:
         costs = {s: self.sources[s].cost_of(specs[s]) for s in self.free}
         costs |= {s: 0.0 for s in self.fixed}
         return self._allocation(specs, costs, bound, achieved, contrib, active, dcost_db, lam)
-
-    def _merged_duals(self, u, w, slack, lam, active):
-        """Duals that do not depend on round-off where the re-check added times next to each
-        other (the refinement chases the peak of error / bound between constraint times, so
-        several active rows, added times and the mission's times beside them, may sit on
-        the same peak, closer than the mission's spacing: nearly equal rows, whose
-        interior-point duals split in a way set by round-off, and even their sum moves by
-        ~1e-3). Each such cluster keeps one row, the tightest; the duals
-        of the kept rows come from the stationarity condition at the solution,
-        sum_t lam_t w_t = -grad cost(u) on the variables inside their limits (non-negative
-        least squares). Where that is not determined (more kept rows than such variables, or
-        a residual above 1e-6 of the gradient) the clusters' summed duals are kept."""
-        idx = np.flatnonzero(active)
-        grid = getattr(self, "_grid_times", None)  # None: built from sensitivities, not refined
-        if grid is None or grid.size < 2 or np.all(np.isin(self.times[idx], grid)):
-            return lam, active
-        gap = 0.999 * float(np.min(np.diff(grid)))  # two mission times are two rows
-        groups = np.split(idx, np.flatnonzero(np.diff(self.times[idx]) >= gap) + 1)
-        if all(g.size == 1 for g in groups):
-            return lam, active
-        reps = np.array([g[np.argmin(slack[g])] for g in groups])
-        grad = self._cost_ref * self._q * u ** (-self._q - 1.0)  # -d cost / d u
-        inside = (u > self._lo * (1 + 1e-9)) & (u < self._hi * (1 - 1e-9))
-        merged = np.array([lam[g].sum() for g in groups])
-        if reps.size <= int(inside.sum()):
-            sol, resid = scipy.optimize.nnls(w[reps][:, inside].T, grad[inside])
-            if resid <= 1e-6 * float(np.linalg.norm(grad[inside])):
-                merged = sol
-        out = np.zeros_like(lam)
-        out[reps] = merged
-        return out, out > 0
-
-    def _newton_polished(self, u, w, rhs, lam, active):
-        """The solver's answer taken to the round-off of its optimality conditions.
-
-        The interior-point solution is accurate to ~1e-8 (the same rows, equal to the last
-        bit, gave costs 5e-8 apart on two CPU code paths). With its active rows (those
-        carrying a dual above 1e-9 of the largest) held as equalities and the variables at
-        their limits held there, Newton's method on the stationarity and equality
-        conditions (cost sum_i c_i u_i^-q_i: a diagonal Hessian; the least-squares step,
-        so equal rows share their dual) converges quadratically from it. The result replaces the solver's only when Newton converged (a step below
-        1e-13 of u within 12 iterations) and the result is still a KKT point: u within its
-        limits, duals >= 0, every other row met to 1e-12; else the solver's answer stays."""
-        rows = np.flatnonzero(active & (lam > 1e-9 * float(np.max(lam, initial=0.0))))
-        inside = (u > self._lo * (1 + 1e-9)) & (u < self._hi * (1 - 1e-9))
-        nf, nr = int(inside.sum()), rows.size
-        if nr == 0 or nr > nf:
-            return u, lam, active
-        c, q = self._cost_ref[inside], self._q[inside]
-        x, mu = u.copy(), lam[rows].copy()
-        a = w[rows][:, inside]
-        for _ in range(12):
-            xi = x[inside]
-            grad = -c * q * xi ** (-q - 1.0)
-            hess = c * q * (q + 1.0) * xi ** (-q - 2.0)
-            kkt = np.block([[np.diag(hess), a.T], [a, np.zeros((nr, nr))]])
-            res = np.concatenate([grad + a.T @ mu, w[rows] @ x - rhs[rows]])
-            try:  # least squares: equal rows (a repeated time) leave the system singular
-                step = np.linalg.lstsq(kkt, -res, rcond=None)[0]
-            except np.linalg.LinAlgError:
-                return u, lam, active
-            if not np.all(np.isfinite(step)):
-                return u, lam, active
-            x[inside] = xi + step[:nf]
-            mu = mu + step[nf:]
-            if np.max(np.abs(step[:nf]) / x[inside]) < 1e-13:
-                break
-        else:
-            return u, lam, active
-        ok = (
-            np.all(x >= self._lo * (1 - 1e-12))
-            and np.all(x <= self._hi * (1 + 1e-12))
-            and np.all(mu >= 0)
-            and np.all(w @ x <= rhs + 1e-12 * np.maximum(np.abs(rhs), 1.0))
-        )
-        if not ok:
-            return u, lam, active
-        out = np.zeros_like(lam)
-        out[rows] = mu
-        return x, out, out > 0
 
     def _allocation(self, specs, costs, bound, achieved, contrib, active, dcost_db, lam):
         return Allocation(

@@ -11,6 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import schuler, units
+from .._cost import SourceBudget as SourceBudget
 from ..aided.mission import AIDED_SOURCES
 from ..earth import WGS84, Earth
 
@@ -180,70 +181,6 @@ class Mission:
     def sources(self) -> tuple[str, ...]:
         """The sources a budget allocates (those alignment does not determine)."""
         return budget_sources(self.alignment)
-
-
-@dataclasses.dataclass(frozen=True)
-class SourceBudget:
-    """Cost model and limits of one error source (SI units).
-
-    cost(s) = cost x (reference / s)^exponent for lower <= s <= upper; or a fixed spec.
-
-    Attributes:
-        reference: spec at which ``cost`` applies [SI unit of the source].
-        cost: cost at the reference (any currency; the tool asserts none).
-        exponent: p > 0; 1 means ten times better costs ten times more.
-        lower: best spec available (technology limit) [SI]; default reference / 1e3.
-        upper: worst acceptable spec [SI]; default reference x 1e3.
-        fixed: a given spec [SI] (e.g. a chosen accelerometer): not allocated, but it
-            consumes part of the budget.
-        tie: the sources this one spec applies to, for a part that carries several (e.g.
-            ``("eps_g", "eps_gz")``: one gyro-triad spec for the level and azimuth gyros);
-            the entry's key is then the part's name, and the tied sources are independent
-            errors of that one sigma (or bound).
-        correlation_time: [s] of a bias-instability source (``gyro_instability``,
-            ``accel_instability``; Gauss-Markov); default 1 h.
-    """
-
-    reference: float = 1.0
-    cost: float = 0.0
-    exponent: float = 1.0
-    lower: float | None = None
-    upper: float | None = None
-    fixed: float | None = None
-    tie: tuple[str, ...] | None = None
-    correlation_time: float | None = None
-
-    def __post_init__(self):
-        if self.tie is not None and (
-            isinstance(self.tie, str) or len(self.tie) < 2 or len(set(self.tie)) != len(self.tie)
-        ):
-            raise ValueError(f"tie={self.tie!r} must name two or more different sources")
-        if self.correlation_time is not None and not (
-            math.isfinite(self.correlation_time) and self.correlation_time > 0
-        ):
-            raise ValueError(f"correlation_time={self.correlation_time!r} s must be positive")
-        if self.fixed is not None:
-            if not (math.isfinite(self.fixed) and self.fixed >= 0):
-                raise ValueError(f"fixed={self.fixed!r} must be a finite spec >= 0")
-            return
-        for name in ("reference", "cost", "exponent"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"{name}={v!r} must be a finite positive number")
-        lo, hi = self.limits
-        if not (0 < lo <= hi and math.isfinite(hi)):
-            raise ValueError(f"limits conflict: lower={lo!r} must be positive and <= upper={hi!r}")
-
-    @property
-    def limits(self) -> tuple[float, float]:
-        lo = self.reference / 1e3 if self.lower is None else self.lower
-        hi = self.reference * 1e3 if self.upper is None else self.upper
-        return lo, hi
-
-    def cost_of(self, spec: float) -> float:
-        if self.fixed is not None:
-            return 0.0
-        return self.cost * (self.reference / spec) ** self.exponent
 
 
 #: Noise terms a budget can allocate (statistical requirements only; their rows come from

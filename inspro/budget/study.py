@@ -8,22 +8,14 @@ from pathlib import Path
 
 from .. import catalog as catalog_module
 from .. import units
+from .._cost import COST_KEYS, parse_source
 from .._files import check_keys, parse_toml, parse_value, read_toml
-from .specs import NOISE_SOURCES, Mission, Requirement, SourceBudget
+from .specs import NOISE_SOURCES, Mission, Requirement
 
 _TABLES = ("mission", "requirement", "sources", "catalog")
 _MISSION_KEYS = ("duration", "latitude", "points", "alignment", "model", "earth")
 _REQUIREMENT_KEYS = ("statistic", "bound", "rate", "grace", "profile")
-_SOURCE_KEYS = (
-    "fixed",
-    "reference",
-    "cost",
-    "exponent",
-    "lower",
-    "upper",
-    "tie",
-    "correlation_time",
-)
+_SOURCE_KEYS = (*COST_KEYS, "tie", "correlation_time")
 _CATALOG_KEYS = ("file", "slots")
 
 SOURCE_DIMENSION = {
@@ -241,38 +233,6 @@ def _dimension(name: str, tie, where: str) -> str:
         f"{', '.join(SOURCE_DIMENSION)}, a noise term ({', '.join(NOISE_SOURCES)}) or a part "
         "with tie = [...]"
     )
-
-
-def parse_source(body: dict, dim: str, here: str, where: str, extra: dict | None = None):
-    """A :class:`SourceBudget` from a ``[sources.NAME]`` table (values of dimension ``dim``):
-    a ``fixed`` spec, or ``reference`` and ``cost`` with ``exponent``, ``lower``, ``upper``."""
-    extra = extra or {}
-    check_keys(body, _SOURCE_KEYS[:6], f"{where}: [{here}]")
-    if "fixed" in body and len(body) > 1:
-        others = ", ".join(k for k in body if k != "fixed")
-        raise ValueError(
-            f"{where}: [{here}] has 'fixed' and {others}: a fixed spec has no cost model"
-        )
-    if "fixed" in body:
-        return SourceBudget(fixed=parse_value(body, "fixed", dim, here), **extra)
-    for key in ("reference", "cost"):
-        if key not in body:
-            raise ValueError(f"{where}: [{here}] needs {key!r} (or 'fixed')")
-    for key in ("cost", "exponent"):
-        value = body.get(key, 1.0)
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ValueError(f"{where}: {here}.{key} = {value!r} must be a number")
-    try:
-        return SourceBudget(
-            reference=parse_value(body, "reference", dim, here),
-            cost=float(body["cost"]),
-            exponent=float(body.get("exponent", 1.0)),
-            lower=parse_value(body, "lower", dim, here) if "lower" in body else None,
-            upper=parse_value(body, "upper", dim, here) if "upper" in body else None,
-            **extra,
-        )
-    except ValueError as err:
-        raise ValueError(f"{where}: [{here}]: {err}") from None
 
 
 def _earth(m: dict, where: str):

@@ -1,0 +1,72 @@
+"""How uncertain the navigation is, in the terms every analysis shares: the true initial
+1-sigma errors (:class:`InitialUncertainty`) and the radius that holds a share of a 2-D
+normal horizontal error (:func:`radial_quantile`). Public as ``inspro.covariance.*`` and
+``inspro.aided.InitialUncertainty``; here, below both analyses, so that neither imports the
+other for them."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ._config import DTYPE
+
+__all__ = ["InitialUncertainty", "radial_quantile"]
+
+
+@dataclasses.dataclass(frozen=True)
+class InitialUncertainty:
+    """1-sigma initial errors (SI): NED attitude [rad], velocity [m/s], position [m]
+    (scalars or (3,) arrays). The single channel uses attitude[1] (tilt), attitude[2]
+    (azimuth) and velocity[0]."""
+
+    attitude: object = 0.0
+    velocity: object = 0.0
+    position: object = 0.0
+
+    def axes(self, name):
+        return np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (3,)).copy()
+
+
+def radial_quantile(cov2, p: float, n_theta: int = 32, iters: int = 12):
+    """Radius r with P(|e| <= r) = p for a zero-mean 2-D normal of covariance ``cov2``
+    (..., 2, 2) [m^2] (the CEP for p = 0.5). Pure JAX (jit-compiled, vectorised).
+
+    With principal variances v1 >= v2 and the eccentric angle phi (tan(theta) = (s2 / s1)
+    tan(phi)) the cdf of the radial error is the average over a turn
+
+        P(|e| <= r) = mean_phi [1 - exp(-r^2 / (2 v(phi)))],  v(phi) = v1 cos^2 + v2 sin^2,
+
+    whose integrand stays smooth however elongated the ellipse (down to a 1-D error,
+    v2 = 0, where it gives erf(r / (s1 sqrt 2))). It is integrated over a quarter turn by the
+    midpoint rule and solved by Newton's method from the circular-error guess (the pdf is
+    mean_phi [r / v exp(-r^2 / (2 v))])."""
+    if not 0 < p < 1:
+        raise ValueError(f"p={p!r} must be in (0, 1)")
+    return _radial_jit(jnp.asarray(cov2, DTYPE), float(p), n_theta, iters)
+
+
+def _radial_quantile(cov2, p: float, n_theta: int, iters: int):
+    # principal variances of the symmetric 2 x 2 (closed form; a batched eigvalsh is slow)
+    a, b, c = cov2[..., 0, 0], 0.5 * (cov2[..., 0, 1] + cov2[..., 1, 0]), cov2[..., 1, 1]
+    mid, rad = 0.5 * (a + c), jnp.sqrt(0.25 * (a - c) ** 2 + b**2)
+    big = mid + rad
+    zero = big <= 1e-200  # no error at all (e.g. t = 0)
+    v1 = jnp.where(zero, 1.0, big)
+    v2 = jnp.clip(jnp.where(zero, 0.0, (a * c - b**2) / v1), 0.0, v1)  # det / v1
+    phi = (jnp.arange(n_theta, dtype=DTYPE) + 0.5) * (0.5 * jnp.pi / n_theta)
+    v = v1[..., None] * jnp.cos(phi) ** 2 + v2[..., None] * jnp.sin(phi) ** 2
+    r = jnp.sqrt(-2.0 * math.log1p(-p) * 0.5 * (v1 + v2))
+    for _ in range(iters):
+        x = r[..., None] ** 2 / (2 * v)
+        cdf = -jnp.mean(jnp.expm1(-x), axis=-1)
+        pdf = jnp.mean(r[..., None] / v * jnp.exp(-x), axis=-1)
+        r = jnp.clip(r - (cdf - p) / jnp.maximum(pdf, 1e-300), 0.05 * r, 4.0 * r)
+    return jnp.where(zero, 0.0, r)
+
+
+_radial_jit = jax.jit(_radial_quantile, static_argnums=(1, 2, 3))
