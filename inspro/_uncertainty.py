@@ -28,6 +28,23 @@ class InitialUncertainty:
     velocity: object = 0.0
     position: object = 0.0
 
+    def __post_init__(self):
+        for name in ("attitude", "velocity", "position"):
+            value = getattr(self, name)
+            if isinstance(value, jax.core.Tracer):
+                continue  # differentiated through: checked where it is concrete
+            try:
+                sigma = np.broadcast_to(np.asarray(value, dtype=float), (3,))
+            except (TypeError, ValueError):
+                raise ValueError(
+                    f"InitialUncertainty.{name}={value!r} must be one 1-sigma value or three "
+                    "(N, E, D)"
+                ) from None
+            if not np.all(np.isfinite(sigma) & (sigma >= 0)):
+                raise ValueError(
+                    f"InitialUncertainty.{name}={value!r} must be finite 1-sigma values >= 0"
+                )
+
     def axes(self, name):
         return np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (3,)).copy()
 

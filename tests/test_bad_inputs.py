@@ -9,7 +9,7 @@ import io
 
 import pytest
 
-from inspro import cli
+from inspro import aided, cli
 from inspro.budget import DEFAULT_STUDY
 
 STUDY = DEFAULT_STUDY
@@ -115,6 +115,13 @@ ROWS = [
      2, "faster than the step"),
     ("outage outside the mission", ["aided", "{m}"], {"m": MISSION.replace('["4 min", "5 min"]', '["5 min", "4 min"]')},
      2, "must satisfy 0 <= start < end"),
+    ("overlapping outages", ["aided", "{m}"], {"m": MISSION.replace('[["4 min", "5 min"]]', '[["100 s", "140 s"], ["120 s", "160 s"]]')},
+     2, "outages: (100, 140) s and (120, 160) s overlap or touch: give one interval (100, 160) s"),
+    ("a filter that trusts GNSS exactly", ["aided", "{m}"],
+     {"m": MISSION + '[filter]\nmeasurement_sigma = { "GNSS position noise" = "0 m" }\n'},
+     2, "measurement_sigma['GNSS position noise']=0.0 must be positive"),
+    ("negative initial uncertainty", ["aided", "{m}"], {"m": MISSION + '[initial]\nattitude = "-1 mrad"\n'},
+     2, "[initial]: InitialUncertainty.attitude=-0.001 must be finite 1-sigma values >= 0"),
     ("rate requirement with a bound", ["aided", "{m}"], {"m": MISSION + '[[requirement]]\nkind = "rate"\nbound = "1 m"\n'},
      2, "needs 'rate' (only)"),
     ("--grades on a study", ["budget", "{s}", "--grades"], {"s": STUDY}, 2, "--grades: applies to aided missions"),
@@ -158,3 +165,37 @@ def test_bad_input(tmp_path, label, argv, files, code, message):
     else:
         assert message in err.getvalue()
         assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
+
+
+API_ROWS = [
+    # (label, call, message): the Python API refuses what the files refuse, naming it
+    ("negative initial attitude", lambda: aided.InitialUncertainty(attitude=-1e-3),
+     "InitialUncertainty.attitude=-0.001 must be finite 1-sigma values >= 0"),
+    ("two initial velocities", lambda: aided.InitialUncertainty(velocity=(1.0, 2.0)),
+     "InitialUncertainty.velocity=(1.0, 2.0) must be one 1-sigma value or three"),
+    ("NaN initial position", lambda: aided.InitialUncertainty(position=float("nan")),
+     "InitialUncertainty.position=nan must be finite"),
+    ("a filter that trusts an aid exactly",
+     lambda: aided.FilterDesign(measurement_sigma={"gnss": 0.0}),
+     "FilterDesign.measurement_sigma['gnss']=0.0 must be positive"),
+    ("nested outages", lambda: aided.GNSSPosition(sigma=2.0, outages=[(100.0, 200.0), (120.0, 140.0)]),
+     "outages: (100, 200) s and (120, 140) s overlap or touch: give one interval (100, 200) s"),
+    ("touching outages", lambda: aided.GNSSPosition(sigma=2.0, outages=[(140.0, 160.0), (100.0, 140.0)]),
+     "outages: (100, 140) s and (140, 160) s overlap or touch: give one interval (100, 160) s"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("label", "call", "message"), API_ROWS, ids=[r[0] for r in API_ROWS])
+def test_bad_api_input(label, call, message):
+    with pytest.raises(ValueError) as err:
+        call()
+    assert message in str(err.value), str(err.value)
+
+
+def test_windows_may_touch_and_zero_initial_uncertainty_is_fine():
+    """What stays allowed: availability windows that touch or overlap (their union is when
+    the aid measures), a zero or per-axis initial uncertainty."""
+    g = aided.GNSSPosition(sigma=2.0, windows=[(1.0, 2.0), (0.0, 1.0), (1.5, 3.0)])
+    assert g.windows == ((0.0, 1.0), (1.0, 2.0), (1.5, 3.0))
+    init = aided.InitialUncertainty(attitude=(1e-3, 1e-3, 2e-3), velocity=0.0)
+    assert list(init.axes("attitude")) == [1e-3, 1e-3, 2e-3]

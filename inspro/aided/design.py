@@ -46,6 +46,13 @@ class FilterDesign:
             raise ValueError(
                 f"FilterDesign.initial must be an InitialUncertainty, got {type(self.initial).__name__}"
             )
+        for name, sigma in (self.measurement_sigma or {}).items():
+            sig = np.atleast_1d(np.asarray(sigma, dtype=float))
+            if not np.all(np.isfinite(sig) & (sig > 0)):  # a zero would make the gain singular
+                raise ValueError(
+                    f"FilterDesign.measurement_sigma[{name!r}]={sigma!r} must be positive (a "
+                    "filter that trusts an aid exactly cannot weigh it)"
+                )
 
     @staticmethod
     def bias_model(imu: IMUSpec):

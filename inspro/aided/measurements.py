@@ -27,6 +27,7 @@ held computer-frame vertical velocity error (dr_N v_N + dr_E v_E) / r enters whe
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from typing import NamedTuple
 
@@ -80,7 +81,14 @@ def _windows(value, name: str) -> tuple[tuple[float, float], ...]:
         if not (math.isfinite(a) and math.isfinite(b) and 0 <= a < b):
             raise ValueError(f"{name}: ({a!r}, {b!r}) s must satisfy 0 <= start < end")
         out.append((a, b))
-    return tuple(sorted(out))
+    out.sort()
+    for (a0, b0), (a1, b1) in itertools.pairwise(out if name == "outages" else ()):
+        if a1 <= b0:  # (start, end]: touching outages are one outage (one drift row)
+            raise ValueError(
+                f"{name}: ({a0:g}, {b0:g}) s and ({a1:g}, {b1:g}) s overlap or touch: give one "
+                f"interval ({a0:g}, {max(b0, b1):g}) s"
+            )
+    return tuple(out)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -261,7 +261,10 @@ def _imu(table, where: str, base: Path) -> sensors.IMUSpec:
 def _initial(table, where: str) -> InitialUncertainty:
     check_keys(table, ("attitude", "velocity", "position"), where)
     dims = {"attitude": "angle", "velocity": "velocity", "position": "length"}
-    return InitialUncertainty(**{k: _triple(table, k, dims[k], where) for k in table})
+    try:
+        return InitialUncertainty(**{k: _triple(table, k, dims[k], where) for k in table})
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from None
 
 
 def _trajectory(table, where: str, base: Path, earth: Earth = WGS84):
@@ -437,11 +440,12 @@ def load_mission(path) -> AidedMission:
         sig[name] = parse_value(
             {name: value}, name, kinds[name], f"{where}: filter.measurement_sigma"
         )
-    design = FilterDesign(
-        imu=_imu(f["imu"], f"{where}: [filter.imu]", base) if "imu" in f else None,
-        initial=_initial(f["initial"], f"{where}: [filter.initial]") if "initial" in f else None,
-        measurement_sigma=sig or None,
-    )
+    f_imu = _imu(f["imu"], f"{where}: [filter.imu]", base) if "imu" in f else None
+    f_init = _initial(f["initial"], f"{where}: [filter.initial]") if "initial" in f else None
+    try:
+        design = FilterDesign(imu=f_imu, initial=f_init, measurement_sigma=sig or None)
+    except ValueError as err:
+        raise ValueError(f"{where}: [filter]: {err}") from None
     reqs = tuple(
         _requirement(r, f"{where}: requirement[{k}]")
         for k, r in enumerate(raw.get("requirement", []))
