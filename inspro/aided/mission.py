@@ -282,6 +282,11 @@ def _trajectory(table, where: str, base: Path, earth: Earth = WGS84):
     repeat = table.get("repeat", 1)
     if isinstance(repeat, bool) or not isinstance(repeat, int) or repeat < 1:
         raise ValueError(f"{where}.repeat = {repeat!r} must be an integer >= 1")
+    if not (isinstance(table["legs"], list) and all(isinstance(g, dict) for g in table["legs"])):
+        raise ValueError(
+            f"{where}.legs = {table['legs']!r} must be a list of tables, e.g. legs = "
+            '[{duration = "10 s", speed = "5 m/s"}, {duration = "5 s", turn = "90 deg"}]'
+        )
     for k, leg in enumerate(table["legs"] * repeat):
         here = f"{where}.legs[{k}]"
         check_keys(leg, _LEG_KEYS, here)
@@ -305,7 +310,7 @@ def _trajectory(table, where: str, base: Path, earth: Earth = WGS84):
         else 0.0,
     }
     if "samples_per_second" in table:
-        opt["samples_per_second"] = float(table["samples_per_second"])
+        opt["samples_per_second"] = table["samples_per_second"]  # checked by the profile
     try:
         return Trajectory.profile(lat, legs, earth=earth, **opt)
     except ValueError as err:
@@ -313,6 +318,8 @@ def _trajectory(table, where: str, base: Path, earth: Earth = WGS84):
 
 
 def _trajectory_csv(path: Path, where: str) -> Trajectory:
+    if path.is_dir():
+        raise ValueError(f"{where}.file: {str(path)!r} is a directory, not a CSV file")
     if not path.is_file():
         raise ValueError(f"{where}.file: {str(path)!r} does not exist")
     try:
@@ -322,6 +329,8 @@ def _trajectory_csv(path: Path, where: str) -> Trajectory:
     missing = [c for c in _CSV_COLUMNS if c not in (data.dtype.names or ())]
     if missing:
         raise ValueError(f"{where}.file: {str(path)!r} lacks the columns {', '.join(missing)}")
+    if data.size < 2:
+        raise ValueError(f"{where}.file: {str(path)!r} has {data.size} samples; needs two or more")
     d = units.DEG
     try:
         return Trajectory(
@@ -431,6 +440,11 @@ def load_mission(path) -> AidedMission:
     f = raw.get("filter", {})
     check_keys(f, ("imu", "initial", "measurement_sigma"), f"{where}: [filter]")
     sig = {}
+    if not isinstance(f.get("measurement_sigma", {}), dict):
+        raise ValueError(
+            f"{where}: filter.measurement_sigma = {f['measurement_sigma']!r} must be a table "
+            'of aid names, e.g. measurement_sigma = { "GNSS position noise" = "3 m" }'
+        )
     for name, value in f.get("measurement_sigma", {}).items():
         kinds = {a.name: _AID_TYPES[t["type"]][1] for a, t in zip(aids, aids_raw, strict=True)}
         if name not in kinds:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 
 import jax.numpy as jnp
 import numpy as np
@@ -166,7 +167,7 @@ class Trajectory:
         if not legs:
             raise ValueError("legs is empty")
         total = float(sum(leg[0] for leg in legs))
-        n = max(2, math.ceil(total * samples_per_second) + 1)
+        n = _sample_count(total, samples_per_second)
         t = np.linspace(0.0, total, n)
         bounds = np.cumsum([0.0] + [leg[0] for leg in legs])
         track0 = float(legs[0][1])
@@ -214,7 +215,7 @@ class Trajectory:
             if not math.isfinite(turn):
                 raise ValueError(f"leg {k} has turn {turn!r} rad; expected a finite angle")
             bounds.append(bounds[-1] + float(d))
-        n = max(2, math.ceil(bounds[-1] * samples_per_second) + 1)
+        n = _sample_count(bounds[-1], samples_per_second)
         t = np.linspace(0.0, bounds[-1], n)
         v, rate, psi = np.zeros(n), np.zeros(n), np.zeros(n)
         v0, h0 = float(speed), float(heading)
@@ -317,3 +318,25 @@ def env_arrays(trajectory_or_latitude, t_np, attitude, earth):
     g = jnp.asarray(earth.gravity_at(jnp.asarray(lat, DTYPE)), DTYPE)  # f = -g at rest
     env["force"] = jnp.stack([0.0 * g, 0.0 * g, -g])[None]
     return env, env, True
+
+
+#: The most samples a built trajectory may hold (each ~0.2 kB: 4 GB at the limit).
+MAX_SAMPLES = 20_000_000
+
+
+def _sample_count(duration: float, samples_per_second) -> int:
+    """Samples of a built trajectory of ``duration`` [s], refused before any allocation when
+    the rate is not a positive number or the count exceeds :data:`MAX_SAMPLES`."""
+    real = isinstance(samples_per_second, numbers.Real) and not isinstance(samples_per_second, bool)
+    rate = float(samples_per_second) if real else math.nan
+    if not (math.isfinite(rate) and rate > 0):
+        raise ValueError(
+            f"samples_per_second={samples_per_second!r} must be a positive number [1/s]"
+        )
+    if not (math.isfinite(duration) and duration * rate <= MAX_SAMPLES):
+        raise ValueError(
+            f"samples_per_second={rate!r} over {duration:g} s would hold "
+            f"{duration * rate:.3g} samples (at most {MAX_SAMPLES:,}, about 4 GB): "
+            "lower samples_per_second"
+        )
+    return max(2, math.ceil(duration * rate) + 1)
