@@ -104,6 +104,24 @@ def test_bad_log_files(tmp_path):
         allan.read_log(p)
     with pytest.raises(ValueError, match="units="):
         allan.parse_units("deg/s", ["gx", "gy"])
+    # a complex or boolean array would lose its imaginary part or read as 0 / 1 deg/s
+    for name, arr in (("c.npy", np.ones((50, 1), complex)), ("b.npy", np.ones((50, 1), bool))):
+        np.save(tmp_path / name, arr)
+        with pytest.raises(ValueError, match=f"dtype {arr.dtype}; expected real numbers"):
+            allan.read_log(tmp_path / name, rate_hz=1.0, columns=["gx"], units={"gx": "deg/s"})
+
+
+def test_a_byte_order_mark_is_not_part_of_the_first_name(tmp_path, log_rates):
+    """Spreadsheet exports write UTF-8 with a BOM: the first axis stays 'gx' (it was
+    '\\ufeffgx', and its spec went silently missing)."""
+    p = tmp_path / "bom.csv"
+    with open(p, "w", encoding="utf-8-sig") as fh:
+        fh.write("gx [rad/s],gy [rad/s],gz [rad/s]\n")
+        np.savetxt(fh, log_rates[:100, :3], delimiter=",", fmt="%.17g")
+    assert p.read_bytes()[:3] == b"\xef\xbb\xbf"
+    log = allan.read_log(p, rate_hz=RATE)
+    assert log.axes == ("gx", "gy", "gz")
+    np.testing.assert_allclose(log.data, log_rates[:100, :3], rtol=1e-15, atol=0)
     with pytest.raises(ValueError, match="rate="):
         allan.parse_rate("fast")
 

@@ -128,8 +128,12 @@ def _read_table(path: Path) -> tuple[np.ndarray, list[str] | None]:
             arr = arr[:, None]
         if arr.ndim != 2:
             raise ValueError(f"{path}: array of shape {arr.shape}; expected (samples, columns)")
+        if arr.dtype.kind not in "iuf":  # complex would lose its imaginary part, bool be 0/1
+            raise ValueError(
+                f"{path}: array of dtype {arr.dtype}; expected real numbers (float or integer)"
+            )
         return np.asarray(arr, dtype=np.float64), None
-    with open(path, encoding="utf-8") as fh:
+    with open(path, encoding="utf-8-sig") as fh:  # a byte-order mark is not part of a name
         first = fh.readline()
     delim = "," if "," in first else None
     header = None
@@ -142,7 +146,9 @@ def _read_table(path: Path) -> tuple[np.ndarray, list[str] | None]:
     except ValueError:
         header = cells
     try:
-        arr = np.loadtxt(path, delimiter=delim, skiprows=1 if header else 0, ndmin=2)
+        arr = np.loadtxt(
+            path, delimiter=delim, skiprows=1 if header else 0, ndmin=2, encoding="utf-8-sig"
+        )
     except ValueError as err:
         raise ValueError(f"{path}: {err}") from None
     return arr, header
