@@ -356,9 +356,20 @@ def _aid(table, where: str, horizon: float):
         kw["sigma"] = parse_value(table, "sigma", sigma_dim, where)
     if "rate" in table:
         kw["rate"] = parse_value(table, "rate", "frequency", where, "Hz")
+        if kw["rate"] > 0 and 1.0 / kw["rate"] > horizon * (1 + 1e-9):
+            raise ValueError(
+                f"{where}.rate = {table['rate']!r} measures first at {1.0 / kw['rate']:g} s, "
+                f"after the mission's end ({horizon:g} s): it would never measure"
+            )
     for key in ("outages", "windows"):
         if key in table:
             kw[key] = _windows(table[key], f"{where}.{key}")
+            late = [w for w in kw[key] if w[1] > horizon * (1 + 1e-9)]
+            if late:
+                raise ValueError(
+                    f"{where}.{key}: ({late[0][0]:g}, {late[0][1]:g}) s goes past the mission's "
+                    f"end ({horizon:g} s); end it there or lengthen the mission"
+                )
     if ("period" in table) != ("stance" in table):
         raise ValueError(f"{where}: 'period' and 'stance' go together (a window in every period)")
     if "period" in table:
