@@ -313,6 +313,7 @@ def test_cli_allan_text_json_and_files(tmp_path, csv_log):
         (["{log}", "--confidence", "1.5"], "--confidence: 1.5"),
         (["{log}", "--per-octave", "0"], "--per-octave: 0"),
         (["{tmp}/none.csv"], "no such file"),
+        (["{tmp}"], "is a directory, not a log file"),
         (["{log}", "--imu-out", "{tmp}/imu.txt"], "--imu-out"),
         (["{log}", "--kalibr-out", "/proc/x.yaml"], "--kalibr-out '/proc/x.yaml': cannot write"),
         (["{log}", "--units", "deg/s"], "--units: positional units need --columns"),

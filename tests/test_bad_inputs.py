@@ -142,6 +142,8 @@ ROWS = [
      2, "aid[0].outages: (240, 360) s goes past the mission's end (300 s)"),
     ("an aid that never measures", ["aided", "{m}"], {"m": MISSION.replace('rate = "1 Hz"', 'rate = "1e-6 Hz"')},
      2, "aid[0].rate = '1e-6 Hz' measures first at 1e+06 s, after the mission's end (300 s)"),
+    ("bad inline IMU value", ["aided", "{m}"], {"m": MISSION.replace('grade = "tactical"', '[imu.gyro]\nbias = "x deg/h"')},
+     2, "m.toml: [imu]: gyro.bias: 'x deg/h': expected a number"),
     ("rate requirement with a bound", ["aided", "{m}"], {"m": MISSION + '[[requirement]]\nkind = "rate"\nbound = "1 m"\n'},
      2, "needs 'rate' (only)"),
     ("--grades on a study", ["budget", "{s}", "--grades"], {"s": STUDY}, 2, "--grades: applies to aided missions"),
@@ -219,3 +221,13 @@ def test_windows_may_touch_and_zero_initial_uncertainty_is_fine():
     assert g.windows == ((0.0, 1.0), (1.0, 2.0), (1.5, 3.0))
     init = aided.InitialUncertainty(attitude=(1e-3, 1e-3, 2e-3), velocity=0.0)
     assert list(init.axes("attitude")) == [1e-3, 1e-3, 2e-3]
+
+
+def test_a_message_names_its_place_once(tmp_path):
+    """An inline IMU table's error said 'm.toml: [imu]: m.toml: [imu]: gyro.bias ...'."""
+    path = tmp_path / "m.toml"
+    path.write_text(MISSION.replace('grade = "tactical"', '[imu.gyro]\nbias = "x deg/h"'))
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        assert cli.main(["aided", str(path)]) == 2
+    assert err.getvalue().count("[imu]:") == 1 and err.getvalue().count("m.toml") == 1

@@ -254,8 +254,8 @@ def _imu(table, where: str, base: Path) -> sensors.IMUSpec:
         if "grade" in table:
             return sensors.from_grade(str(table["grade"]))
         return sensors.imu_from_table(table, where)
-    except ValueError as err:
-        raise ValueError(f"{where}: {err}") from None
+    except ValueError as err:  # the inline tables' messages name the place already
+        raise ValueError(str(err) if str(err).startswith(where) else f"{where}: {err}") from None
 
 
 def _initial(table, where: str) -> InitialUncertainty:

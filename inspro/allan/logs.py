@@ -172,6 +172,8 @@ def read_log(
             :func:`parse_units`).
     """
     p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"log {str(path)!r} is a directory, not a log file")
     if not p.is_file():
         raise ValueError(f"log {str(path)!r}: no such file")
     table, header = _read_table(p)
