@@ -310,3 +310,38 @@ def test_a_drift_rate_after_the_aiding_ends(tmp_path):
     assert worst <= 1 + 1e-9 and recheck.met
     with pytest.raises(ValueError, match="needs 'rate'"):
         aided.load_mission(write(tmp_path, RATE_MISSION.replace('rate = "RATE"', 'bound = "1 m"')))
+
+
+def test_a_budget_is_not_called_infeasible_where_the_missions_own_imu_meets_it(tmp_path):
+    """Issue 32's case: the mission's own (tactical) IMU meets R95 <= 12 m, but the filter
+    designed for the sources' MEMS-class references trusts GNSS so much that its noise alone
+    broke the bound, and the budget said 'infeasible'. It now starts again from the
+    mission's own IMU; the answer is re-checked by the aided covariance of its specs."""
+    mems = """
+[sources.gyro_bias]
+reference = "20 deg/h"
+cost = 1000
+lower = "0.1 deg/h"
+upper = "500 deg/h"
+
+[sources.accel_bias]
+reference = "2 mg"
+cost = 1000
+lower = "10 ug"
+upper = "20 mg"
+
+[sources.arw]
+reference = "0.3 deg/sqrt(h)"
+cost = 1000
+lower = "0.01 deg/sqrt(h)"
+upper = "3 deg/sqrt(h)"
+"""
+    text = MISSION[: MISSION.index("[sources.gyro_bias]")].replace("BOUND", "12 m") + mems
+    mission = aided.load_mission(write(tmp_path, text))
+    (own,) = aided.check_requirements(mission, mission.run(budget=False))
+    assert own.met and own.worst < 11.0  # a point inside the limits meets it
+    result = budget.allocate_aided(mission)
+    assert result.allocation.feasible and result.feasible, result.allocation.diagnosis
+    (check,) = result.checks
+    assert check.met and check.worst <= 12.0 * (1 + 1e-9)
+    assert result.history[0]["gyro_bias"] == pytest.approx(20 * units.DEG_PER_HOUR)  # the start

@@ -143,53 +143,87 @@ def allocate_aided(
             raise ValueError(f"unknown source {name!r}; expected one of {', '.join(AIDED_SOURCES)}")
     meter = as_meter(progress)
     meter.start(max_iterations + 1, "aided budget")
-    specs = {
+    references = {
         n: sb.fixed if sb.fixed is not None else sb.reference for n, sb in mission.sources.items()
     }
-    history = [dict(specs)]
-    converged, alloc = False, None
+    own = _own_specs(mission)
     try:
-        imu = _imu_with(mission.imu, specs)
-        run = mission.run(imu)
-        meter.update()
-        times, bound = _constraints(mission, run)
-        requirement = Requirement(
-            statistic="1-sigma", profile=tuple(zip(times, bound, strict=True))
+        alloc, specs, run, iterations, converged, history = _redesign(
+            mission, references, max_iterations, tolerance, meter
         )
-        iterations, allow_jumps, pre_jump = 0, True, None
-        while iterations < max_iterations:
-            iterations += 1
-            alloc = _solve(mission, run, times, requirement, specs)
-            if not alloc.feasible:
-                if pre_jump is None:
-                    break
-                # the limit was too far (a filter designed for it lets other errors through):
-                # back to the allocation before the jump, and no more jumps
-                specs, pre_jump, allow_jumps = pre_jump, None, False
-                history.append(dict(specs))
-                run = mission.run(_imu_with(mission.imu, specs))
-                meter.update()
-                continue
-            new = {n: float(alloc.specs[n]) for n in mission.sources}
-            moved = new
-            if allow_jumps and len(history) >= 2:
-                moved = _towards_limits(mission.sources, history[-2], specs, new)
-            pre_jump = new if moved != new else None
-            change = max(abs(moved[n] - specs[n]) / max(abs(specs[n]), 1e-300) for n in new)
-            specs = moved
-            history.append(dict(specs))
-            run = mission.run(_imu_with(mission.imu, specs))  # the filter designed for them
-            meter.update()
-            if change < tolerance:
-                converged = True
-                break
+        if not alloc.feasible and own != references:
+            # an infeasibility found with the filter designed for the reference specs is not
+            # one of the problem: start again from the mission's own IMU (within the limits)
+            alloc, specs, run, iterations, converged, more = _redesign(
+                mission, own, max_iterations, tolerance, meter
+            )
+            history = history + more
         imu = _imu_with(mission.imu, specs)
     finally:
         meter.close()
     assert alloc is not None
     return AidedBudget(
-        alloc, imu, iterations, converged, tuple(history), run, check_requirements(mission, run)
+        alloc, imu, iterations, converged, history, run, check_requirements(mission, run)
     )
+
+
+def _redesign(mission, specs: dict, max_iterations: int, tolerance: float, meter):
+    """The fixed-point iteration from ``specs``: allocate on the rows of the filter designed
+    for the current specs, re-design, until the specs settle. Returns (allocation, specs,
+    run, iterations, converged, history)."""
+    history = [dict(specs)]
+    converged, alloc = False, None
+    imu = _imu_with(mission.imu, specs)
+    run = mission.run(imu)
+    meter.update()
+    times, bound = _constraints(mission, run)
+    requirement = Requirement(statistic="1-sigma", profile=tuple(zip(times, bound, strict=True)))
+    iterations, allow_jumps, pre_jump = 0, True, None
+    while iterations < max_iterations:
+        iterations += 1
+        alloc = _solve(mission, run, times, requirement, specs)
+        if not alloc.feasible:
+            if pre_jump is None:
+                break
+            # the limit was too far (a filter designed for it lets other errors through):
+            # back to the allocation before the jump, and no more jumps
+            specs, pre_jump, allow_jumps = pre_jump, None, False
+            history.append(dict(specs))
+            run = mission.run(_imu_with(mission.imu, specs))
+            meter.update()
+            continue
+        new = {n: float(alloc.specs[n]) for n in mission.sources}
+        moved = new
+        if allow_jumps and len(history) >= 2:
+            moved = _towards_limits(mission.sources, history[-2], specs, new)
+        pre_jump = new if moved != new else None
+        change = max(abs(moved[n] - specs[n]) / max(abs(specs[n]), 1e-300) for n in new)
+        specs = moved
+        history.append(dict(specs))
+        run = mission.run(_imu_with(mission.imu, specs))  # the filter designed for them
+        meter.update()
+        if change < tolerance:
+            converged = True
+            break
+    assert alloc is not None
+    return alloc, specs, run, iterations, converged, tuple(history)
+
+
+def _own_specs(mission) -> dict:
+    """Each budgeted source at the mission IMU's own value (the largest axis), within the
+    source's limits; fixed sources at their fixed value."""
+    from ..aided.mission import AIDED_SOURCES
+
+    out = {}
+    for name, sb in mission.sources.items():
+        if sb.fixed is not None:
+            out[name] = sb.fixed
+            continue
+        triad, field, _dim, _group = AIDED_SOURCES[name]
+        value = float(np.max(np.abs(getattr(mission.imu, triad).axes(field))))
+        lo, hi = sb.limits
+        out[name] = min(max(value, lo), hi)
+    return out
 
 
 #: A spec that moved by this factor, the same way, in two successive re-designs is walking
