@@ -147,6 +147,8 @@ ROWS = [
     ("rate requirement with a bound", ["aided", "{m}"], {"m": MISSION + '[[requirement]]\nkind = "rate"\nbound = "1 m"\n'},
      2, "needs 'rate' (only)"),
     ("--grades on a study", ["budget", "{s}", "--grades"], {"s": STUDY}, 2, "--grades: applies to aided missions"),
+    ("a what-if on an aided mission", ["budget", "{m}", "--bound", "10 m"], {"m": MISSION},
+     2, "--bound: the what-ifs apply to study files; on an aided mission edit its file"),
     ("unmet aided requirement", ["aided", "{m}"], {"m": MISSION.replace('bound = "50 m"', 'bound = "1 m"')}, 1, "NOT MET"),
     ("csv into /proc", ["aided", "{m}", "--csv", "/proc/a.csv"], {"m": MISSION}, 2, "--csv '/proc/a.csv': cannot write"),
     # --- the Earth: a sphere's constants and the ellipsoid are one choice or the other

@@ -61,7 +61,8 @@ def add_budget_parser(sub) -> None:
         "whose IMU meets the requirements",
     )
     what_if = p.add_argument_group(
-        "what-ifs on top of the study (a comma-separated list sweeps: one row per combination)"
+        "what-ifs on top of a study file (a comma-separated list sweeps: one row per "
+        "combination; an aided mission: edit its file)"
     )
     what_if.add_argument("--latitude", metavar="LAT", help="e.g. '60 deg' or '0,30,60' (degrees)")
     what_if.add_argument("--duration", metavar="T", help="e.g. '8 h' or '2,4,8' (hours)")
@@ -143,6 +144,12 @@ def _run_budget(args) -> int:
     from .aided import is_aided_mission, run_aided_budget
 
     if is_aided_mission(args.study):
+        given = [f for f in _WHAT_IF if getattr(args, f[2:]) is not None]
+        if given:  # they were silently ignored: the mission file holds these
+            raise UsageError(
+                f"{given[0]}: the what-ifs apply to study files; on an aided mission edit its "
+                "file (trajectory, [[requirement]])"
+            )
         return run_aided_budget(args, plot, csv)
     if args.grades:
         raise UsageError("--grades: applies to aided missions (files with [[aid]])")
