@@ -148,29 +148,46 @@ class IMUSpec:
     ) -> IMUSpec:
         """Build a spec from datasheet strings (any unit of the right dimension; e.g. noise
         densities ``"0.1 deg/h/sqrt(Hz)"`` or ``"25 ug/sqrt(Hz)"`` are accepted too)."""
-        p = units.parse
-        return cls(
-            gyro=SensorSpec(
-                bias=p(gyro_bias, "angular rate"),
-                instability=p(gyro_instability, "angular rate"),
-                correlation_time=p(gyro_correlation_time, "time"),
-                random_walk=p(arw, "angle random walk"),
-                rate_random_walk=p(gyro_rrw, "rate random walk"),
-                scale_factor=p(gyro_scale_factor, "dimensionless"),
-                misalignment=p(gyro_misalignment, "angle"),
-                g_sensitivity=p(gyro_g_sensitivity, "g-sensitivity"),
-                g2_sensitivity=p(gyro_g2_sensitivity, "g2-sensitivity"),
-            ),
-            accel=SensorSpec(
-                bias=p(accel_bias, "acceleration"),
-                instability=p(accel_instability, "acceleration"),
-                correlation_time=p(accel_correlation_time, "time"),
-                random_walk=p(vrw, "velocity random walk"),
-                rate_random_walk=p(accel_rrw, "acceleration random walk"),
-                scale_factor=p(accel_scale_factor, "dimensionless"),
-                misalignment=p(accel_misalignment, "angle"),
-            ),
-        )
+        given = locals()
+        triads = {}
+        for triad, fields in _DATASHEET.items():
+            kw = {}
+            for arg, (field, dim) in fields.items():
+                try:
+                    kw[field] = units.parse(given[arg], dim)
+                except ValueError as err:
+                    raise ValueError(f"{arg}={given[arg]!r}: {err}") from None
+            try:
+                triads[triad] = SensorSpec(**kw)
+            except ValueError as err:  # SensorSpec names its field: name the argument
+                arg = next((a for a, (f, _d) in fields.items() if str(err).startswith(f + "=")), "")
+                raise ValueError(f"{arg}={given[arg]!r}: {err}" if arg else str(err)) from None
+        return cls(**triads)
+
+
+#: from_datasheet's arguments: triad -> {argument: (SensorSpec field, dimension)}.
+_DATASHEET = {
+    "gyro": {
+        "gyro_bias": ("bias", "angular rate"),
+        "gyro_instability": ("instability", "angular rate"),
+        "gyro_correlation_time": ("correlation_time", "time"),
+        "arw": ("random_walk", "angle random walk"),
+        "gyro_rrw": ("rate_random_walk", "rate random walk"),
+        "gyro_scale_factor": ("scale_factor", "dimensionless"),
+        "gyro_misalignment": ("misalignment", "angle"),
+        "gyro_g_sensitivity": ("g_sensitivity", "g-sensitivity"),
+        "gyro_g2_sensitivity": ("g2_sensitivity", "g2-sensitivity"),
+    },
+    "accel": {
+        "accel_bias": ("bias", "acceleration"),
+        "accel_instability": ("instability", "acceleration"),
+        "accel_correlation_time": ("correlation_time", "time"),
+        "vrw": ("random_walk", "velocity random walk"),
+        "accel_rrw": ("rate_random_walk", "acceleration random walk"),
+        "accel_scale_factor": ("scale_factor", "dimensionless"),
+        "accel_misalignment": ("misalignment", "angle"),
+    },
+}
 
 
 def from_allan(

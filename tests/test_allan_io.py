@@ -104,6 +104,15 @@ def test_bad_log_files(tmp_path):
         allan.read_log(p)
     with pytest.raises(ValueError, match="units="):
         allan.parse_units("deg/s", ["gx", "gy"])
+    # an empty table, a Latin-1 export, a truncated array: one line naming the file
+    (tmp_path / "h.csv").write_text("gx [deg/s]\n")
+    (tmp_path / "l.csv").write_bytes(b"gx [deg/s]\n1.0\n\xe9\n")
+    np.save(tmp_path / "f.npy", np.ones((100, 3)))
+    (tmp_path / "t.npy").write_bytes((tmp_path / "f.npy").read_bytes()[:200])
+    for name, match in (("h.csv", "no samples"), ("l.csv", "not UTF-8 text"),
+                        ("t.npy", "cannot read it as a .npy array")):  # fmt: skip
+        with pytest.raises(ValueError, match=f"{name}: {match}"):
+            allan.read_log(tmp_path / name, rate_hz=1.0, columns=["gx"], units={"gx": "deg/s"})
     # a complex or boolean array would lose its imaginary part or read as 0 / 1 deg/s
     for name, arr in (("c.npy", np.ones((50, 1), complex)), ("b.npy", np.ones((50, 1), bool))):
         np.save(tmp_path / name, arr)

@@ -9,7 +9,7 @@ import io
 
 import pytest
 
-from inspro import aided, cli
+from inspro import aided, cli, sensors
 from inspro.budget import DEFAULT_STUDY
 
 STUDY = DEFAULT_STUDY
@@ -202,6 +202,14 @@ API_ROWS = [
     ("a filter that trusts an aid exactly",
      lambda: aided.FilterDesign(measurement_sigma={"gnss": 0.0}),
      "FilterDesign.measurement_sigma['gnss']=0.0 must be positive"),
+    ("an aid's sigma with a unit", lambda: aided.GNSSPosition(sigma="2 m"),
+     "GNSSPosition.sigma='2 m' must be positive numbers (SI: m, m/s or rad)"),
+    ("a datasheet value of the wrong dimension", lambda: sensors.IMUSpec.from_datasheet(gyro_bias="1 m/s"),
+     "gyro_bias='1 m/s': '1 m/s' has dimension velocity, expected angular rate"),
+    ("a negative datasheet value", lambda: sensors.IMUSpec.from_datasheet(accel_bias="-1 ug"),
+     "accel_bias='-1 ug': bias="),
+    ("a NaN datasheet value", lambda: sensors.IMUSpec.from_datasheet(arw="nan deg/sqrt(h)"),
+     "arw='nan deg/sqrt(h)': "),
     ("nested outages", lambda: aided.GNSSPosition(sigma=2.0, outages=[(100.0, 200.0), (120.0, 140.0)]),
      "outages: (100, 200) s and (120, 140) s overlap or touch: give one interval (100, 200) s"),
     ("touching outages", lambda: aided.GNSSPosition(sigma=2.0, outages=[(140.0, 160.0), (100.0, 140.0)]),

@@ -112,11 +112,19 @@ class Measurement:
     name: str = ""
 
     def __post_init__(self):
-        sig = np.atleast_1d(np.asarray(self.sigma, dtype=float))
+        try:
+            sig = np.atleast_1d(np.asarray(self.sigma, dtype=float))
+        except (TypeError, ValueError):
+            sig = np.array([math.nan])  # e.g. a string with a unit: SI numbers here
         if not np.all(np.isfinite(sig)) or np.any(sig <= 0):
-            raise ValueError(f"{type(self).__name__}.sigma={self.sigma!r} must be positive")
-        if not (math.isfinite(self.rate) and self.rate > 0):
-            raise ValueError(f"{type(self).__name__}.rate={self.rate!r} Hz must be positive")
+            raise ValueError(
+                f"{type(self).__name__}.sigma={self.sigma!r} must be positive numbers (SI: m, "
+                "m/s or rad)"
+            )
+        if not (isinstance(self.rate, int | float) and math.isfinite(self.rate) and self.rate > 0):
+            raise ValueError(
+                f"{type(self).__name__}.rate={self.rate!r} must be a positive number [Hz]"
+            )
         object.__setattr__(self, "outages", _windows(self.outages, "outages"))
         if self.windows is not None:
             object.__setattr__(self, "windows", _windows(self.windows, "windows"))

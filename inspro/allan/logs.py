@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -123,7 +124,10 @@ def parse_units(text: str | None, columns: list[str]) -> dict[str, str]:
 
 def _read_table(path: Path) -> tuple[np.ndarray, list[str] | None]:
     if path.suffix == ".npy":
-        arr = np.load(path, mmap_mode="r", allow_pickle=False)
+        try:
+            arr = np.load(path, mmap_mode="r", allow_pickle=False)
+        except (OSError, ValueError, EOFError) as err:  # truncated, or not an array at all
+            raise ValueError(f"{path}: cannot read it as a .npy array ({err})") from None
         if arr.ndim == 1:
             arr = arr[:, None]
         if arr.ndim != 2:
@@ -133,8 +137,14 @@ def _read_table(path: Path) -> tuple[np.ndarray, list[str] | None]:
                 f"{path}: array of dtype {arr.dtype}; expected real numbers (float or integer)"
             )
         return np.asarray(arr, dtype=np.float64), None
-    with open(path, encoding="utf-8-sig") as fh:  # a byte-order mark is not part of a name
-        first = fh.readline()
+    try:
+        with open(path, encoding="utf-8-sig") as fh:  # a byte-order mark is not part of a name
+            first = fh.readline()
+            fh.read()  # the whole file decodes (a Latin-1 export fails here, named)
+    except UnicodeDecodeError as err:
+        raise ValueError(
+            f"{path}: not UTF-8 text (byte {err.start}: {err.reason}); save it as UTF-8"
+        ) from None
     delim = "," if "," in first else None
     header = None
     if delim:
@@ -146,11 +156,15 @@ def _read_table(path: Path) -> tuple[np.ndarray, list[str] | None]:
     except ValueError:
         header = cells
     try:
-        arr = np.loadtxt(
-            path, delimiter=delim, skiprows=1 if header else 0, ndmin=2, encoding="utf-8-sig"
-        )
+        with warnings.catch_warnings():  # an empty table is said below, not warned
+            warnings.simplefilter("ignore", UserWarning)
+            arr = np.loadtxt(
+                path, delimiter=delim, skiprows=1 if header else 0, ndmin=2, encoding="utf-8-sig"
+            )
     except ValueError as err:
         raise ValueError(f"{path}: {err}") from None
+    if arr.size == 0:
+        raise ValueError(f"{path}: no samples (the file is empty or only a header)")
     return arr, header
 
 
