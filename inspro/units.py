@@ -62,6 +62,7 @@ __all__ = [
     "UG_PER_SQRT_HZ",
     "dimension_of",
     "parse",
+    "show_time",
     "to",
 ]
 
@@ -386,3 +387,16 @@ def parse(text: str, expected: str | None = None, *, default_unit: str | None = 
 def to(value: float, unit: str) -> float:
     """Express an SI value in ``unit`` (the inverse of :func:`parse`): ``to(1852, "nmi") == 1``."""
     return value / _unit(unit, unit)[0]
+
+
+def show_time(seconds: float) -> str:
+    """A time as an engineer writes it: "30 s", "10 min", "1.5 h"."""
+    if seconds < MINUTE or (
+        seconds < 10 * MINUTE and abs(seconds / 60 - round(seconds / 60)) > 1e-9
+    ):
+        return f"{seconds:.4g} s"
+    if seconds < HOUR:
+        return f"{seconds / 60:.4g} min"
+    if abs(seconds / HOUR - round(seconds / HOUR)) < 1e-9:
+        return f"{seconds / HOUR:g} h"
+    return f"{seconds / HOUR:.3g} h"

@@ -6,6 +6,7 @@ are exact because the true covariance is linear in the sources' variances)."""
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -345,3 +346,13 @@ upper = "3 deg/sqrt(h)"
     (check,) = result.checks
     assert check.met and check.worst <= 12.0 * (1 + 1e-9)
     assert result.history[0]["gyro_bias"] == pytest.approx(20 * units.DEG_PER_HOUR)  # the start
+
+
+def test_an_aided_infeasibility_speaks_the_missions_units(tmp_path):
+    """Issue 32: the aided budget's diagnosis spoke nmi and hours, and showed the groups it
+    does not budget as 'initial position = 1 (SI)' or 'accel random walk = 60 m/s/sqrt(h)'."""
+    mission = aided.load_mission(write(tmp_path, MISSION.replace("BOUND", "1 m")))
+    why = budget.allocate_aided(mission).allocation.diagnosis
+    assert re.match(r"infeasible: at t = 5 min the bound is 0\.5\d* m, but the fixed", why), why
+    assert "GNSS position noise = as in the mission: " in why
+    assert "nmi" not in why and "(SI)" not in why and "m/s/sqrt(h)" not in why

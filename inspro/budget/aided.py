@@ -263,7 +263,10 @@ def _solve(mission, run, times, requirement, specs) -> Allocation:
         sources[name] = sb
     for group, row in rows.items():  # the rest consume the budget as they are
         sens[group], sources[group] = row, SourceBudget(fixed=1.0)
-    return Allocator.from_sensitivities(times, sens, requirement, sources, radial=True).solve()
+    rest = tuple(rows)
+    return Allocator.from_sensitivities(
+        times, sens, requirement, sources, radial=True, length="m", as_given=rest
+    ).solve()
 
 
 @dataclasses.dataclass(frozen=True)

@@ -14,9 +14,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import schuler, units
+from .. import schuler
 from .._config import DTYPE
-from . import optimality
+from . import diagnosis, optimality
 from .rows import combine_tied, noise_rows, rows_at, sensitivity_rows
 from .specs import (
     NOISE_SOURCES,
@@ -162,6 +162,8 @@ class Allocator:
         True
     """
 
+    _length, _as_given = "nmi", ()  # the diagnosis's unit; rows shown as they stand
+
     def __init__(self, mission: Mission, requirement: Requirement, sources: dict):
         _check_sources(mission, sources, requirement.k is not None)
         t, s_budget = sensitivity_rows(
@@ -208,6 +210,8 @@ class Allocator:
         sources: dict,
         *,
         radial: bool = False,
+        length: str = "nmi",
+        as_given: tuple = (),
     ) -> Allocator:
         """An allocator on sensitivities computed elsewhere (e.g. the 3D model).
 
@@ -222,6 +226,8 @@ class Allocator:
             radial: the sensitivities are of a 2-D horizontal error (DRMS rows): the
                 statistic's factor is then :data:`STATISTICS_RADIAL`'s (valid for any ellipse)
                 instead of the 1-D one.
+            length: the unit the diagnosis speaks; as_given: fixed rows that are
+                contributions as they stand (spec 1), shown as such.
 
         :meth:`cost_derivative` needs a :class:`Mission` and is not available here.
         """
@@ -244,6 +250,7 @@ class Allocator:
         self.mission = None
         self._budget_names = tuple(sensitivities)
         self._ties, self._noise, self._unit_of = {}, {}, {}
+        self._length, self._as_given = length, tuple(as_given)
         self.requirement_statistical = requirement.k is not None
         self._setup(
             times,
@@ -330,6 +337,8 @@ class Allocator:
 
     def _show(self, name: str, value: float) -> str:
         """A spec in its datasheet unit (a tied part's: its sources')."""
+        if name in self._as_given:
+            return "as in the mission"
         return display_spec(self._unit_of.get(name, name), value)
 
     def _combine(self, sens: dict, specs: dict) -> tuple[np.ndarray, dict]:
@@ -567,40 +576,17 @@ class Allocator:
         )
 
     def _infeasible(self, bound, best, best_err, best_contrib) -> Allocation:
-        ratio = best_err / bound
-        i = int(np.argmax(ratio))
+        i = int(np.argmax(best_err / bound))
         t = self.times[i]
-        where = f"at t = {units.to(t, 'h'):.3g} h the bound is {units.to(bound[i], 'nmi'):.4g} nmi"
-        fixed_err = (
-            self.achieved(
-                {s: self.sources[s].fixed for s in self.fixed} | {s: 0.0 for s in self.free}
-            )[0]
-            if self.fixed
-            else np.zeros_like(bound)
-        )
-        if self.fixed and fixed_err[i] > bound[i]:
-            shares = sorted(self.fixed, key=lambda s: -best_contrib[s][i])
-            why = (
-                f"infeasible: {where}, but the fixed sources alone give "
-                f"{units.to(fixed_err[i], 'nmi'):.4g} nmi ("
-                + ", ".join(
-                    f"{s} = {self._show(s, best[s])}: {units.to(best_contrib[s][i], 'nmi'):.3g} nmi"
-                    for s in shares
-                )
-                + ")"
-            )
-        else:
-            order = sorted(best_contrib, key=lambda s: -best_contrib[s][i])
-            why = (
-                f"infeasible: {where}, but even with every free source at its best available "
-                f"spec (its lower limit) the error is {units.to(best_err[i], 'nmi'):.4g} nmi; "
-                "largest contributions: "
-                + ", ".join(
-                    f"{s} ({'fixed' if s in self.fixed else 'at limit'} {self._show(s, best[s])}): "
-                    f"{units.to(best_contrib[s][i], 'nmi'):.3g} nmi"
-                    for s in order[:3]
-                )
-            )
+        fixed_err = None
+        if self.fixed:
+            only = {s: self.sources[s].fixed for s in self.fixed} | {s: 0.0 for s in self.free}
+            fixed_err = float(self.achieved(only)[0][i])
+        why = diagnosis.infeasible(
+            float(t), float(bound[i]), {s: float(c[i]) for s, c in best_contrib.items()},
+            float(best_err[i]), fixed_err, lambda s: self._show(s, best[s]), self.fixed,
+            self._length,
+        )  # fmt: skip
         return Allocation(
             feasible=False,
             specs={},

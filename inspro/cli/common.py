@@ -223,17 +223,7 @@ def plot_path(args):
     return output_path(args, "--plot", FIGURE_FORMATS)
 
 
-def fmt_time(seconds: float) -> str:
-    """A time as an engineer writes it: "30 s", "10 min", "1.5 h"."""
-    if seconds < units.MINUTE or (
-        seconds < 10 * units.MINUTE and abs(seconds / 60 - round(seconds / 60)) > 1e-9
-    ):
-        return f"{seconds:.4g} s"
-    if seconds < units.HOUR:
-        return f"{seconds / 60:.4g} min"
-    if abs(seconds / units.HOUR - round(seconds / units.HOUR)) < 1e-9:
-        return f"{seconds / units.HOUR:g} h"
-    return f"{seconds / units.HOUR:.3g} h"
+fmt_time = units.show_time  # "30 s", "10 min", "1.5 h"
 
 
 def parse_marks(args, duration: float, default) -> tuple[list[float], list[str]]:
