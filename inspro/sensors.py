@@ -395,7 +395,10 @@ def imu_from_table(raw: dict, path: str) -> IMUSpec:
                     kw[name] = units.parse(str(value), dim)
             except ValueError as err:
                 raise ValueError(f"{path}: {triad}.{name}: {err}") from None
-        triads[triad] = SensorSpec(**kw)
+        try:
+            triads[triad] = SensorSpec(**kw)
+        except ValueError as err:  # a value out of range: the place named as for the others
+            raise ValueError(f"{path}: {triad}: {err}") from None
     return IMUSpec(**triads)
 
 

@@ -142,6 +142,8 @@ ROWS = [
      2, "aid[0].outages: (240, 360) s goes past the mission's end (300 s)"),
     ("an aid that never measures", ["aided", "{m}"], {"m": MISSION.replace('rate = "1 Hz"', 'rate = "1e-6 Hz"')},
      2, "aid[0].rate = '1e-6 Hz' measures first at 1e+06 s, after the mission's end (300 s)"),
+    ("negative inline IMU value", ["aided", "{m}"], {"m": MISSION.replace('grade = "tactical"', '[imu.gyro]\nbias = "-1 deg/h"')},
+     2, "m.toml: [imu]: gyro: bias=-4.84813681109536e-06 must be finite and >= 0"),
     ("bad inline IMU value", ["aided", "{m}"], {"m": MISSION.replace('grade = "tactical"', '[imu.gyro]\nbias = "x deg/h"')},
      2, "m.toml: [imu]: gyro.bias: 'x deg/h': expected a number"),
     ("rate requirement with a bound", ["aided", "{m}"], {"m": MISSION + '[[requirement]]\nkind = "rate"\nbound = "1 m"\n'},

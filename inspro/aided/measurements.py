@@ -71,7 +71,8 @@ class AidState(NamedTuple):
     scale: float
 
 
-def _windows(value, name: str) -> tuple[tuple[float, float], ...]:
+def _windows(value, name: str, *, disjoint: bool = False) -> tuple[tuple[float, float], ...]:
+    """Sorted (start, end) pairs [s]; ``disjoint``: none may overlap or touch."""
     out = []
     for w in value or ():
         try:
@@ -82,7 +83,7 @@ def _windows(value, name: str) -> tuple[tuple[float, float], ...]:
             raise ValueError(f"{name}: ({a!r}, {b!r}) s must satisfy 0 <= start < end")
         out.append((a, b))
     out.sort()
-    for (a0, b0), (a1, b1) in itertools.pairwise(out if name == "outages" else ()):
+    for (a0, b0), (a1, b1) in itertools.pairwise(out if disjoint else ()):
         if a1 <= b0:  # (start, end]: touching outages are one outage (one drift row)
             raise ValueError(
                 f"{name}: ({a0:g}, {b0:g}) s and ({a1:g}, {b1:g}) s overlap or touch: give one "
@@ -125,7 +126,7 @@ class Measurement:
             raise ValueError(
                 f"{type(self).__name__}.rate={self.rate!r} must be a positive number [Hz]"
             )
-        object.__setattr__(self, "outages", _windows(self.outages, "outages"))
+        object.__setattr__(self, "outages", _windows(self.outages, "outages", disjoint=True))
         if self.windows is not None:
             object.__setattr__(self, "windows", _windows(self.windows, "windows"))
         if not self.name:

@@ -248,14 +248,14 @@ def _imu(table, where: str, base: Path) -> sensors.IMUSpec:
     if len(given) + bool(inline) != 1:
         raise ValueError(f"{where}: give one of file, grade or [gyro] / [accel] tables")
     check_keys(table, ("file", "grade", "gyro", "accel"), where)
+    if inline:  # its messages name the place already
+        return sensors.imu_from_table(table, where)
     try:
         if "file" in table:
             return sensors.load_imu(base / str(table["file"]))
-        if "grade" in table:
-            return sensors.from_grade(str(table["grade"]))
-        return sensors.imu_from_table(table, where)
-    except ValueError as err:  # the inline tables' messages name the place already
-        raise ValueError(str(err) if str(err).startswith(where) else f"{where}: {err}") from None
+        return sensors.from_grade(str(table["grade"]))
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from None
 
 
 def _initial(table, where: str) -> InitialUncertainty:

@@ -13,6 +13,7 @@ as gaps (NaN), which the Allan deviation skips.
 from __future__ import annotations
 
 import dataclasses
+import io
 import math
 import re
 import warnings
@@ -137,14 +138,13 @@ def _read_table(path: Path) -> tuple[np.ndarray, list[str] | None]:
                 f"{path}: array of dtype {arr.dtype}; expected real numbers (float or integer)"
             )
         return np.asarray(arr, dtype=np.float64), None
-    try:
-        with open(path, encoding="utf-8-sig") as fh:  # a byte-order mark is not part of a name
-            first = fh.readline()
-            fh.read()  # the whole file decodes (a Latin-1 export fails here, named)
-    except UnicodeDecodeError as err:
+    try:  # read once; a byte-order mark is not part of a name
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as err:  # a Latin-1 export
         raise ValueError(
             f"{path}: not UTF-8 text (byte {err.start}: {err.reason}); save it as UTF-8"
         ) from None
+    first = text.split("\n", 1)[0]
     delim = "," if "," in first else None
     header = None
     if delim:
@@ -159,7 +159,7 @@ def _read_table(path: Path) -> tuple[np.ndarray, list[str] | None]:
         with warnings.catch_warnings():  # an empty table is said below, not warned
             warnings.simplefilter("ignore", UserWarning)
             arr = np.loadtxt(
-                path, delimiter=delim, skiprows=1 if header else 0, ndmin=2, encoding="utf-8-sig"
+                io.StringIO(text), delimiter=delim, skiprows=1 if header else 0, ndmin=2
             )
     except ValueError as err:
         raise ValueError(f"{path}: {err}") from None

@@ -163,6 +163,7 @@ class Allocator:
     """
 
     _length, _as_given = "nmi", ()  # the diagnosis's unit; rows shown as they stand
+    _grid_times: np.ndarray | None = None  # a mission's times before refinement
 
     def __init__(self, mission: Mission, requirement: Requirement, sources: dict):
         _check_sources(mission, sources, requirement.k is not None)
@@ -179,7 +180,7 @@ class Allocator:
         self._noise = {n: sb for n, sb in sources.items() if n in NOISE_SOURCES}
         self._unit_of = {n: tie[0] for n, tie in self._ties.items()}
         sens = self._mission_rows(np.asarray(t), np.asarray(s_budget))
-        self._grid_times = np.asarray(t)  # the mission's constraint times (before refinement)
+        self._grid_times = np.asarray(t)
         self._setup(
             np.asarray(t), sens, requirement, sources, radial=mission.model == "local-level"
         )
@@ -294,7 +295,6 @@ class Allocator:
         )
         self._rows = self._a @ self._u <= self._rhs
         self._problem = cp.Problem(cp.Minimize(cost), [self._rows, self._u >= lo, self._u <= hi])
-        self._lo, self._hi = lo, hi
         self._program = optimality.Program(cost_ref, q, lo, hi)
 
     # row weights and right-hand sides in normalised form (divided by the bound term)
@@ -532,7 +532,7 @@ class Allocator:
                 self._infeasible(bound, best, best_err, best_contrib),
                 diagnosis=f"infeasible: the solver ended with status {self._problem.status!r}",
             )
-        u = np.clip(np.asarray(self._u.value), self._lo, self._hi)
+        u = np.clip(np.asarray(self._u.value), self._program.lo, self._program.hi)
         lam = np.maximum(np.asarray(self._rows.dual_value), 0.0)
         # d cost*/d b_t for the un-normalised rows (see the module docstring)
         # active: (numerically) zero slack in the normalised row; the interior-point duals of
@@ -540,10 +540,9 @@ class Allocator:
         slack = np.asarray(rhs - w @ u)
         active = (slack < 1e-5) & (lam > 0)
         lam = np.where(active, lam, 0.0)
-        grid = getattr(self, "_grid_times", None)  # None: built from sensitivities
-        if grid is not None:  # the re-check may have put several times on one peak
+        if self._grid_times is not None:  # the re-check may have put several times on a peak
             lam, active = optimality.merged_duals(
-                self.times, grid, u, w, slack, lam, active, self._program
+                self.times, self._grid_times, u, w, slack, lam, active, self._program
             )
         u, lam, active = optimality.newton_polished(u, w, rhs, lam, active, self._program)
         spec = self._ref * (np.sqrt(u) if self.statistical else u)
@@ -651,6 +650,7 @@ class Allocator:
         mission = self.mission
         first0 = float(self.times[0])
         u = (self.times - first0) / (mission.duration - first0)
+        assert self._grid_times is not None  # set with the mission
         peak = jnp.asarray(~np.isin(self.times, self._grid_times))
         start = self.requirement.start(float(mission.duration))
 
