@@ -313,7 +313,7 @@ def covariance(
     t_np = _checks.check_time_grid(t)
     if t_np is None:
         raise ValueError("t must be concrete (covariance is not traced over the time grid)")
-    if isinstance(latitude, local_level.Trajectory):
+    if isinstance(latitude, local_level.Motion):
         return _on_trajectory(imu, t_np, latitude, model, initial, vertical, earth)
     _checks.check_latitude(latitude)
     system = augmented_system(

@@ -352,7 +352,7 @@ def monte_carlo(
     if any(not 0 < q < 1 for q in qs):
         raise ValueError(f"quantiles={quantiles!r} must lie in (0, 1)")
     meter = as_meter(progress)
-    if isinstance(latitude, local_level.Trajectory):
+    if isinstance(latitude, local_level.Motion):
         return _on_trajectory(
             key, imu, t, latitude, n_samples, initial, sampler, chunk, qs, vertical, meter,
             earth, model,

@@ -12,6 +12,7 @@ study: trajectory, IMU, aids, filter design and requirements (``inspro aided``).
 
 from .._uncertainty import InitialUncertainty as InitialUncertainty
 from .design import FilterDesign as FilterDesign
+from .gradient import motion_statistic as motion_statistic
 from .lincov import AidedCovariance as AidedCovariance
 from .lincov import Outage as Outage
 from .lincov import aided_covariance as aided_covariance
@@ -59,5 +60,6 @@ __all__ = [
     "check_requirements",
     "describe_aid",
     "load_mission",
+    "motion_statistic",
     "tuning_sensitivity",
 ]

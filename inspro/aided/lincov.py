@@ -32,9 +32,10 @@ from .. import _checks, _linear, local_level
 from .._config import DTYPE, ensure_x64
 from .._uncertainty import InitialUncertainty, radial_quantile
 from ..earth import WGS84, Earth
-from ..local_level import Trajectory
+from ..local_level import Legs, Motion
 from ..local_level.augmented import AugmentedModel, GroupNoise, SensorState
 from ..local_level.dynamics import STATE_INDEX
+from ..local_level.motion import step_environment
 from ..sensors import IMUSpec
 from .design import FilterDesign
 from .measurements import Measurement
@@ -295,14 +296,18 @@ def step_matrices(spec: _Spec, x, a):
     return _linear.FilteredSteps(phi, qd, phi_f, qd_f[0], h, h_f, a["r"], a["r_f"], mask)
 
 
-def run_steps(spec: _Spec, xs, a, n_keep: int):
-    """Scan the steps; returns :func:`inspro._linear.report`'s outputs stacked, and the gains."""
+def run_steps(spec: _Spec, xs, a, n_keep: int, remat: bool = False):
+    """Scan the steps; returns :func:`inspro._linear.report`'s outputs stacked, and the gains.
+    ``remat``: recompute each step's matrices in a reverse-mode derivative instead of keeping
+    them (memory of the carry per step, not of the series' terms)."""
+    maybe = jax.checkpoint if remat else (lambda f: f)
     carry = _linear.initial(a["p0"], a["p0_f"], a["tmap"])
     first = _linear.report(carry, n_keep)
 
     if spec.constant:  # the same step every time: build it once
         fixed = step_matrices(spec, (xs[0], xs[1], xs[2], xs[3][0]), a)
 
+        @maybe
         def body(c, mask):
             c, k = _linear.advance(c, fixed._replace(mask=mask), a["tmap"], spec.noisy)
             return c, (_linear.report(c, n_keep), k)
@@ -310,6 +315,7 @@ def run_steps(spec: _Spec, xs, a, n_keep: int):
         _, (outs, ks) = lax.scan(body, carry, xs[3])
     else:
 
+        @maybe
         def body(c, x):
             c, k = _linear.advance(c, step_matrices(spec, x, a), a["tmap"], spec.noisy)
             return c, (_linear.report(c, n_keep), k)
@@ -319,7 +325,7 @@ def run_steps(spec: _Spec, xs, a, n_keep: int):
     return (*stacked, ks)
 
 
-_run_jit = jax.jit(run_steps, static_argnames=("spec", "n_keep"))
+_run_jit = jax.jit(run_steps, static_argnames=("spec", "n_keep", "remat"))
 
 
 # --- inputs ---------------------------------------------------------------------------------
@@ -329,7 +335,9 @@ def _environment(trajectory_or_latitude, t, attitude, earth: Earth):
     """(constant, env at the step midpoints, env at the step ends with the body rate
     ``"rate"`` [rad/s, body axes] the lever arms need, omega_nb at the mids)."""
     keys = ("lat", "alt", "vel", "force", "euler")
-    if isinstance(trajectory_or_latitude, Trajectory) and not trajectory_or_latitude.constant:
+    if isinstance(trajectory_or_latitude, Legs) and not trajectory_or_latitude.constant:
+        return (False, *step_environment(trajectory_or_latitude, t, earth))
+    if isinstance(trajectory_or_latitude, Motion) and not trajectory_or_latitude.constant:
         traj = trajectory_or_latitude
         mids = 0.5 * (t[1:] + t[:-1])
         env = traj.sample(mids, earth)
@@ -343,7 +351,7 @@ def _environment(trajectory_or_latitude, t, attitude, earth: Earth):
             {k: jnp.asarray(end[k], DTYPE) for k in (*keys, "rate")},
             jnp.asarray(omega, DTYPE),
         )
-    if isinstance(trajectory_or_latitude, Trajectory):
+    if isinstance(trajectory_or_latitude, Motion):
         s = trajectory_or_latitude.sample(np.array([0.0]), earth)
         env = {k: jnp.asarray(s[k][0], DTYPE) for k in keys}
     else:
@@ -398,8 +406,8 @@ def aided_covariance(
 
     Args:
         imu: the true sensor errors (every field of the spec is a truth state or noise).
-        trajectory_or_latitude: a :class:`inspro.local_level.Trajectory` or a latitude
-            [rad] (stationary at ``attitude``).
+        trajectory_or_latitude: a :class:`inspro.local_level.Legs` (closed form) or
+            ``Trajectory`` (samples), or a latitude [rad] (stationary at ``attitude``).
         measurements: the aids (:mod:`inspro.aided.measurements`), each with its rate,
             noise and outages.
         duration: [s] (default: the trajectory's); a multiple of ``step``.
@@ -429,7 +437,7 @@ def aided_covariance(
         imu, trajectory_or_latitude, measurements, duration, step, filter, initial, vertical,
         attitude, baro_time_constant, earth,
     )  # fmt: skip
-    return covariance_of(run if budget else _merged(run), budget=budget)
+    return covariance_of(run if budget else merged(run), budget=budget)
 
 
 def covariance_of(run: _Prepared, *, budget: bool = True) -> AidedCovariance:
@@ -501,12 +509,11 @@ def prepare_run(
     names = [mz.name for mz in measurements]
     if len(set(names)) != len(names):
         raise ValueError(f"measurement names must differ (the budget's rows): {names}")
-    if isinstance(trajectory_or_latitude, Trajectory):
-        duration = trajectory_or_latitude.duration if duration is None else duration
-        if duration > trajectory_or_latitude.duration * (1 + 1e-12):
-            raise ValueError(
-                f"duration={duration!r} s goes beyond the trajectory ({trajectory_or_latitude.duration!r} s)"
-            )
+    if isinstance(trajectory_or_latitude, Motion):
+        span = trajectory_or_latitude.span
+        duration = span if duration is None else duration
+        if duration > span * (1 + 1e-12):
+            raise ValueError(f"duration={duration!r} s goes beyond the trajectory ({span!r} s)")
     if duration is None:
         raise ValueError("duration [s] is needed for a stationary vehicle")
     if not (math.isfinite(step) and step > 0 and math.isfinite(duration) and duration >= step):
@@ -653,7 +660,7 @@ def _padded(grp: GroupNoise, n: int) -> GroupNoise:
     return GroupNoise(p0, qc, grp.arw2, grp.vrw2)
 
 
-def _merged(run: _Prepared) -> _Prepared:
+def merged(run: _Prepared) -> _Prepared:
     """The same run with every source in one group (the total only)."""
     a = dict(run.arrays)
     n = a["p0"].shape[1]

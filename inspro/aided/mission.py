@@ -7,8 +7,11 @@ Schema (every value a string with its unit; see ``examples/*-aided.toml``)::
     [mission]       step = "1 s", duration (default: the trajectory's), vertical = "none"|"free",
                     earth = "sphere" (default) | "wgs84-ellipsoid", name
     [trajectory]    latitude, longitude, altitude, heading, speed (at the start),
-                    legs = [{duration, speed (at the leg's end), turn}, ...], repeat (the
-                    legs N times: strides, laps), samples_per_second;
+                    legs = [{duration, speed (at the leg's end), turn, climb}, ...], repeat
+                    (the legs N times: strides, laps): a closed-form path
+                    (:class:`inspro.local_level.Legs`, exact force and rates);
+                    samples_per_second samples it instead (level legs only; the force then
+                    by differences, as before the closed form);
                     or file = "drive.csv" (columns time_s, latitude_deg, longitude_deg,
                     altitude_m, v_north_m_s, v_east_m_s, v_down_m_s, roll_deg, pitch_deg,
                     heading_deg); or only latitude (stationary)
@@ -43,7 +46,7 @@ from .._cost import parse_source
 from .._files import check_keys, parse_value, read_toml
 from .._uncertainty import InitialUncertainty
 from ..earth import WGS84, Earth, earth_named
-from ..local_level import Trajectory
+from ..local_level import Legs, Motion, Trajectory
 from . import measurements as meas
 from .design import FilterDesign
 
@@ -63,7 +66,7 @@ _TRAJ_KEYS = (
     "latitude", "longitude", "altitude", "heading", "speed", "legs", "samples_per_second",
     "file", "repeat",
 )  # fmt: skip
-_LEG_KEYS = ("duration", "speed", "turn")
+_LEG_KEYS = ("duration", "speed", "turn", "climb")
 _AID_COMMON = ("type", "sigma", "rate", "outages", "windows", "period", "stance", "name")
 _AID_TYPES = {
     "gnss-position": (meas.GNSSPosition, "length", ("lever_arm", "lever_arm_sigma")),
@@ -186,7 +189,7 @@ class AidedMission:
     requirements and (for budgets) the sources' cost models.
 
     Attributes:
-        trajectory: a :class:`inspro.local_level.Trajectory`, or a latitude [rad]
+        trajectory: a :class:`inspro.local_level.Legs` or ``Trajectory``, or a latitude [rad]
             (stationary); imu: the true :class:`inspro.sensors.IMUSpec`; aids: the
             measurements; filter: the :class:`FilterDesign`; initial: true initial
             uncertainty; duration, step: [s]; vertical: ``"none"`` or ``"free"``;
@@ -297,6 +300,7 @@ def _trajectory(table, where: str, base: Path, earth: Earth = WGS84):
                 parse_value(leg, "duration", "time", here, "s"),
                 parse_value(leg, "speed", "velocity", here) if "speed" in leg else None,
                 parse_value(leg, "turn", "angle", here, "deg") if "turn" in leg else 0.0,
+                parse_value(leg, "climb", "length", here) if "climb" in leg else 0.0,
             )
         )
     opt: dict = {
@@ -309,10 +313,14 @@ def _trajectory(table, where: str, base: Path, earth: Earth = WGS84):
         if "longitude" in table
         else 0.0,
     }
-    if "samples_per_second" in table:
-        opt["samples_per_second"] = table["samples_per_second"]  # checked by the profile
     try:
-        return Trajectory.profile(lat, legs, earth=earth, **opt)
+        if "samples_per_second" not in table:
+            return Legs.build(lat, legs, **opt)
+        if any(leg[3] for leg in legs):
+            raise ValueError("samples_per_second samples level legs only: drop it for climbs")
+        rate = table["samples_per_second"]  # checked by the profile
+        level = [leg[:3] for leg in legs]
+        return Trajectory.profile(lat, level, earth=earth, samples_per_second=rate, **opt)
     except ValueError as err:
         raise ValueError(f"{where}: {err}") from None
 
@@ -432,8 +440,8 @@ def load_mission(path) -> AidedMission:
     earth = earth_named(str(m.get("earth", "sphere")), f"{where}: mission.earth")
     traj = _trajectory(raw["trajectory"], f"{where}: trajectory", base, earth)
     step = parse_value(m, "step", "time", f"{where}: mission", "s") if "step" in m else 1.0
-    if isinstance(traj, Trajectory):
-        duration = traj.duration
+    if isinstance(traj, Motion):
+        duration = traj.span
     elif "duration" not in m:
         raise ValueError(f"{where}: [mission] needs 'duration' for a stationary vehicle")
     if "duration" in m:

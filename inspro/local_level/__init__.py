@@ -84,12 +84,14 @@ from .dynamics import baro_gains as baro_gains
 from .dynamics import dcm as dcm
 from .dynamics import error_dynamics as error_dynamics
 from .dynamics import euler_errors as euler_errors
+from .motion import Legs as Legs
 from .propagation import align as align
 from .propagation import heading_sensitivity as heading_sensitivity
 from .propagation import latitude_sensitivity as latitude_sensitivity
 from .propagation import propagate as propagate
 from .propagation import sensitivity as sensitivity
 from .propagation import stationary_response as stationary_response
+from .trajectory import Motion as Motion
 from .trajectory import Trajectory as Trajectory
 from .trajectory import body_rate as body_rate
 
@@ -102,8 +104,10 @@ __all__ = [
     "DriftTable",
     "ErrorDynamics",
     "INSErrors",
+    "Legs",
     "ModelComparison",
     "Modes",
+    "Motion",
     "NavErrors",
     "Trajectory",
     "Vertical",

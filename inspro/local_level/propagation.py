@@ -26,7 +26,7 @@ from .dynamics import (
     delta_theta,
     scales,
 )
-from .trajectory import Trajectory, env_arrays, stationary_env
+from .trajectory import Motion, env_arrays, stationary_env
 
 
 @dataclasses.dataclass(frozen=True)
@@ -181,7 +181,7 @@ def prepare(errors, t, trajectory_or_latitude, vertical, attitude, earth, baro_t
             )
     _checks.check_finite_leaves(errors, "errors")
     t_np = _checks.check_time_grid(t)
-    if isinstance(trajectory_or_latitude, Trajectory) and t_np is not None:
+    if isinstance(trajectory_or_latitude, Motion) and t_np is not None:
         trajectory_or_latitude.sample(np.atleast_1d(t_np)[-1:], earth)  # range check
     att = jnp.asarray(attitude, DTYPE)
     if att.shape != (3,):
@@ -244,8 +244,9 @@ def propagate(
     if alignment not in ("given", "self"):
         raise ValueError(f"alignment={alignment!r}; expected 'given' or 'self'")
     if alignment == "self":
-        if isinstance(trajectory_or_latitude, Trajectory):
-            lat0, att0 = trajectory_or_latitude.latitude[0], trajectory_or_latitude.attitude[0]
+        if isinstance(trajectory_or_latitude, Motion):
+            start = trajectory_or_latitude.sample(np.zeros(1), earth)
+            lat0, att0 = start["lat"][0], start["euler"][0]
         else:
             lat0, att0 = trajectory_or_latitude, attitude
         errors = align(errors, lat0, attitude=att0, earth=earth)

@@ -16,8 +16,28 @@ from ..earth import WGS84, Earth
 from .dynamics import dcm, rates
 
 
+class Motion:
+    """What an analysis needs of a moving vehicle: :attr:`span` [s], :attr:`constant` and,
+    at times [s], :meth:`sample` (latitude, altitude, NED velocity, attitude, specific force),
+    :meth:`turn_rate` and :meth:`body_rate`. Two kinds: :class:`Trajectory` (samples, e.g. a
+    recorded path) and :class:`inspro.local_level.motion.Legs` (closed form, differentiable).
+    """
+
+    span: float
+    constant: bool
+
+    def sample(self, t, earth: Earth = WGS84) -> dict:
+        raise NotImplementedError
+
+    def turn_rate(self, t, earth: Earth = WGS84, half_width: float = 0.05) -> np.ndarray:
+        raise NotImplementedError
+
+    def body_rate(self, t, earth: Earth = WGS84, half_width: float = 0.05) -> np.ndarray:
+        raise NotImplementedError
+
+
 @dataclasses.dataclass(frozen=True)
-class Trajectory:
+class Trajectory(Motion):
     """A vehicle trajectory given by samples (SI; angles in radians).
 
     Attributes:
@@ -68,10 +88,16 @@ class Trajectory:
 
     @property
     def duration(self) -> float:
+        """The last sample's time [s]."""
         return float(self.time[-1])
 
     @property
-    def constant(self) -> bool:
+    def span(self) -> float:  # type: ignore[override]
+        """The last sample's time [s] (:class:`Motion`'s name for it)."""
+        return float(self.time[-1])
+
+    @property
+    def constant(self) -> bool:  # type: ignore[override]
         """True when the error dynamics do not change along it (latitude, altitude,
         velocity and attitude constant): then any step is exact."""
         return all(
@@ -167,7 +193,7 @@ class Trajectory:
         if not legs:
             raise ValueError("legs is empty")
         total = float(sum(leg[0] for leg in legs))
-        n = _sample_count(total, samples_per_second)
+        n = sample_count(total, samples_per_second)
         t = np.linspace(0.0, total, n)
         bounds = np.cumsum([0.0] + [leg[0] for leg in legs])
         track0 = float(legs[0][1])
@@ -215,7 +241,7 @@ class Trajectory:
             if not math.isfinite(turn):
                 raise ValueError(f"leg {k} has turn {turn!r} rad; expected a finite angle")
             bounds.append(bounds[-1] + float(d))
-        n = _sample_count(bounds[-1], samples_per_second)
+        n = sample_count(bounds[-1], samples_per_second)
         t = np.linspace(0.0, bounds[-1], n)
         v, rate, psi = np.zeros(n), np.zeros(n), np.zeros(n)
         v0, h0 = float(speed), float(heading)
@@ -294,8 +320,8 @@ def stationary_env(latitude, attitude):
 
 
 def env_arrays(trajectory_or_latitude, t_np, attitude, earth):
-    """(env_steps, env_out, constant) for a stationary latitude or a Trajectory."""
-    if isinstance(trajectory_or_latitude, Trajectory):
+    """(env_steps, env_out, constant) for a stationary latitude or a :class:`Motion`."""
+    if isinstance(trajectory_or_latitude, Motion):
         traj = trajectory_or_latitude
         if t_np is None:
             raise ValueError("with a Trajectory the output times must be concrete (not traced)")
@@ -324,7 +350,7 @@ def env_arrays(trajectory_or_latitude, t_np, attitude, earth):
 MAX_SAMPLES = 20_000_000
 
 
-def _sample_count(duration: float, samples_per_second) -> int:
+def sample_count(duration: float, samples_per_second) -> int:
     """Samples of a built trajectory of ``duration`` [s], refused before any allocation when
     the rate is not a positive number or the count exceeds :data:`MAX_SAMPLES`."""
     real = isinstance(samples_per_second, numbers.Real) and not isinstance(samples_per_second, bool)

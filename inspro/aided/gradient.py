@@ -1,0 +1,115 @@
+r"""A statistic of the filtered INS as a JAX function of the motion, so that its gradient
+with respect to the legs of a :class:`inspro.local_level.Legs` exists.
+
+The aided covariance (:mod:`inspro.aided.lincov`) is a smooth function of the environment
+of each step (latitude, velocity, attitude, specific force, rates), and a
+:class:`~inspro.local_level.Legs` motion gives that environment in closed form in JAX
+(:func:`inspro.local_level.motion.step_environment`). :func:`motion_statistic` fixes what is
+structure (the time grid, the aids' schedule, the filter, the series' plan chosen at the
+motion it is given) and returns the map from a motion with the same number of legs to the
+horizontal DRMS, CEP50 or R95 at one time: ``jax.grad`` (reverse mode, each step's matrices
+recomputed rather than stored) or ``jax.jacfwd`` of it differentiate the statistic with
+respect to every leg's duration, end speed, turn and climb and the start.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._config import DTYPE
+from .._uncertainty import radial_quantile
+from ..earth import WGS84, Earth
+from ..local_level import Legs
+from ..local_level.motion import step_environment
+from . import lincov
+
+__all__ = ["motion_statistic"]
+
+_STATISTICS = ("drms", "cep50", "r95")
+
+
+def motion_statistic(
+    imu,
+    motion: Legs,
+    *,
+    measurements=(),
+    duration: float | None = None,
+    step: float = 1.0,
+    filter=None,
+    initial=None,
+    vertical: str = "none",
+    baro_time_constant: float = 100.0,
+    earth: Earth = WGS84,
+    statistic: str = "r95",
+    time: float | None = None,
+) -> Callable[[Legs], jax.Array]:
+    """The function motion -> ``statistic`` [m] of the true horizontal error at ``time`` [s]
+    (default: the end), the rest of the run as :func:`inspro.aided.aided_covariance` takes
+    it; jit-compiled, differentiable (``jax.grad`` gives a :class:`Legs` of derivatives).
+
+    The motion it is given fixes the number of legs, the time grid (``duration``, default
+    the legs' total, and ``step``) and the exact discretisation's plan (with a margin for
+    nearby motions); a motion shorter than the grid continues its last leg.
+
+    Examples:
+        >>> import jax, math
+        >>> from inspro import aided, sensors
+        >>> from inspro.local_level import Legs
+        >>> imu = sensors.IMUSpec.from_datasheet(gyro_bias="10 deg/h", accel_bias="1 mg")
+        >>> gnss = aided.GNSSPosition(sigma=2.0, rate=1.0, outages=[(60.0, 90.0)])
+        >>> drive = Legs.build(0.7, [(30.0, 10.0, 0.0), (30.0, None, 0.0), (30.0, None, 0.0)])
+        >>> r95 = aided.motion_statistic(imu, drive, measurements=[gnss])
+        >>> d = jax.grad(r95)(drive)        # d R95 / d each leg's turn [m/rad], ...
+        >>> d.turn.shape
+        (3,)
+    """
+    if not isinstance(motion, Legs):
+        raise ValueError(
+            f"motion must be an inspro.local_level.Legs (a closed-form path), got "
+            f"{type(motion).__name__}: a sampled Trajectory cannot be differentiated"
+        )
+    if statistic not in _STATISTICS:
+        raise ValueError(f"statistic={statistic!r}; expected one of {', '.join(_STATISTICS)}")
+    run = lincov.merged(
+        lincov.prepare_run(
+            imu, motion, measurements, duration, step, filter, initial, vertical,
+            (0.0, 0.0, 0.0), baro_time_constant, earth,
+        )
+    )  # fmt: skip
+    spec = run.spec._replace(constant=False)  # the motion varies, even from rest
+    t = run.t
+    k = len(t) - 1 if time is None else _grid_index(t, time)
+    dn = run.d[: run.n_nav]
+    unscale = jnp.asarray(1.0 / (dn[:2, None] * dn[None, :2]), DTYPE)
+    masks, arrays, n_legs = run.xs[3], run.arrays, motion.duration.shape[0]
+    q = 0.5 if statistic == "cep50" else 0.95
+
+    @jax.jit
+    def value(m: Legs) -> jax.Array:
+        env, end, omega = step_environment(m, t, earth)
+        true = lincov.run_steps(spec, (env, end, omega, masks), arrays, run.n_nav, remat=True)[0]
+        p = true[k].sum(axis=0)[:2, :2] * unscale
+        if statistic == "drms":
+            return jnp.sqrt(p[0, 0] + p[1, 1])
+        return radial_quantile(p, q)
+
+    def checked(m: Legs) -> jax.Array:
+        if not isinstance(m, Legs) or m.duration.shape != (n_legs,):
+            got = m.duration.shape if isinstance(m, Legs) else type(m).__name__
+            raise ValueError(f"motion must be a Legs of {n_legs} legs (as given), got {got}")
+        return value(m)
+
+    return checked
+
+
+def _grid_index(t: np.ndarray, time: float) -> int:
+    k = int(np.argmin(np.abs(t - time)))
+    if abs(t[k] - time) > 1e-9 * max(1.0, abs(time)):
+        raise ValueError(
+            f"time={time!r} s is not on the grid (0 to {t[-1]:g} s every {t[1] - t[0]:g} s)"
+        )
+    return k
