@@ -12,7 +12,7 @@ import pytest
 
 from inspro import aided, sensors
 from inspro.earth import WGS84, Earth
-from inspro.local_level import Legs, Trajectory, dcm
+from inspro.local_level import Legs, Trajectory, dcm, rotation_vector
 
 SPHERE = Earth()  # R, g, Omega of the seed
 # A path through every kind of leg: speed-up, a turn under the Taylor switch (|w s| < 0.1) and
@@ -194,3 +194,36 @@ def test_bad_motions_are_refused_with_the_argument_named(drive_statistic):
         aided.motion_statistic(imu, drive.to_trajectory(), **kw)
     with pytest.raises(ValueError, match="not on the grid"):
         aided.motion_statistic(imu, drive, time=10.5, **kw)
+
+
+def test_the_rotation_vector_inverts_rodrigues_formula():
+    rng = np.random.default_rng(7)
+    axes = rng.normal(size=(6, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    angles = np.array([0.0, 1e-9, 1e-5, 0.3, 2.0, 3.1])
+    theta = axes * angles[:, None]
+    k = np.zeros((6, 3, 3))
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -axes[:, 2], axes[:, 1], -axes[:, 0]
+    k -= np.swapaxes(k, 1, 2)
+    s, c = np.sin(angles)[:, None, None], np.cos(angles)[:, None, None]
+    r = np.eye(3) + s * k + (1 - c) * k @ k  # Rodrigues
+    np.testing.assert_allclose(np.asarray(rotation_vector(r)), theta, atol=1e-13)
+    g = jax.jacfwd(lambda x: rotation_vector(x[None])[0])(np.eye(3))
+    assert np.all(np.isfinite(np.asarray(g)))  # differentiable through theta = 0
+
+
+def test_a_bank_entered_between_samples_counts_whole_at_any_sample_rate():
+    """A gyro scale-factor error integrates to S times the angle rolled into a bank, however
+    fast the roll: each step takes its mean turn rate (its rotation / dt), so sampled paths
+    converge to the closed form at second order in the spacing, not by where samples fall
+    (before, 10 Hz and 50 Hz samples of the same flight gave R95 0.6 % apart)."""
+    imu = sensors.IMUSpec.from_datasheet(gyro_scale_factor="3000 ppm")
+    kw = dict(initial=aided.InitialUncertainty(position=1.0), step=0.2, duration=60.0)
+    flight = Legs.build(0.7, [(10.0, 30.0, 0.0), (20.0, None, math.pi), (30.0, None, 0.0)],
+                        speed=30.0)  # fmt: skip
+    exact = aided.aided_covariance(imu, flight, **kw).drms[-1]
+    off = [
+        abs(aided.aided_covariance(imu, flight.to_trajectory(rate, WGS84), **kw).drms[-1] - exact)
+        for rate in (10.0, 50.0)
+    ]
+    assert off[1] < 1e-5 * exact and 15 < off[0] / off[1] < 35  # ~25 = (50 / 10)^2

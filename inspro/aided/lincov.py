@@ -333,7 +333,9 @@ _run_jit = jax.jit(run_steps, static_argnames=("spec", "n_keep", "remat"))
 
 def _environment(trajectory_or_latitude, t, attitude, earth: Earth):
     """(constant, env at the step midpoints, env at the step ends with the body rate
-    ``"rate"`` [rad/s, body axes] the lever arms need, omega_nb at the mids)."""
+    ``"rate"`` [rad/s, body axes] the lever arms need, each step's mean omega_nb [rad/s,
+    NED]: its rotation over the step / dt, so a bank entered between samples counts whole
+    whatever the sample rate; :func:`inspro.local_level.motion.step_environment`)."""
     keys = ("lat", "alt", "vel", "force", "euler")
     if isinstance(trajectory_or_latitude, Legs) and not trajectory_or_latitude.constant:
         return (False, *step_environment(trajectory_or_latitude, t, earth))
@@ -343,7 +345,9 @@ def _environment(trajectory_or_latitude, t, attitude, earth: Earth):
         env = traj.sample(mids, earth)
         end = traj.sample(t[1:], earth)
         h = min(0.05, 0.25 * float(t[1] - t[0]))
-        omega = traj.turn_rate(mids, earth, h)
+        c = np.asarray(local_level.dcm(jnp.asarray(traj.sample(t, earth)["euler"], DTYPE)))
+        turned = local_level.rotation_vector(jnp.einsum("kij,klj->kil", c[1:], c[:-1]))
+        omega = np.asarray(turned) / np.diff(t)[:, None]  # each step's mean turn rate
         end["rate"] = traj.body_rate(t[1:], earth, h)
         return (
             False,

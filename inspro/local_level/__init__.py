@@ -84,6 +84,7 @@ from .dynamics import baro_gains as baro_gains
 from .dynamics import dcm as dcm
 from .dynamics import error_dynamics as error_dynamics
 from .dynamics import euler_errors as euler_errors
+from .dynamics import rotation_vector as rotation_vector
 from .motion import Legs as Legs
 from .propagation import align as align
 from .propagation import heading_sensitivity as heading_sensitivity
@@ -128,6 +129,7 @@ __all__ = [
     "latitude_sensitivity",
     "modes",
     "propagate",
+    "rotation_vector",
     "sensitivity",
     "single_channel_note",
     "stationary_response",

@@ -138,6 +138,20 @@ def baro_gains(
     return 3.0 / tau, 3.0 / tau**2 + 2.0 * g / r, 1.0 / tau**3
 
 
+def rotation_vector(r):
+    """(K, 3) the rotation vector theta of rotation matrices (K, 3, 3), R = exp([theta x]),
+    for angles below pi; smooth (and differentiable) through theta = 0."""
+    v = 0.5 * jnp.stack(
+        [r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1]], -1
+    )
+    s2 = jnp.sum(v**2, axis=-1)  # sin^2 theta
+    small = s2 < 1e-8
+    s = jnp.sqrt(jnp.where(small, 1.0, s2))
+    cos = 0.5 * (jnp.trace(r, axis1=-2, axis2=-1) - 1.0)
+    factor = jnp.where(small, 1.0 + s2 / 6.0 + 3.0 * s2**2 / 40.0, jnp.arctan2(s, cos) / s)
+    return v * factor[:, None]  # theta / sin(theta) times the axis's sin(theta)
+
+
 def rates(lat, alt, vel, earth):
     """(r [m] of the gravity gradient, g [m/s^2], Earth rate (3,) and transport rate (3,) in
     NED [rad/s]); on the ellipsoid the transport rate takes the radii of curvature R_N, R_E

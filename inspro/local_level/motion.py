@@ -38,7 +38,7 @@ import numpy as np
 
 from .._config import DTYPE
 from ..earth import WGS84, Earth
-from .dynamics import dcm, rates
+from .dynamics import dcm, rates, rotation_vector
 from .trajectory import Motion, Trajectory, sample_count
 
 __all__ = ["Legs"]
@@ -254,9 +254,14 @@ _environment_jit = jax.jit(lambda motion, t, earth: motion._environment(t, earth
 
 def step_environment(motion: Legs, t, earth: Earth = WGS84):
     """(env at the midpoints of the steps of the grid ``t`` [s], env at their ends with the
-    body's inertial rate ``"rate"`` in body axes [rad/s], the body's turn rate at the
-    midpoints [rad/s, NED]): the inputs of an aided run's steps, JAX and differentiable
-    with respect to ``motion``."""
+    body's inertial rate ``"rate"`` in body axes [rad/s], each step's mean turn rate [rad/s,
+    NED]): the inputs of an aided run's steps, JAX and differentiable w.r.t. ``motion``.
+
+    The turn rate of a step is its rotation over the step, log(C(t_k+1) C(t_k)^T) / dt, not
+    the rate at its midpoint: a leg's bank (and climb angle) is entered at once, and the
+    step that holds the entry carries the whole roll-in, as any finite roll rate would give
+    it (a gyro scale-factor error integrates to S times the angle rolled, whatever the
+    rate), wherever the grid falls."""
     t = jnp.asarray(t, DTYPE)
     return _step_environment_jit(motion, t, earth)
 
@@ -265,9 +270,13 @@ def step_environment(motion: Legs, t, earth: Earth = WGS84):
 def _step_environment_jit(motion: Legs, t, earth: Earth):
     keys = ("lat", "alt", "vel", "force", "euler")
     mid = motion._environment(0.5 * (t[1:] + t[:-1]), earth)
-    end = motion._environment(t[1:], earth)
+    at = motion._environment(t, earth)
+    c = dcm(at["euler"])
+    turned = rotation_vector(jnp.einsum("kij,klj->kil", c[1:], c[:-1]))
+    end = {k: v[1:] for k, v in at.items()}
     rate = inertial_body_rate(end, earth)
-    return {k: mid[k] for k in keys}, {**{k: end[k] for k in keys}, "rate": rate}, mid["turn_rate"]
+    mean_rate = turned / (t[1:] - t[:-1])[:, None]
+    return {k: mid[k] for k in keys}, {**{k: end[k] for k in keys}, "rate": rate}, mean_rate
 
 
 def inertial_body_rate(env: dict, earth: Earth):
