@@ -16,6 +16,9 @@ from .gradient import motion_statistic as motion_statistic
 from .lincov import AidedCovariance as AidedCovariance
 from .lincov import Outage as Outage
 from .lincov import aided_covariance as aided_covariance
+from .manoeuvre import FREE_FIELDS as FREE_FIELDS
+from .manoeuvre import MotionDesign as MotionDesign
+from .manoeuvre import design_motion as design_motion
 from .measurements import AidState as AidState
 from .measurements import BaroAltitude as BaroAltitude
 from .measurements import GNSSPosition as GNSSPosition
@@ -38,6 +41,7 @@ from .tuning import tuning_sensitivity as tuning_sensitivity
 
 __all__ = [
     "AIDED_SOURCES",
+    "FREE_FIELDS",
     "AidState",
     "AidedCovariance",
     "AidedMission",
@@ -50,6 +54,7 @@ __all__ = [
     "InitialUncertainty",
     "Measurement",
     "MissionRequirement",
+    "MotionDesign",
     "NonHolonomic",
     "Odometer",
     "Outage",
@@ -59,6 +64,7 @@ __all__ = [
     "aided_monte_carlo",
     "check_requirements",
     "describe_aid",
+    "design_motion",
     "load_mission",
     "motion_statistic",
     "tuning_sensitivity",

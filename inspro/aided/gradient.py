@@ -14,8 +14,6 @@ respect to every leg's duration, end speed, turn and climb and the start.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -27,7 +25,7 @@ from ..local_level import Legs
 from ..local_level.motion import step_environment
 from . import lincov
 
-__all__ = ["motion_statistic"]
+__all__ = ["MotionStatistic", "motion_statistic"]
 
 _STATISTICS = ("drms", "cep50", "r95")
 
@@ -46,10 +44,11 @@ def motion_statistic(
     earth: Earth = WGS84,
     statistic: str = "r95",
     time: float | None = None,
-) -> Callable[[Legs], jax.Array]:
+) -> MotionStatistic:
     """The function motion -> ``statistic`` [m] of the true horizontal error at ``time`` [s]
     (default: the end), the rest of the run as :func:`inspro.aided.aided_covariance` takes
-    it; jit-compiled, differentiable (``jax.grad`` gives a :class:`Legs` of derivatives).
+    it; jit-compiled, differentiable (``jax.grad`` gives a :class:`Legs` of derivatives;
+    :meth:`MotionStatistic.value_and_grad` both at once).
 
     The motion it is given fixes the number of legs, the time grid (``duration``, default
     the legs' total, and ``step``) and the exact discretisation's plan (with a margin for
@@ -81,29 +80,48 @@ def motion_statistic(
         )
     )  # fmt: skip
     spec = run.spec._replace(constant=False)  # the motion varies, even from rest
-    t = run.t
-    k = len(t) - 1 if time is None else _grid_index(t, time)
+    k = len(run.t) - 1 if time is None else _grid_index(run.t, time)
     dn = run.d[: run.n_nav]
     unscale = jnp.asarray(1.0 / (dn[:2, None] * dn[None, :2]), DTYPE)
-    masks, arrays, n_legs = run.xs[3], run.arrays, motion.duration.shape[0]
-    q = 0.5 if statistic == "cep50" else 0.95
+    fixed = (jnp.asarray(run.t, DTYPE), earth, run.xs[3], run.arrays, unscale)
+    return MotionStatistic(spec, run.n_nav, k, statistic, fixed, motion.duration.shape[0])
 
-    @jax.jit
-    def value(m: Legs) -> jax.Array:
-        env, end, omega = step_environment(m, t, earth)
-        true = lincov.run_steps(spec, (env, end, omega, masks), arrays, run.n_nav, remat=True)[0]
-        p = true[k].sum(axis=0)[:2, :2] * unscale
-        if statistic == "drms":
-            return jnp.sqrt(p[0, 0] + p[1, 1])
-        return radial_quantile(p, q)
 
-    def checked(m: Legs) -> jax.Array:
-        if not isinstance(m, Legs) or m.duration.shape != (n_legs,):
+class MotionStatistic:
+    """motion -> the statistic [m] (:func:`motion_statistic`); one compiled program per
+    structure, shared by every statistic of the same shapes."""
+
+    def __init__(self, spec, n_nav: int, k: int, statistic: str, fixed: tuple, n_legs: int):
+        self._static = dict(spec=spec, n_nav=n_nav, k=k, statistic=statistic)
+        self._fixed, self._n_legs = fixed, n_legs
+
+    def _check(self, m) -> None:
+        if not isinstance(m, Legs) or m.duration.shape != (self._n_legs,):
             got = m.duration.shape if isinstance(m, Legs) else type(m).__name__
-            raise ValueError(f"motion must be a Legs of {n_legs} legs (as given), got {got}")
-        return value(m)
+            raise ValueError(f"motion must be a Legs of {self._n_legs} legs (as given), got {got}")
 
-    return checked
+    def __call__(self, m: Legs) -> jax.Array:
+        self._check(m)
+        return _value_jit(m, *self._fixed, **self._static)
+
+    def value_and_grad(self, m: Legs) -> tuple[jax.Array, Legs]:
+        """(the statistic [m], its gradient: a :class:`Legs` of d statistic / d field)."""
+        self._check(m)
+        return _value_and_grad_jit(m, *self._fixed, **self._static)
+
+
+def _value(m, t, earth, masks, arrays, unscale, *, spec, n_nav, k, statistic):
+    env, end, omega = step_environment(m, t, earth)
+    true = lincov.run_steps(spec, (env, end, omega, masks), arrays, n_nav, remat=True)[0]
+    p = true[k].sum(axis=0)[:2, :2] * unscale
+    if statistic == "drms":
+        return jnp.sqrt(p[0, 0] + p[1, 1])
+    return radial_quantile(p, 0.5 if statistic == "cep50" else 0.95)
+
+
+_STATIC = ("spec", "n_nav", "k", "statistic")
+_value_jit = jax.jit(_value, static_argnames=_STATIC)
+_value_and_grad_jit = jax.jit(jax.value_and_grad(_value), static_argnames=_STATIC)
 
 
 def _grid_index(t: np.ndarray, time: float) -> int:

@@ -1,0 +1,250 @@
+r"""Design the manoeuvre: the legs before an outage that make the filtered INS drift least.
+
+Heading and the biases become observable under horizontal acceleration (a turn, a speed
+change); what the filter learns before an outage pays off through it. The outage statistic
+is a smooth function of the legs (:func:`inspro.aided.motion_statistic`), so a
+bound-constrained quasi-Newton method on its exact gradient finds the best legs: SciPy's
+L-BFGS-B (a well-kept implementation of Byrd, Lu, Nocedal & Zhu 1995, already a dependency)
+on the free fields scaled to [0, 1] by their bounds, from the given legs and from
+``starts - 1`` seeded random points (the straight drive is often a stationary point by
+symmetry), the best converged answer kept.
+
+Stop rule: L-BFGS-B's own, a relative decrease of the objective below ``ftol`` = 1e-10 or a
+projected gradient below ``gtol`` = 1e-8 m per unit of scaled parameter, within
+``max_iterations``; a run that stops for any other reason (the iteration limit, a line search
+that fails) is reported as not converged, and when no start converges the result says so
+(:attr:`MotionDesign.converged` False) rather than offering an answer.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from ..earth import WGS84, Earth
+from ..local_level import Legs
+from .gradient import motion_statistic
+from .lincov import AidedCovariance, aided_covariance
+
+__all__ = ["FREE_FIELDS", "MotionDesign", "design_motion"]
+
+#: The leg fields a design may free, and their units.
+FREE_FIELDS = {"duration": "s", "end_speed": "m/s", "turn": "rad", "climb": "m"}
+
+
+@dataclasses.dataclass(frozen=True)
+class MotionDesign:
+    """Result of :func:`design_motion` (SI).
+
+    Attributes:
+        free: the free parameters' names, ``"turn[2]"`` (a field and a leg index).
+        lower, upper: (n,) their bounds.
+        before, after: (n,) their values in the given and the designed legs.
+        legs: the designed :class:`~inspro.local_level.Legs` (the given ones if nothing
+            converged).
+        objective_before, objective_after: the statistic [m] at ``time``.
+        statistic, time: what was minimised, where [s].
+        gradient: (n,) d objective / d parameter at the design [m per unit].
+        active: ``((name, "lower" | "upper", shadow price), ...)`` the bounds the design
+            presses on; the shadow price is d objective / d bound [m per unit], the
+            gradient there: positive on a lower bound, negative on an upper one (moving the
+            bound outwards by d lowers the objective by |price| d).
+        converged: True when the kept start converged (L-BFGS-B's stop rule).
+        message, iterations, evaluations: L-BFGS-B's report of the kept start.
+        starts: ``((objective [m], converged), ...)`` every start's end.
+        covariance_before, covariance_after: the :class:`AidedCovariance` of both.
+    """
+
+    free: tuple
+    lower: np.ndarray
+    upper: np.ndarray
+    before: np.ndarray
+    after: np.ndarray
+    legs: Legs
+    objective_before: float
+    objective_after: float
+    statistic: str
+    time: float
+    gradient: np.ndarray
+    active: tuple
+    converged: bool
+    message: str
+    iterations: int
+    evaluations: int
+    starts: tuple
+    covariance_before: AidedCovariance = dataclasses.field(repr=False)
+    covariance_after: AidedCovariance = dataclasses.field(repr=False)
+
+    def learnt(self, time: float | None = None) -> dict:
+        """``{state: (sigma before, sigma after)}`` at ``time`` [s] (default: the start of
+        the outage that ends at the design's time, else that time): the heading [rad] and
+        the gyro [rad/s] and accelerometer [m/s^2] bias estimation errors."""
+        if time is None:
+            ends = [o for o in self.covariance_before.outages if abs(o.end - self.time) < 1e-9]
+            time = ends[0].start if ends else self.time
+        out: dict[str, list[float]] = {}
+        for label, cov in (("before", self.covariance_before), ("after", self.covariance_after)):
+            k = cov.index(time)
+            j = cov.outputs.index("psi_D")
+            values = {"heading": math.sqrt(max(float(cov.P[k, j, j]), 0.0))}
+            for i, name in enumerate(("gyro x", "gyro y", "gyro z", "accel x", "accel y",
+                                      "accel z")):  # fmt: skip
+                values[f"{name} bias"] = float(cov.bias_sigma[k, i])
+            for name, v in values.items():
+                out.setdefault(name, [0.0, 0.0])[0 if label == "before" else 1] = v
+        return {name: (v[0], v[1]) for name, v in out.items()}
+
+
+def design_motion(
+    imu,
+    legs: Legs,
+    *,
+    free,
+    measurements=(),
+    duration: float | None = None,
+    step: float = 1.0,
+    filter=None,
+    initial=None,
+    vertical: str = "none",
+    baro_time_constant: float = 100.0,
+    earth: Earth = WGS84,
+    statistic: str = "r95",
+    time: float | None = None,
+    starts: int = 3,
+    seed: int = 0,
+    max_iterations: int = 200,
+) -> MotionDesign:
+    """The legs that minimise ``statistic`` (``"r95"``, ``"drms"``, ``"cep50"``) of the
+    true horizontal error at ``time`` [s] (default: the end of the last outage, else the
+    end), the free fields within their bounds, the filter design and aids as given (the
+    gains follow the motion: the filter's own recursion runs on each candidate).
+
+    Args:
+        free: ``[(field, leg, lower, upper), ...]``: a field of :data:`FREE_FIELDS` of leg
+            ``leg`` (0-based) between ``lower`` and ``upper`` (its units); the given value
+            must lie within.
+        starts: the given legs and ``starts - 1`` random points within the bounds (seeded by
+            ``seed``): the best converged end is kept.
+        max_iterations: L-BFGS-B's iteration limit per start.
+        the rest: as :func:`inspro.aided.aided_covariance`.
+
+    Examples:
+        >>> from inspro import aided, sensors
+        >>> from inspro.local_level import Legs
+        >>> imu = sensors.IMUSpec.from_datasheet(gyro_bias="1 deg/h", accel_bias="0.3 mg")
+        >>> gnss = aided.GNSSPosition(sigma=1.0, rate=1.0, outages=[(60.0, 90.0)])
+        >>> drive = Legs.build(0.7, [(30.0, 10.0, 0.0), (30.0, None, 0.0), (30.0, None, 0.0)])
+        >>> d = aided.design_motion(imu, drive, measurements=[gnss], starts=1,
+        ...                         free=[("turn", 1, -1.0, 1.0)],
+        ...                         initial=aided.InitialUncertainty(attitude=(1e-3, 1e-3, 0.1)))
+        >>> d.converged, bool(d.objective_after <= d.objective_before)
+        (True, True)
+    """
+    import scipy.optimize  # SciPy's optimisers only when designing (a command's start-up)
+
+    if not isinstance(legs, Legs):
+        raise ValueError(f"legs must be an inspro.local_level.Legs, got {type(legs).__name__}")
+    spec = _free_parameters(free, legs)
+    if not (isinstance(starts, int) and starts >= 1):
+        raise ValueError(f"starts={starts!r}; expected an integer >= 1")
+    if not (isinstance(max_iterations, int) and max_iterations >= 1):
+        raise ValueError(f"max_iterations={max_iterations!r}; expected an integer >= 1")
+    kw = dict(
+        measurements=tuple(measurements), duration=duration, step=step, filter=filter,
+        initial=initial, vertical=vertical, baro_time_constant=baro_time_constant, earth=earth,
+    )  # fmt: skip
+    before_cov = aided_covariance(imu, legs, **kw)
+    if time is None:
+        time = before_cov.outages[-1].end if before_cov.outages else float(before_cov.t[-1])
+    value = motion_statistic(imu, legs, statistic=statistic, time=time, **kw)
+    names = tuple(f"{field}[{leg}]" for field, leg, _lo, _hi in spec)
+    lower = np.array([lo for _f, _l, lo, _h in spec])
+    upper = np.array([hi for _f, _l, _lo, hi in spec])
+    width = upper - lower
+
+    def legs_at(u):
+        x = lower + width * np.asarray(u, dtype=float)
+        m = legs
+        for i, (field, leg, _lo, _hi) in enumerate(spec):
+            m = dataclasses.replace(m, **{field: getattr(m, field).at[leg].set(x[i])})
+        return m
+
+    def fun(u):
+        v, g = value.value_and_grad(legs_at(u))
+        grad = np.array([float(getattr(g, f)[leg]) for f, leg, _lo, _hi in spec])
+        return float(v), grad * width
+
+    u0 = np.array([float(getattr(legs, f)[leg]) for f, leg, _lo, _hi in spec])
+    u0 = (u0 - lower) / width
+    rng = np.random.default_rng(seed)
+    points = [u0] + [rng.uniform(0.0, 1.0, len(spec)) for _ in range(starts - 1)]
+    ends = []
+    for u in points:
+        res = scipy.optimize.minimize(
+            fun, u, jac=True, method="L-BFGS-B", bounds=[(0.0, 1.0)] * len(spec),
+            options={"maxiter": max_iterations, "ftol": 1e-10, "gtol": 1e-8},
+        )  # fmt: skip
+        ends.append(res)
+    done = [r for r in ends if r.success]
+    best = min(done or ends, key=lambda r: r.fun)
+    objective_before = float(fun(u0)[0])
+    converged = bool(done)
+    u_best = np.asarray(best.x) if converged else u0
+    designed = legs_at(u_best)
+    v_after, g_scaled = fun(u_best)
+    gradient = g_scaled / width
+    active = []
+    for i, name in enumerate(names):
+        for side, at in (("lower", 0.0), ("upper", 1.0)):
+            if converged and abs(u_best[i] - at) < 1e-9:
+                # the optimum moves with an active bound: d objective / d bound = g_i
+                active.append((name, side, float(gradient[i])))
+    return MotionDesign(
+        free=names, lower=lower, upper=upper, before=lower + width * u0,
+        after=lower + width * u_best, legs=designed, objective_before=objective_before,
+        objective_after=v_after, statistic=statistic, time=float(time), gradient=gradient,
+        active=tuple(active), converged=converged, message=str(best.message),
+        iterations=int(best.nit), evaluations=int(best.nfev),
+        starts=tuple((float(r.fun), bool(r.success)) for r in ends),
+        covariance_before=before_cov, covariance_after=aided_covariance(imu, designed, **kw),
+    )  # fmt: skip
+
+
+def _free_parameters(free, legs: Legs) -> tuple:
+    """The checked ``(field, leg, lower, upper)`` of ``free``."""
+    try:
+        rows = [tuple(row) for row in free]
+    except TypeError:
+        raise ValueError(f"free={free!r}; expected [(field, leg, lower, upper), ...]") from None
+    if not rows:
+        raise ValueError("free is empty: name at least one (field, leg, lower, upper)")
+    n_legs, out, seen = legs.duration.shape[0], [], set()
+    for row in rows:
+        if len(row) != 4:
+            raise ValueError(f"free: {row!r}; expected (field, leg, lower, upper)")
+        field, leg, lo, hi = row
+        if field not in FREE_FIELDS:
+            raise ValueError(f"free: field {field!r}; expected one of {', '.join(FREE_FIELDS)}")
+        if isinstance(leg, bool) or not isinstance(leg, int) or not 0 <= leg < n_legs:
+            raise ValueError(f"free: leg {leg!r} of {field}; expected 0 to {n_legs - 1}")
+        if (field, leg) in seen:
+            raise ValueError(f"free: {field}[{leg}] is named twice")
+        seen.add((field, leg))
+        lo, hi = float(lo), float(hi)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(
+                f"free: {field}[{leg}] bounds ({lo!r}, {hi!r}); expected lower < upper"
+            )
+        if (field == "duration" and lo <= 0) or (field == "end_speed" and lo < 0):
+            raise ValueError(f"free: {field}[{leg}] lower bound {lo!r} {FREE_FIELDS[field]}; "
+                             f"a {field.replace('_', ' ')} must be {'> 0' if field == 'duration' else '>= 0'}")  # fmt: skip
+        given = float(getattr(legs, field)[leg])
+        if not lo <= given <= hi:
+            raise ValueError(
+                f"free: {field}[{leg}] = {given!r} {FREE_FIELDS[field]} in the given legs lies "
+                f"outside its bounds ({lo!r}, {hi!r})"
+            )
+        out.append((field, leg, lo, hi))
+    return tuple(out)
