@@ -27,6 +27,7 @@ __all__ = [
     "error_budget",
     "model_comparison",
     "monte_carlo_check",
+    "motion_design",
     "ned_errors",
     "position_errors",
     "source_color",
@@ -530,6 +531,50 @@ def aided_errors(
     ax2.legend(
         handles[::-1], labels[::-1], fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0)
     )
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def motion_design(design, *, length_unit: str = "m", title: str | None = None) -> Figure:
+    """A designed manoeuvre (:class:`inspro.aided.MotionDesign`): left, the path as given
+    and as designed (north over east, the outages thick); right, the minimised statistic
+    through the mission for both, the outages shaded."""
+    if length_unit not in _LENGTH_UNITS:
+        raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
+    scale = _LENGTH_UNITS[length_unit]
+    before, after = design.covariance_before, design.covariance_after
+    th, tunit = time_axis(before.t)
+    k = _TIME_SCALE[tunit]
+    fig = Figure(figsize=(11.0, 4.8), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2, width_ratios=(1, 1.4))
+    out = np.zeros(before.t.shape, bool)
+    for o in before.outages:
+        out |= (before.t >= o.start) & (before.t <= o.end)
+    paths = (("as given", "0.55", design.given), ("designed", "C0", design.legs))
+    for label, color, legs in paths:
+        env = legs.environment(before.t)
+        east, north = np.asarray(env["east"]), np.asarray(env["north"])
+        ax1.plot(east, north, color=color, lw=1.2, label=label)
+        ax1.plot(np.where(out, east, np.nan), np.where(out, north, np.nan), color=color, lw=3.5)
+    ax1.plot([0.0], [0.0], "ko", ms=4, label="start")
+    ax1.set_aspect("equal", adjustable="datalim")
+    ax1.set_xlabel("east [m]   (thick: outages)")
+    ax1.set_ylabel("north [m]")
+    ax1.grid(alpha=0.3)
+    ax1.legend(fontsize=8)
+    for n, o in enumerate(before.outages):
+        ax2.axvspan(
+            o.start / k, o.end / k, color="0.9", zorder=0, label="outage" * (n == 0) or None
+        )
+    stat = {"r95": "R95", "drms": "DRMS", "cep50": "CEP50"}[design.statistic]
+    ax2.plot(th, getattr(before, design.statistic) / scale, color="0.55", lw=1.4, label="as given")
+    ax2.plot(th, getattr(after, design.statistic) / scale, color="C0", lw=1.4, label="designed")
+    ax2.axvline(design.time / k, color="k", lw=0.8, ls=":", label="minimised here")
+    ax2.set_xlabel(f"time [{tunit}]")
+    ax2.set_ylabel(f"horizontal {stat} [{length_unit}]")
+    ax2.grid(alpha=0.3)
+    ax2.legend(fontsize=8, loc="upper left")
     if title:
         fig.suptitle(title)
     return fig

@@ -3,6 +3,8 @@ that do not come from the optimiser: a grid search over the same two parameters,
 physics of heading observability, a parameter the objective does not depend on."""
 
 import dataclasses
+import json
+import re
 
 import numpy as np
 import pytest
@@ -89,3 +91,91 @@ def test_a_parameter_the_outage_does_not_depend_on_is_left_alone():
 def test_bad_designs_are_refused_with_the_argument_named(free, match):
     with pytest.raises(ValueError, match=match):
         aided.design_motion(IMU, STRAIGHT, free=free, **KW)
+
+
+MISSION = """
+[mission]
+step = "2 s"
+duration = "90 s"
+[trajectory]
+latitude = "0.7 rad"
+speed = "10 m/s"
+legs = [{duration = "30 s", speed = "10 m/s"}, {duration = "30 s"},
+        {duration = "30 s", turn = "1.5708 rad"}, {duration = "30 s"}]
+[imu.gyro]
+bias = "1 deg/h"
+[imu.accel]
+bias = "0.3 mg"
+[initial]
+attitude = ["1 mrad", "1 mrad", "0.1 rad"]
+velocity = "0.1 m/s"
+position = "1 m"
+[[aid]]
+type = "gnss-position"
+sigma = "1 m"
+rate = "0.5 Hz"
+outages = [["60 s", "90 s"]]
+[design]
+starts = 2
+free = [{leg = 1, field = "turn", lower = "-1 rad", upper = "1 rad"},
+        {leg = 2, field = "turn", lower = "-1 rad", upper = "1 rad"}]
+"""
+
+
+def _cli(capsys, *argv):
+    from inspro.cli import main
+
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_inspro_design_prints_writes_a_mission_that_runs_to_its_numbers(tmp_path, capsys, designed):
+    """The command on the file of the API's case: the same design; its --out runs under
+    inspro aided to the designed R95 (1e-9); the plot and CSV are written."""
+    path = tmp_path / "drive.toml"
+    path.write_text(MISSION)
+    out, png, csv = tmp_path / "designed.toml", tmp_path / "d.png", tmp_path / "d.csv"
+    code, text, _ = _cli(capsys, "design", str(path), "--out", str(out), "--plot", str(png),
+                         "--csv", str(csv))  # fmt: skip
+    assert code == 0, text
+    assert "R95 at 90 s" in text and "designed" in text and "heading" in text
+    assert png.stat().st_size > 10_000 and csv.read_text().startswith("time_s")
+    code, js, _ = _cli(capsys, "design", str(path), "--json")
+    result = json.loads(js)
+    assert result["converged"]
+    assert result["objective_after_m"] == pytest.approx(designed.objective_after, rel=1e-9)
+    assert [f["after"] for f in result["free"]] == pytest.approx(
+        np.degrees(designed.after), abs=1e-6
+    )
+    code, js, _ = _cli(capsys, "aided", str(out), "--json")
+    assert json.loads(js)["outages"][0]["r95_m"] == pytest.approx(
+        designed.objective_after, rel=1e-9
+    )
+
+
+def test_inspro_design_that_does_not_converge_offers_no_design(tmp_path, capsys):
+    path = tmp_path / "drive.toml"
+    path.write_text(MISSION.replace("starts = 2", "starts = 1\nmax_iterations = 1"))
+    out = tmp_path / "designed.toml"
+    code, text, _ = _cli(capsys, "design", str(path), "--out", str(out))
+    assert code == 1
+    assert "no start converged" in text and "no design is offered" in text
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        (('field = "turn", lower = "-1 rad"', 'field = "yaw", lower = "-1 rad"'), "field = 'yaw'"),
+        (("leg = 2,", "leg = 9,"), r"leg 8 of turn; expected 0 to 3 \(legs count from 1"),
+        (('lower = "-1 rad", upper = "1 rad"}]', 'lower = "-1 m", upper = "1 rad"}]'), "lower"),
+        (("[design]", "[design]\nstatistic = 'R50'"), "statistic = 'R50'"),
+    ],
+)
+def test_inspro_design_refuses_a_bad_design_table_in_one_line(tmp_path, capsys, change, match):
+    path = tmp_path / "drive.toml"
+    path.write_text(MISSION.replace(*change))
+    code, _, err = _cli(capsys, "design", str(path))
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert re.search(match, err), err

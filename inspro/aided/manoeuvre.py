@@ -25,6 +25,7 @@ import numpy as np
 
 from ..earth import WGS84, Earth
 from ..local_level import Legs
+from ..progress import as_meter
 from .gradient import motion_statistic
 from .lincov import AidedCovariance, aided_covariance
 
@@ -43,7 +44,7 @@ class MotionDesign:
         lower, upper: (n,) their bounds.
         before, after: (n,) their values in the given and the designed legs.
         legs: the designed :class:`~inspro.local_level.Legs` (the given ones if nothing
-            converged).
+            converged); given: the legs as given.
         objective_before, objective_after: the statistic [m] at ``time``.
         statistic, time: what was minimised, where [s].
         gradient: (n,) d objective / d parameter at the design [m per unit].
@@ -63,6 +64,7 @@ class MotionDesign:
     before: np.ndarray
     after: np.ndarray
     legs: Legs
+    given: Legs
     objective_before: float
     objective_after: float
     statistic: str
@@ -115,6 +117,7 @@ def design_motion(
     starts: int = 3,
     seed: int = 0,
     max_iterations: int = 200,
+    progress=None,
 ) -> MotionDesign:
     """The legs that minimise ``statistic`` (``"r95"``, ``"drms"``, ``"cep50"``) of the
     true horizontal error at ``time`` [s] (default: the end of the last outage, else the
@@ -128,6 +131,7 @@ def design_motion(
         starts: the given legs and ``starts - 1`` random points within the bounds (seeded by
             ``seed``): the best converged end is kept.
         max_iterations: L-BFGS-B's iteration limit per start.
+        progress: a :class:`inspro.progress.ProgressMeter`, told of each start's end.
         the rest: as :func:`inspro.aided.aided_covariance`.
 
     Examples:
@@ -181,12 +185,18 @@ def design_motion(
     rng = np.random.default_rng(seed)
     points = [u0] + [rng.uniform(0.0, 1.0, len(spec)) for _ in range(starts - 1)]
     ends = []
-    for u in points:
-        res = scipy.optimize.minimize(
-            fun, u, jac=True, method="L-BFGS-B", bounds=[(0.0, 1.0)] * len(spec),
-            options={"maxiter": max_iterations, "ftol": 1e-10, "gtol": 1e-8},
-        )  # fmt: skip
-        ends.append(res)
+    meter = as_meter(progress)
+    meter.start(len(points), "design: starts")
+    try:
+        for u in points:
+            res = scipy.optimize.minimize(
+                fun, u, jac=True, method="L-BFGS-B", bounds=[(0.0, 1.0)] * len(spec),
+                options={"maxiter": max_iterations, "ftol": 1e-10, "gtol": 1e-8},
+            )  # fmt: skip
+            ends.append(res)
+            meter.update(1)
+    finally:
+        meter.close()
     done = [r for r in ends if r.success]
     best = min(done or ends, key=lambda r: r.fun)
     objective_before = float(fun(u0)[0])
@@ -203,7 +213,7 @@ def design_motion(
                 active.append((name, side, float(gradient[i])))
     return MotionDesign(
         free=names, lower=lower, upper=upper, before=lower + width * u0,
-        after=lower + width * u_best, legs=designed, objective_before=objective_before,
+        after=lower + width * u_best, legs=designed, given=legs, objective_before=objective_before,
         objective_after=v_after, statistic=statistic, time=float(time), gradient=gradient,
         active=tuple(active), converged=converged, message=str(best.message),
         iterations=int(best.nit), evaluations=int(best.nfev),
@@ -248,3 +258,142 @@ def _free_parameters(free, legs: Legs) -> tuple:
             )
         out.append((field, leg, lo, hi))
     return tuple(out)
+
+
+# --- a design in a mission file ------------------------------------------------------------
+
+#: ``[design]`` free-parameter fields as mission files name them -> (Legs field, dimension).
+_FILE_FIELDS = {
+    "duration": ("duration", "time"),
+    "speed": ("end_speed", "velocity"),
+    "turn": ("turn", "angle"),
+    "climb": ("climb", "length"),
+}
+_STAT_NAMES = {"r95": "r95", "drms": "drms", "cep50": "cep50", "95%": "r95"}
+
+
+@dataclasses.dataclass(frozen=True)
+class DesignPlan:
+    """A mission file's ``[design]`` table (SI): ``free`` as :func:`design_motion` takes it
+    (0-based legs), ``statistic``, ``time`` [s] (None: the end of the last outage),
+    ``starts``, ``seed``, ``max_iterations``."""
+
+    free: tuple
+    statistic: str = "r95"
+    time: float | None = None
+    starts: int = 3
+    seed: int = 0
+    max_iterations: int = 200
+
+
+def load_design(path):
+    """(:class:`AidedMission`, :class:`DesignPlan`) of a mission file with a ``[design]``
+    table::
+
+        [design]
+        statistic = "R95"          # R95 (default) | DRMS | CEP50
+        at = "3 min"               # default: the end of the last outage
+        starts = 3                 # the given legs and 2 seeded random points
+        free = [
+          { leg = 2, field = "turn", lower = "-120 deg", upper = "120 deg" },
+          { leg = 1, field = "speed", lower = "5 m/s", upper = "15 m/s" },
+        ]
+
+    ``leg`` counts from 1 (after ``repeat``); ``field``: duration, speed (the leg's end
+    speed), turn or climb, its bounds with their units."""
+    from .._files import check_keys, parse_value, read_toml
+    from .mission import load_mission
+
+    mission = load_mission(path)
+    raw = read_toml(path, "mission")
+    where = f"{path}: [design]"
+    if "design" not in raw:
+        raise ValueError(f"{path}: no [design] table (the free legs and their bounds)")
+    table = raw["design"]
+    check_keys(table, ("statistic", "at", "starts", "seed", "max_iterations", "free"), where)
+    if not isinstance(mission.trajectory, Legs):
+        raise ValueError(
+            f"{where}: the trajectory must be legs in closed form (legs = [...] without "
+            "samples_per_second) to be designed"
+        )
+    rows = table.get("free")
+    if not (isinstance(rows, list) and rows and all(isinstance(r, dict) for r in rows)):
+        raise ValueError(
+            f"{where}.free = {rows!r} must be a list of tables, e.g. free = "
+            '[{leg = 2, field = "turn", lower = "-90 deg", upper = "90 deg"}]'
+        )
+    free = []
+    for k, row in enumerate(rows):
+        here = f"{where}.free[{k}]"
+        check_keys(row, ("leg", "field", "lower", "upper"), here)
+        missing = [key for key in ("leg", "field", "lower", "upper") if key not in row]
+        if missing:
+            raise ValueError(f"{here}: needs {', '.join(missing)}")
+        if row["field"] not in _FILE_FIELDS:
+            raise ValueError(
+                f"{here}.field = {row['field']!r}; expected one of {', '.join(_FILE_FIELDS)}"
+            )
+        field, dim = _FILE_FIELDS[row["field"]]
+        leg = row["leg"]
+        if isinstance(leg, bool) or not isinstance(leg, int):
+            raise ValueError(f"{here}.leg = {leg!r} must be a leg number (1 for the first)")
+        lo, hi = (parse_value(row, key, dim, here) for key in ("lower", "upper"))
+        free.append((field, leg - 1, lo, hi))
+    stat = str(table.get("statistic", "R95"))
+    if stat.lower() not in _STAT_NAMES:
+        raise ValueError(f"{where}.statistic = {stat!r}; expected R95, DRMS or CEP50")
+    at = parse_value(table, "at", "time", where, "s") if "at" in table else None
+    ints = {}
+    for key, default, least in (("starts", 3, 1), ("seed", 0, 0), ("max_iterations", 200, 1)):
+        v = table.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, int) or v < least:
+            raise ValueError(f"{where}.{key} = {v!r} must be an integer >= {least}")
+        ints[key] = v
+    try:
+        _free_parameters(free, mission.trajectory)
+    except ValueError as err:
+        raise ValueError(f"{where}: {err} (legs count from 1 in the file)") from None
+    plan = DesignPlan(tuple(free), _STAT_NAMES[stat.lower()], at, **ints)
+    return mission, plan
+
+
+def design_mission(mission, plan: DesignPlan, progress=None) -> MotionDesign:
+    """:func:`design_motion` of an :class:`AidedMission` (its legs, IMU, aids, filter)."""
+    return design_motion(
+        mission.imu, mission.trajectory, free=plan.free, measurements=mission.aids,
+        duration=mission.duration, step=mission.step, filter=mission.filter,
+        initial=mission.initial, vertical=mission.vertical, earth=mission.earth,
+        statistic=plan.statistic, time=plan.time, starts=plan.starts, seed=plan.seed,
+        max_iterations=plan.max_iterations, progress=progress,
+    )  # fmt: skip
+
+
+def designed_mission_text(path, design: MotionDesign, out) -> str:
+    """The TOML of the mission file ``path`` with its legs replaced by the designed ones
+    (every number to the last bit, so ``inspro aided`` on it gives the design's numbers)
+    and no ``[design]``; relative file names are rewritten for the directory of ``out``."""
+    import os
+    from pathlib import Path
+
+    from .._files import dump_toml, read_toml
+
+    raw = read_toml(path, "mission")
+    raw.pop("design", None)
+    base, target = Path(path).resolve().parent, Path(out).resolve().parent
+    m = design.legs
+    traj = {k: v for k, v in raw["trajectory"].items() if k != "repeat"}
+    traj["legs"] = [
+        {
+            "duration": f"{float(d)!r} s",
+            "speed": f"{float(v)!r} m/s",
+            "turn": f"{float(w)!r} rad",
+            "climb": f"{float(c)!r} m",
+        }
+        for d, v, w, c in zip(m.duration, m.end_speed, m.turn, m.climb, strict=True)
+    ]
+    raw["trajectory"] = traj
+    for table in (raw.get("imu", {}), raw.get("filter", {}).get("imu", {})):
+        name = table.get("file") if isinstance(table, dict) else None
+        if isinstance(name, str) and (base / name).exists() and base != target:
+            table["file"] = os.path.relpath(base / name, target)
+    return dump_toml(raw)

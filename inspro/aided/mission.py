@@ -31,6 +31,7 @@ Schema (every value a string with its unit; see ``examples/*-aided.toml``)::
                     rate after ``from``: rate = "1 nmi/h", grace = "1 h"); statistic = R95 |
                     DRMS | CEP50
     [sources.NAME]  cost models for ``inspro budget`` (NAME in :data:`AIDED_SOURCES`)
+    [design]        the manoeuvre ``inspro design`` frees (:mod:`inspro.aided.manoeuvre`)
 """
 
 from __future__ import annotations
@@ -60,7 +61,9 @@ __all__ = [
     "load_mission",
 ]
 
-_TABLES = ("mission", "trajectory", "imu", "initial", "aid", "filter", "requirement", "sources")
+_TABLES = (
+    "mission", "trajectory", "imu", "initial", "aid", "filter", "requirement", "sources", "design",
+)  # fmt: skip
 _MISSION_KEYS = ("step", "duration", "vertical", "name", "earth")
 _TRAJ_KEYS = (
     "latitude", "longitude", "altitude", "heading", "speed", "legs", "samples_per_second",

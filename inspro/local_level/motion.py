@@ -166,7 +166,8 @@ class Legs(Motion):
         return s, (v0, acc, psi0, rate, climb_rate, h0, north0, east0)
 
     def environment(self, t, earth: Earth = WGS84) -> dict:
-        """JAX arrays at times ``t`` [s] (K,): ``lat``, ``lon``, ``alt`` (K,), ``vel``,
+        """JAX arrays at times ``t`` [s] (K,): ``north``, ``east`` (the displacement from the
+        start along the surface [m]), ``lat``, ``lon``, ``alt`` (K,), ``vel``,
         ``force``, ``euler``, ``turn_rate`` (the body's rate relative to NED, in NED [rad/s])
         (K, 3): :meth:`Trajectory.sample`'s keys and meanings plus the longitude and the rate
         (one compiled program per number of legs and of times)."""
@@ -199,6 +200,8 @@ class Legs(Motion):
         g_ned = jnp.stack([jnp.zeros_like(g), jnp.zeros_like(g), g * jnp.ones_like(lat)], -1)
         force = dvel + jnp.cross(2 * omega + rho, vel) - g_ned
         return {
+            "north": north0 + dn,
+            "east": east0 + de,
             "lat": lat,
             "lon": lon,
             "alt": alt,

@@ -1,0 +1,240 @@
+"""``inspro design MISSION.toml``: the manoeuvre before an outage that makes the INS drift
+least (the mission's ``[design]`` table: free legs, bounds, objective)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from .. import units
+from .._io import write_atomic, write_csv
+from .common import (
+    LENGTH_UNITS,
+    UsageError,
+    add_csv_flag,
+    csv_path,
+    emit,
+    fmt_time,
+    plot_path,
+    text_table,
+)
+
+#: How a free parameter is shown: (unit, SI per unit).
+_SHOWN = {
+    "duration": ("s", 1.0),
+    "end_speed": ("m/s", 1.0),
+    "turn": ("deg", units.DEG),
+    "climb": ("m", 1.0),
+}
+_FILE_NAME = {"duration": "duration", "end_speed": "speed", "turn": "turn", "climb": "climb"}
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "design",
+        help="the manoeuvre before an outage that makes the filtered INS drift least",
+        description=(
+            "Design the free legs of an aided mission (its [design] table: free leg fields "
+            "with bounds, the statistic and time to minimise; docs/guides/aided.md) by "
+            "L-BFGS-B on the exact gradient of the aided covariance. Exit status 1 when no "
+            "start converges (nothing is offered as a design then)."
+        ),
+    )
+    p.add_argument("mission", help="aided mission TOML file with a [design] table")
+    p.add_argument(
+        "--unit", default="m", choices=sorted(LENGTH_UNITS), help="length unit [default m]"
+    )
+    p.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    p.add_argument(
+        "--out", default=None, metavar="FILE", help="write the designed mission file (TOML)"
+    )
+    p.add_argument(
+        "--plot", default=None, metavar="FILE", help="draw the path and the R95 before / after"
+    )
+    add_csv_flag(p)
+    p.set_defaults(run=_run_design)
+
+
+def _label(name: str) -> str:
+    """``turn[2]`` (0-based) -> ``leg 3 turn [deg]`` (the file's numbering and unit)."""
+    field, leg = name[:-1].split("[")
+    return f"leg {int(leg) + 1} {_FILE_NAME[field]} [{_SHOWN[field][0]}]"
+
+
+def _shown(name: str, value: float) -> float:
+    return value / _SHOWN[name.split("[")[0]][1]
+
+
+def _run_design(args) -> int:
+    from ..aided import manoeuvre
+    from ..progress import TqdmProgress
+
+    plot, csv = plot_path(args), csv_path(args)
+    out = None if args.out is None else Path(args.out)
+    if out is not None and out.is_dir():
+        raise UsageError(f"--out: {args.out!r} is a directory, not a file")
+    try:
+        mission, plan = manoeuvre.load_design(args.mission)
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+    try:
+        d = manoeuvre.design_mission(mission, plan, progress=TqdmProgress(delay=3.0))
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+    scale, u = LENGTH_UNITS[args.unit], args.unit
+    stat = {"r95": "R95", "drms": "DRMS", "cep50": "CEP50"}[d.statistic]
+    learnt = d.learnt()
+    before, after = d.covariance_before, d.covariance_after
+    k_b, k_a = before.index(d.time), after.index(d.time)
+    budget = _budget_rows(before, after, k_b, k_a)
+
+    if d.converged and out is not None:
+        text = manoeuvre.designed_mission_text(args.mission, d, out)
+        write_atomic(out, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+    if d.converged and csv is not None:
+        write_csv(
+            csv,
+            {
+                "time_s": before.t,
+                f"{d.statistic}_before_m": getattr(before, d.statistic),
+                f"{d.statistic}_after_m": getattr(after, d.statistic),
+            },
+        )
+    if d.converged and plot is not None:
+        from .. import plots
+        from .._io import save_figure
+
+        fig = plots.motion_design(d, length_unit=u, title=f"Designed manoeuvre: {mission.name}")
+        save_figure(fig, plot, dpi=120)
+
+    def as_json():
+        return {
+            "mission": mission.name,
+            "statistic": stat,
+            "time_s": d.time,
+            "converged": d.converged,
+            "message": d.message,
+            "iterations": d.iterations,
+            "evaluations": d.evaluations,
+            "starts": [{"objective_m": v, "converged": c} for v, c in d.starts],
+            "objective_before_m": d.objective_before,
+            "objective_after_m": d.objective_after if d.converged else None,
+            "free": [
+                {
+                    "parameter": _label(n),
+                    "lower": _shown(n, lo),
+                    "upper": _shown(n, hi),
+                    "before": _shown(n, b),
+                    "after": _shown(n, a) if d.converged else None,
+                }
+                for n, lo, hi, b, a in zip(d.free, d.lower, d.upper, d.before, d.after, strict=True)
+            ],
+            "active_bounds": [
+                {
+                    "parameter": _label(n),
+                    "bound": side,
+                    "shadow_price_m_per_unit": p * _SHOWN[n.split("[")[0]][1],
+                }
+                for n, side, p in d.active
+            ],
+            "learnt_at_s": _learnt_time(d),
+            "learnt": {k: {"before": v[0], "after": v[1]} for k, v in learnt.items()},
+            "budget": [
+                {"source": g, "before_m": b, "after_m": a if d.converged else None}
+                for g, b, a in budget
+            ],
+        }
+
+    def as_text():
+        lines = [
+            f"inspro design: {mission.name}: minimise {stat} at {fmt_time(d.time)}, "
+            f"{len(d.free)} free parameter{'s' * (len(d.free) > 1)}, {len(d.starts)} start"
+            f"{'s' * (len(d.starts) > 1)} (the given legs first)",
+            "  starts end at: "
+            + ", ".join(
+                f"{v / scale:.4g} {u} ({'converged' if c else 'NOT converged'})"
+                for v, c in d.starts
+            ),
+        ]
+        if not d.converged:
+            lines += [
+                f"no start converged (L-BFGS-B: {d.message}): no design is offered; raise "
+                "max_iterations in [design] or narrow the bounds",
+                f"{stat} at {fmt_time(d.time)} as given: {d.objective_before / scale:.4g} {u}",
+            ]
+            return "\n".join(lines)
+        lines += [
+            f"  kept: {d.objective_after / scale:.4g} {u}, converged in {d.iterations} "
+            f"iterations, {d.evaluations} evaluations (L-BFGS-B: {d.message})",
+            "",
+            f"{stat} at {fmt_time(d.time)}: {d.objective_before / scale:.4g} {u} as given -> "
+            f"{d.objective_after / scale:.4g} {u} designed "
+            f"({100 * (d.objective_after / d.objective_before - 1):+.1f} %)",
+            "",
+        ]
+        price = {n: (side, p) for n, side, p in d.active}
+
+        def shadow(n: str) -> str:  # the gradient inside is zero to the stop rule: not shown
+            if n not in price:
+                return "inside its bounds"
+            side, p = price[n]
+            return f"{p * _SHOWN[n.split('[')[0]][1] / scale:.3g} (at its {side} bound)"
+
+        lines += text_table(
+            ["parameter", "lower", "upper", "given", "designed", f"d {stat} / d bound [{u}/unit]"],
+            [
+                [
+                    _label(n), f"{_shown(n, lo):.4g}", f"{_shown(n, hi):.4g}",
+                    f"{_shown(n, b):.4g}", f"{_shown(n, a):.4g}", shadow(n),
+                ]
+                for n, lo, hi, b, a in zip(d.free, d.lower, d.upper, d.before, d.after, strict=True)
+            ],
+            1,
+        )  # fmt: skip
+        at = _learnt_time(d)
+        lines += ["", f"what the filter knows at {fmt_time(at)} (1-sigma, given -> designed):"]
+        h = learnt["heading"]
+        lines.append(f"  heading {h[0] / units.DEG:.3g} -> {h[1] / units.DEG:.3g} deg")
+        for triad, unit in (("gyro", "deg/h"), ("accel", "ug")):
+            b = [learnt[f"{triad} {ax} bias"] for ax in "xyz"]
+            lines.append(
+                f"  {triad} bias x y z: "
+                + " ".join(f"{units.to(v[0], unit):.3g}" for v in b)
+                + " -> "
+                + " ".join(f"{units.to(v[1], unit):.3g}" for v in b)
+                + f" {unit}"
+            )
+        lines += ["", f"error budget at {fmt_time(d.time)}: horizontal 1-sigma [{u}]"]
+        lines += text_table(
+            ["source", "given", "designed"],
+            [[g, f"{b / scale:.4g}", f"{a / scale:.4g}"] for g, b, a in budget],
+            1,
+        )
+        return "\n".join(lines)
+
+    def with_out():
+        result = as_json()
+        if out is not None and d.converged:
+            result["out"] = str(out)
+        return result
+
+    emit(args, plot if d.converged else None, with_out, as_text, csv if d.converged else None)
+    if out is not None and d.converged and not args.json:
+        print(f"designed mission written to {out}")
+    return 0 if d.converged else 1
+
+
+def _learnt_time(d) -> float:
+    ends = [o for o in d.covariance_before.outages if abs(o.end - d.time) < 1e-9]
+    return ends[0].start if ends else d.time
+
+
+def _budget_rows(before, after, k_b: int, k_a: int) -> list:
+    """[(source, sigma given [m], sigma designed [m])], largest designed first."""
+    rows = []
+    for g, c in before.contributions.items():
+        a = after.contributions[g]
+        sb = math.sqrt(max(float(c[k_b, 0, 0] + c[k_b, 1, 1]), 0.0))
+        sa = math.sqrt(max(float(a[k_a, 0, 0] + a[k_a, 1, 1]), 0.0))
+        rows.append((g, sb, sa))
+    return sorted(rows, key=lambda r: -r[2])
