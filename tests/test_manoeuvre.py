@@ -179,3 +179,21 @@ def test_inspro_design_refuses_a_bad_design_table_in_one_line(tmp_path, capsys, 
     code, _, err = _cli(capsys, "design", str(path))
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert re.search(match, err), err
+
+
+def test_the_designed_drive_is_confirmed_by_the_filters_monte_carlo(designed):
+    """The actual filter run on 2000 simulated drives of the designed legs: the sample
+    variance of the north and east errors at the tunnel's exit inside the 99.9 % chi-square
+    band of the covariance's (the design's numbers are the filtered system's, not the
+    model's artefact)."""
+    import jax
+    from scipy import stats
+
+    n = 2000
+    mc = aided.aided_monte_carlo(jax.random.PRNGKey(3), IMU, designed.legs, n_samples=n, **KW)
+    lo, hi = (stats.chi2.ppf(q, n) / n for q in (0.0005, 0.9995))
+    k = mc.covariance.index(90.0)
+    for i in (0, 1):
+        ratio = mc.P[k, i, i] / mc.covariance.P[k, i, i]
+        assert lo < ratio < hi, (i, ratio)
+    assert mc.covariance.r95[k] == pytest.approx(designed.objective_after, rel=1e-12)
