@@ -197,3 +197,26 @@ def test_the_designed_drive_is_confirmed_by_the_filters_monte_carlo(designed):
         ratio = mc.P[k, i, i] / mc.covariance.P[k, i, i]
         assert lo < ratio < hi, (i, ratio)
     assert mc.covariance.r95[k] == pytest.approx(designed.objective_after, rel=1e-12)
+
+
+def test_a_limit_holds_and_its_shadow_price_is_the_objectives_derivative():
+    """A turn-rate limit of 0.02 rad/s binds both free legs; SLSQP's multipliers, summed
+    over the two (one limit moves both), equal the central difference of re-designs at
+    0.02 -+ 1e-4 rad/s (2 %)."""
+
+    def design(limit):
+        return aided.design_motion(
+            IMU, STRAIGHT, free=FREE, starts=2, limits={"turn_rate": limit}, **KW
+        )
+
+    d = design(0.02)
+    assert d.converged
+    assert np.all(np.abs(d.after) / 30.0 <= 0.02 * (1 + 1e-9))  # the limit holds
+    prices = [p for _n, side, p in d.active if side == "limit"]
+    assert len(prices) == 2 and all(p < 0 for p in prices)
+    fd = (design(0.0201).objective_after - design(0.0199).objective_after) / 2e-4
+    assert sum(prices) == pytest.approx(fd, rel=0.02)
+    with pytest.raises(ValueError, match="limits: 'yaw_rate'"):
+        aided.design_motion(IMU, STRAIGHT, free=FREE, limits={"yaw_rate": 1.0}, **KW)
+    with pytest.raises(ValueError, match="turn_rate = -1"):
+        aided.design_motion(IMU, STRAIGHT, free=FREE, limits={"turn_rate": -1.0}, **KW)

@@ -9,9 +9,13 @@ on the free fields scaled to [0, 1] by their bounds, from the given legs and fro
 ``starts - 1`` seeded random points (the straight drive is often a stationary point by
 symmetry), the best converged answer kept.
 
+With limits on the legs (turn rate, lateral and longitudinal acceleration: nonlinear in the
+free fields) the optimiser is SciPy's SLSQP with the limits' exact Jacobian, whose
+multipliers are the limits' shadow prices.
+
 Stop rule: L-BFGS-B's own, a relative decrease of the objective below ``ftol`` = 1e-10 or a
-projected gradient below ``gtol`` = 1e-8 m per unit of scaled parameter, within
-``max_iterations``; a run that stops for any other reason (the iteration limit, a line search
+projected gradient below ``gtol`` = 1e-8 m per unit of scaled parameter (SLSQP: its KKT
+test at ``ftol`` = 1e-12), within ``max_iterations``; a run that stops for any other reason (the iteration limit, a line search
 that fails) is reported as not converged, and when no start converges the result says so
 (:attr:`MotionDesign.converged` False) rather than offering an answer.
 """
@@ -21,15 +25,18 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 
+from .._config import DTYPE
 from ..earth import WGS84, Earth
 from ..local_level import Legs
 from ..progress import as_meter
 from .gradient import motion_statistic
 from .lincov import AidedCovariance, aided_covariance
 
-__all__ = ["FREE_FIELDS", "MotionDesign", "design_motion"]
+__all__ = ["FREE_FIELDS", "LIMITS", "MotionDesign", "design_motion"]
 
 #: The leg fields a design may free, and their units.
 FREE_FIELDS = {"duration": "s", "end_speed": "m/s", "turn": "rad", "climb": "m"}
@@ -48,11 +55,11 @@ class MotionDesign:
         objective_before, objective_after: the statistic [m] at ``time``.
         statistic, time: what was minimised, where [s].
         gradient: (n,) d objective / d parameter at the design [m per unit].
-        active: ``((name, "lower" | "upper", shadow price), ...)`` the bounds the design
-            presses on; the shadow price is d objective / d bound [m per unit], the
-            gradient there: positive on a lower bound, negative on an upper one (moving the
-            bound outwards by d lowers the objective by |price| d).
-        converged: True when the kept start converged (L-BFGS-B's stop rule).
+        active: ``((name, "lower" | "upper" | "limit", shadow price), ...)`` the bounds and
+            limits the design presses on; the shadow price is d objective / d bound [m per
+            unit]: positive on a lower bound, negative on an upper one and on a limit
+            (moving it outwards by d lowers the objective by |price| d).
+        converged: True when the kept start converged (the optimiser's stop rule).
         message, iterations, evaluations: L-BFGS-B's report of the kept start.
         starts: ``((objective [m], converged), ...)`` every start's end.
         covariance_before, covariance_after: the :class:`AidedCovariance` of both.
@@ -117,6 +124,7 @@ def design_motion(
     starts: int = 3,
     seed: int = 0,
     max_iterations: int = 200,
+    limits: dict | None = None,
     progress=None,
 ) -> MotionDesign:
     """The legs that minimise ``statistic`` (``"r95"``, ``"drms"``, ``"cep50"``) of the
@@ -130,7 +138,12 @@ def design_motion(
             must lie within.
         starts: the given legs and ``starts - 1`` random points within the bounds (seeded by
             ``seed``): the best converged end is kept.
-        max_iterations: L-BFGS-B's iteration limit per start.
+        max_iterations: the optimiser's iteration limit per start.
+        limits: ``{name: limit}`` on every leg with a free field, from :data:`LIMITS`:
+            ``"turn_rate"`` [rad/s], ``"lateral_acceleration"`` (speed x turn rate, at both
+            ends of the leg) and ``"longitudinal_acceleration"`` [m/s^2], each a bound on the
+            magnitude; with limits the optimiser is SLSQP (SciPy), whose multipliers give
+            each active limit's shadow price.
         progress: a :class:`inspro.progress.ProgressMeter`, told of each start's end.
         the rest: as :func:`inspro.aided.aided_covariance`.
 
@@ -184,15 +197,38 @@ def design_motion(
     u0 = (u0 - lower) / width
     rng = np.random.default_rng(seed)
     points = [u0] + [rng.uniform(0.0, 1.0, len(spec)) for _ in range(starts - 1)]
+    checked = _limits(limits)
+    limited = sorted({leg for _f, leg, _lo, _hi in spec})
+    constraint = jax.jit(lambda u: _limit_margins(legs_of(u), limited, checked))
+    jacobian = jax.jit(jax.jacfwd(lambda u: _limit_margins(legs_of(u), limited, checked)))
+
+    def legs_of(u):  # JAX, for the limits' Jacobian
+        x = jnp.asarray(lower, DTYPE) + jnp.asarray(width, DTYPE) * u
+        m = legs
+        for i, (field, leg, _lo, _hi) in enumerate(spec):
+            m = dataclasses.replace(m, **{field: getattr(m, field).at[leg].set(x[i])})
+        return m
+
     ends = []
     meter = as_meter(progress)
     meter.start(len(points), "design: starts")
     try:
         for u in points:
-            res = scipy.optimize.minimize(
-                fun, u, jac=True, method="L-BFGS-B", bounds=[(0.0, 1.0)] * len(spec),
-                options={"maxiter": max_iterations, "ftol": 1e-10, "gtol": 1e-8},
-            )  # fmt: skip
+            if checked:
+                cons = {
+                    "type": "ineq",
+                    "fun": lambda u: np.asarray(constraint(jnp.asarray(u, DTYPE))),
+                    "jac": lambda u: np.asarray(jacobian(jnp.asarray(u, DTYPE))),
+                }
+                res = scipy.optimize.minimize(
+                    fun, u, jac=True, method="SLSQP", bounds=[(0.0, 1.0)] * len(spec),
+                    constraints=[cons], options={"maxiter": max_iterations, "ftol": 1e-12},
+                )  # fmt: skip
+            else:
+                res = scipy.optimize.minimize(
+                    fun, u, jac=True, method="L-BFGS-B", bounds=[(0.0, 1.0)] * len(spec),
+                    options={"maxiter": max_iterations, "ftol": 1e-10, "gtol": 1e-8},
+                )  # fmt: skip
             ends.append(res)
             meter.update(1)
     finally:
@@ -205,12 +241,23 @@ def design_motion(
     designed = legs_at(u_best)
     v_after, g_scaled = fun(u_best)
     gradient = g_scaled / width
-    active = []
+    active, reduced = [], gradient.copy()
+    if checked and converged:
+        lam = np.asarray(best.multipliers, dtype=float)
+        margin = np.asarray(constraint(jnp.asarray(u_best, DTYPE)))
+        jac = np.asarray(jacobian(jnp.asarray(u_best, DTYPE))) / width[None, :]
+        reduced = gradient - jac.T @ lam  # what the bounds hold (the limits' part removed)
+        for j, (name, value) in enumerate(_limit_names(limited, checked)):
+            if lam[j] > 0 and abs(margin[j]) <= 1e-7 * value:
+                # a margin limit - q >= 0: raising the limit by d lowers the objective by
+                # lambda d (SLSQP's multiplier of the constraint)
+                active.append((name, "limit", -float(lam[j])))
     for i, name in enumerate(names):
         for side, at in (("lower", 0.0), ("upper", 1.0)):
             if converged and abs(u_best[i] - at) < 1e-9:
-                # the optimum moves with an active bound: d objective / d bound = g_i
-                active.append((name, side, float(gradient[i])))
+                # the optimum moves with an active bound: d objective / d bound = its part
+                # of the gradient the bound holds
+                active.append((name, side, float(reduced[i])))
     return MotionDesign(
         free=names, lower=lower, upper=upper, before=lower + width * u0,
         after=lower + width * u_best, legs=designed, given=legs, objective_before=objective_before,
@@ -220,6 +267,60 @@ def design_motion(
         starts=tuple((float(r.fun), bool(r.success)) for r in ends),
         covariance_before=before_cov, covariance_after=aided_covariance(imu, designed, **kw),
     )  # fmt: skip
+
+
+#: The limits a design may put on its legs, and their units.
+LIMITS = {
+    "turn_rate": "rad/s",
+    "lateral_acceleration": "m/s^2",
+    "longitudinal_acceleration": "m/s^2",
+}
+
+
+def _limits(limits) -> dict:
+    if limits is None:
+        return {}
+    if not isinstance(limits, dict):
+        raise ValueError(f"limits={limits!r}; expected {{name: limit}} of {', '.join(LIMITS)}")
+    for name, value in limits.items():
+        if name not in LIMITS:
+            raise ValueError(f"limits: {name!r}; expected one of {', '.join(LIMITS)}")
+        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            raise ValueError(f"limits: {name} = {value!r} {LIMITS[name]}; expected > 0")
+    return {name: float(limits[name]) for name in LIMITS if name in limits}
+
+
+def _leg_quantities(m: Legs, name: str) -> list:
+    """The quantities of every leg that limit ``name`` bounds in magnitude."""
+    v_start = jnp.concatenate([m.speed[None], m.end_speed[:-1]])
+    rate = m.turn / m.duration
+    if name == "turn_rate":
+        return [rate]
+    if name == "lateral_acceleration":
+        return [v_start * rate, m.end_speed * rate]
+    return [(m.end_speed - v_start) / m.duration]
+
+
+def _limit_margins(m: Legs, legs: list, limits: dict):
+    """limit - q and limit + q (>= 0 when the limit holds) for every limited quantity."""
+    out = []
+    for name, value in limits.items():
+        for q in _leg_quantities(m, name):
+            out += [value - q[jnp.asarray(legs)], value + q[jnp.asarray(legs)]]
+    return jnp.concatenate(out) if out else jnp.zeros(0, DTYPE)
+
+
+def _limit_names(legs: list, limits: dict) -> list:
+    """(name, limit) of every entry of :func:`_limit_margins`, in its order."""
+    out = []
+    for name, value in limits.items():
+        ends = ("start", "end") if name == "lateral_acceleration" else ("",)
+        for where in ends:
+            for sign in ("+", "-"):
+                for leg in legs:
+                    at = f" at its {where}" if where else ""
+                    out.append((f"{name} ({sign}) of leg {leg + 1}{at}", value))
+    return out
 
 
 def _free_parameters(free, legs: Legs) -> tuple:
@@ -276,7 +377,7 @@ _STAT_NAMES = {"r95": "r95", "drms": "drms", "cep50": "cep50", "95%": "r95"}
 class DesignPlan:
     """A mission file's ``[design]`` table (SI): ``free`` as :func:`design_motion` takes it
     (0-based legs), ``statistic``, ``time`` [s] (None: the end of the last outage),
-    ``starts``, ``seed``, ``max_iterations``."""
+    ``starts``, ``seed``, ``max_iterations``, ``limits`` (:data:`LIMITS`)."""
 
     free: tuple
     statistic: str = "r95"
@@ -284,6 +385,7 @@ class DesignPlan:
     starts: int = 3
     seed: int = 0
     max_iterations: int = 200
+    limits: dict | None = None
 
 
 def load_design(path):
@@ -298,6 +400,7 @@ def load_design(path):
           { leg = 2, field = "turn", lower = "-120 deg", upper = "120 deg" },
           { leg = 1, field = "speed", lower = "5 m/s", upper = "15 m/s" },
         ]
+        limits = { turn_rate = "5 deg/s", lateral_acceleration = "0.3 g" }  # optional
 
     ``leg`` counts from 1 (after ``repeat``); ``field``: duration, speed (the leg's end
     speed), turn or climb, its bounds with their units."""
@@ -310,7 +413,9 @@ def load_design(path):
     if "design" not in raw:
         raise ValueError(f"{path}: no [design] table (the free legs and their bounds)")
     table = raw["design"]
-    check_keys(table, ("statistic", "at", "starts", "seed", "max_iterations", "free"), where)
+    check_keys(
+        table, ("statistic", "at", "starts", "seed", "max_iterations", "free", "limits"), where
+    )
     if not isinstance(mission.trajectory, Legs):
         raise ValueError(
             f"{where}: the trajectory must be legs in closed form (legs = [...] without "
@@ -353,7 +458,16 @@ def load_design(path):
         _free_parameters(free, mission.trajectory)
     except ValueError as err:
         raise ValueError(f"{where}: {err} (legs count from 1 in the file)") from None
-    plan = DesignPlan(tuple(free), _STAT_NAMES[stat.lower()], at, **ints)
+    limits = table.get("limits", {})
+    check_keys(limits, tuple(LIMITS), f"{where}.limits")
+    dims = {"turn_rate": "angular rate", "lateral_acceleration": "acceleration",
+            "longitudinal_acceleration": "acceleration"}  # fmt: skip
+    parsed = {k: parse_value(limits, k, dims[k], f"{where}.limits") for k in limits}
+    try:
+        _limits(parsed)
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from None
+    plan = DesignPlan(tuple(free), _STAT_NAMES[stat.lower()], at, **ints, limits=parsed or None)
     return mission, plan
 
 
@@ -364,7 +478,7 @@ def design_mission(mission, plan: DesignPlan, progress=None) -> MotionDesign:
         duration=mission.duration, step=mission.step, filter=mission.filter,
         initial=mission.initial, vertical=mission.vertical, earth=mission.earth,
         statistic=plan.statistic, time=plan.time, starts=plan.starts, seed=plan.seed,
-        max_iterations=plan.max_iterations, progress=progress,
+        max_iterations=plan.max_iterations, limits=plan.limits, progress=progress,
     )  # fmt: skip
 
 

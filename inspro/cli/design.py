@@ -172,7 +172,7 @@ def _run_design(args) -> int:
             f"({100 * (d.objective_after / d.objective_before - 1):+.1f} %)",
             "",
         ]
-        price = {n: (side, p) for n, side, p in d.active}
+        price = {n: (side, p) for n, side, p in d.active if side != "limit"}
 
         def shadow(n: str) -> str:  # the gradient inside is zero to the stop rule: not shown
             if n not in price:
@@ -192,6 +192,10 @@ def _run_design(args) -> int:
             1,
         )  # fmt: skip
         at = _learnt_time(d)
+        held = [(n, p) for n, side, p in d.active if side == "limit"]
+        if held:
+            lines += ["", f"limits the design presses on (d {stat} / d limit, SI units):"]
+            lines += [f"  {n}: {p / scale:.3g} {u} per unit" for n, p in held]
         lines += ["", f"what the filter knows at {fmt_time(at)} (1-sigma, given -> designed):"]
         h = learnt["heading"]
         lines.append(f"  heading {h[0] / units.DEG:.3g} -> {h[1] / units.DEG:.3g} deg")
