@@ -14,9 +14,10 @@ respect to every leg's duration, end speed, turn and climb and the start.
 
 from __future__ import annotations
 
+import math
+
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from .._config import DTYPE
 from .._uncertainty import radial_quantile
@@ -52,7 +53,8 @@ def motion_statistic(
 
     The motion it is given fixes the number of legs, the time grid (``duration``, default
     the legs' total, and ``step``) and the exact discretisation's plan (with a margin for
-    nearby motions); a motion shorter than the grid continues its last leg.
+    nearby motions); a motion shorter than the grid continues its last leg. The run stops
+    at ``time``: the filter is causal, so the steps after it cannot change the statistic.
 
     Examples:
         >>> import jax, math
@@ -73,6 +75,8 @@ def motion_statistic(
         )
     if statistic not in _STATISTICS:
         raise ValueError(f"statistic={statistic!r}; expected one of {', '.join(_STATISTICS)}")
+    if time is not None:  # the run stops there: later steps cannot change the statistic
+        duration = _on_grid(time, step, motion.span if duration is None else duration)
     run = lincov.merged(
         lincov.prepare_run(
             imu, motion, measurements, duration, step, filter, initial, vertical,
@@ -80,7 +84,7 @@ def motion_statistic(
         )
     )  # fmt: skip
     spec = run.spec._replace(constant=False)  # the motion varies, even from rest
-    k = len(run.t) - 1 if time is None else _grid_index(run.t, time)
+    k = len(run.t) - 1
     dn = run.d[: run.n_nav]
     unscale = jnp.asarray(1.0 / (dn[:2, None] * dn[None, :2]), DTYPE)
     fixed = (jnp.asarray(run.t, DTYPE), earth, run.xs[3], run.arrays, unscale)
@@ -124,10 +128,11 @@ _value_jit = jax.jit(_value, static_argnames=_STATIC)
 _value_and_grad_jit = jax.jit(jax.value_and_grad(_value), static_argnames=_STATIC)
 
 
-def _grid_index(t: np.ndarray, time: float) -> int:
-    k = int(np.argmin(np.abs(t - time)))
-    if abs(t[k] - time) > 1e-9 * max(1.0, abs(time)):
+def _on_grid(time, step: float, horizon: float) -> float:
+    """``time`` [s] as a whole number of steps within the horizon, or a ValueError."""
+    n = round(time / step) if isinstance(time, int | float) and math.isfinite(time) else -1
+    if n < 1 or abs(n * step - time) > 1e-9 * max(1.0, abs(time)) or time > horizon * (1 + 1e-12):
         raise ValueError(
-            f"time={time!r} s is not on the grid (0 to {t[-1]:g} s every {t[1] - t[0]:g} s)"
+            f"time={time!r} s is not on the grid ({step:g} to {horizon:g} s every {step:g} s)"
         )
-    return k
+    return n * step
