@@ -220,3 +220,30 @@ def test_a_limit_holds_and_its_shadow_price_is_the_objectives_derivative():
         aided.design_motion(IMU, STRAIGHT, free=FREE, limits={"yaw_rate": 1.0}, **KW)
     with pytest.raises(ValueError, match="turn_rate = -1"):
         aided.design_motion(IMU, STRAIGHT, free=FREE, limits={"turn_rate": -1.0}, **KW)
+
+
+def test_the_rms_over_an_outage_and_the_worst_of_several_are_the_covariances():
+    """over='rms' is the RMS of R95 over the steps after the outage began, over='worst' the
+    largest R95 at the outages' ends: both equal those of aided_covariance (1e-12), and their
+    gradients central differences of it (1e-5)."""
+    gnss = aided.GNSSPosition(sigma=1.0, rate=0.5, outages=[(20.0, 30.0), (60.0, 90.0)])
+    kw = {**KW, "measurements": [gnss]}
+    c = aided.aided_covariance(IMU, STRAIGHT, **kw)
+    inside = (c.t > 60.0) & (c.t <= 90.0)
+    rms = aided.motion_statistic(IMU, STRAIGHT, over="rms", **kw)
+    worst = aided.motion_statistic(IMU, STRAIGHT, over="worst", **kw)
+    assert float(rms(STRAIGHT)) == pytest.approx(np.sqrt(np.mean(c.r95[inside] ** 2)), rel=1e-12)
+    assert float(worst(STRAIGHT)) == pytest.approx(max(o.r95 for o in c.outages), rel=1e-12)
+    moved = dataclasses.replace(STRAIGHT, turn=STRAIGHT.turn.at[0].set(0.4))
+    _v, g = rms.value_and_grad(moved)
+
+    def at(turn):
+        m = dataclasses.replace(STRAIGHT, turn=STRAIGHT.turn.at[0].set(turn))
+        r = aided.aided_covariance(IMU, m, **kw).r95
+        return np.sqrt(np.mean(r[inside] ** 2))
+
+    assert float(g.turn[0]) == pytest.approx((at(0.4 + 1e-4) - at(0.4 - 1e-4)) / 2e-4, rel=1e-5)
+    with pytest.raises(ValueError, match="over='rms': no outage ends at 80 s"):
+        aided.motion_statistic(IMU, STRAIGHT, over="rms", time=80.0, **kw)
+    with pytest.raises(ValueError, match="over='mean'"):
+        aided.motion_statistic(IMU, STRAIGHT, over="mean", **kw)

@@ -18,6 +18,7 @@ import math
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .._config import DTYPE
 from .._uncertainty import radial_quantile
@@ -45,11 +46,16 @@ def motion_statistic(
     earth: Earth = WGS84,
     statistic: str = "r95",
     time: float | None = None,
+    over: str = "end",
 ) -> MotionStatistic:
     """The function motion -> ``statistic`` [m] of the true horizontal error at ``time`` [s]
     (default: the end), the rest of the run as :func:`inspro.aided.aided_covariance` takes
     it; jit-compiled, differentiable (``jax.grad`` gives a :class:`Legs` of derivatives;
     :meth:`MotionStatistic.value_and_grad` both at once).
+
+    ``over``: ``"end"`` the statistic at ``time``; ``"rms"`` its RMS over the outage that
+    ends at ``time`` (the steps after its start); ``"worst"`` its largest value at the end
+    of every outage up to ``time`` (default for both: the last outage's end).
 
     The motion it is given fixes the number of legs, the time grid (``duration``, default
     the legs' total, and ``step``) and the exact discretisation's plan (with a margin for
@@ -75,6 +81,13 @@ def motion_statistic(
         )
     if statistic not in _STATISTICS:
         raise ValueError(f"statistic={statistic!r}; expected one of {', '.join(_STATISTICS)}")
+    if over not in _OVER:
+        raise ValueError(f"over={over!r}; expected one of {', '.join(_OVER)}")
+    spans = sorted({w for mz in measurements for w in mz.outages})
+    if over != "end" and time is None:
+        if not spans:
+            raise ValueError(f"over={over!r} needs an outage: the aids have none")
+        time = spans[-1][1]
     if time is not None:  # the run stops there: later steps cannot change the statistic
         duration = _on_grid(time, step, motion.span if duration is None else duration)
     run = lincov.merged(
@@ -84,19 +97,19 @@ def motion_statistic(
         )
     )  # fmt: skip
     spec = run.spec._replace(constant=False)  # the motion varies, even from rest
-    k = len(run.t) - 1
+    ks, reduce = _indices(run.t, spans, over, run.step)
     dn = run.d[: run.n_nav]
     unscale = jnp.asarray(1.0 / (dn[:2, None] * dn[None, :2]), DTYPE)
     fixed = (jnp.asarray(run.t, DTYPE), earth, run.xs[3], run.arrays, unscale)
-    return MotionStatistic(spec, run.n_nav, k, statistic, fixed, motion.duration.shape[0])
+    return MotionStatistic(spec, run.n_nav, ks, reduce, statistic, fixed, motion.duration.shape[0])
 
 
 class MotionStatistic:
     """motion -> the statistic [m] (:func:`motion_statistic`); one compiled program per
     structure, shared by every statistic of the same shapes."""
 
-    def __init__(self, spec, n_nav: int, k: int, statistic: str, fixed: tuple, n_legs: int):
-        self._static = dict(spec=spec, n_nav=n_nav, k=k, statistic=statistic)
+    def __init__(self, spec, n_nav, ks, reduce, statistic: str, fixed: tuple, n_legs: int):
+        self._static = dict(spec=spec, n_nav=n_nav, ks=ks, reduce=reduce, statistic=statistic)
         self._fixed, self._n_legs = fixed, n_legs
 
     def _check(self, m) -> None:
@@ -114,16 +127,41 @@ class MotionStatistic:
         return _value_and_grad_jit(m, *self._fixed, **self._static)
 
 
-def _value(m, t, earth, masks, arrays, unscale, *, spec, n_nav, k, statistic):
+def _value(m, t, earth, masks, arrays, unscale, *, spec, n_nav, ks, reduce, statistic):
     env, end, omega = step_environment(m, t, earth)
     true = lincov.run_steps(spec, (env, end, omega, masks), arrays, n_nav, remat=True)[0]
-    p = true[k].sum(axis=0)[:2, :2] * unscale
+    p = true[jnp.asarray(ks)].sum(axis=1)[:, :2, :2] * unscale
     if statistic == "drms":
-        return jnp.sqrt(p[0, 0] + p[1, 1])
-    return radial_quantile(p, 0.5 if statistic == "cep50" else 0.95)
+        values = jnp.sqrt(p[:, 0, 0] + p[:, 1, 1])
+    else:
+        values = radial_quantile(p, 0.5 if statistic == "cep50" else 0.95)
+    if reduce == "rms":
+        return jnp.sqrt(jnp.mean(values**2))
+    return jnp.max(values)  # one value ("end") or the worst
 
 
-_STATIC = ("spec", "n_nav", "k", "statistic")
+def _indices(t: np.ndarray, spans: list, over: str, step: float) -> tuple[tuple, str]:
+    """The grid indices the statistic is taken at, and how they combine."""
+    last = len(t) - 1
+    if over == "end":
+        return (last,), "max"
+    ends = [round(b / step) for _a, b in spans if round(b / step) <= last]
+    if over == "worst":
+        if not ends:
+            raise ValueError(f"over='worst': no outage ends by {t[-1]:g} s")
+        return tuple(ends), "max"
+    here = [(a, b) for a, b in spans if round(b / step) == last]
+    if not here:
+        raise ValueError(
+            f"over='rms': no outage ends at {t[-1]:g} s (outages: "
+            f"{', '.join(f'{a:g}-{b:g} s' for a, b in spans) or 'none'})"
+        )
+    first = round(here[0][0] / step) + 1  # the steps after the outage began
+    return tuple(range(first, last + 1)), "rms"
+
+
+_OVER = ("end", "rms", "worst")
+_STATIC = ("spec", "n_nav", "ks", "reduce", "statistic")
 _value_jit = jax.jit(_value, static_argnames=_STATIC)
 _value_and_grad_jit = jax.jit(jax.value_and_grad(_value), static_argnames=_STATIC)
 

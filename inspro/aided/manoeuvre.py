@@ -53,7 +53,8 @@ class MotionDesign:
         legs: the designed :class:`~inspro.local_level.Legs` (the given ones if nothing
             converged); given: the legs as given.
         objective_before, objective_after: the statistic [m] at ``time``.
-        statistic, time: what was minimised, where [s].
+        statistic, time, over: what was minimised, up to when [s], and how
+            (:func:`motion_statistic`).
         gradient: (n,) d objective / d parameter at the design [m per unit].
         active: ``((name, "lower" | "upper" | "limit", shadow price), ...)`` the bounds and
             limits the design presses on; the shadow price is d objective / d bound [m per
@@ -76,6 +77,7 @@ class MotionDesign:
     objective_after: float
     statistic: str
     time: float
+    over: str
     gradient: np.ndarray
     active: tuple
     converged: bool
@@ -121,6 +123,7 @@ def design_motion(
     earth: Earth = WGS84,
     statistic: str = "r95",
     time: float | None = None,
+    over: str = "end",
     starts: int = 3,
     seed: int = 0,
     max_iterations: int = 200,
@@ -145,6 +148,8 @@ def design_motion(
             magnitude; with limits the optimiser is SLSQP (SciPy), whose multipliers give
             each active limit's shadow price.
         progress: a :class:`inspro.progress.ProgressMeter`, told of each start's end.
+        over: ``"end"``, ``"rms"`` (over the outage that ends at ``time``) or ``"worst"``
+            (of every outage's end up to ``time``): :func:`motion_statistic`.
         the rest: as :func:`inspro.aided.aided_covariance`.
 
     Examples:
@@ -175,7 +180,7 @@ def design_motion(
     before_cov = aided_covariance(imu, legs, **kw)
     if time is None:
         time = before_cov.outages[-1].end if before_cov.outages else float(before_cov.t[-1])
-    value = motion_statistic(imu, legs, statistic=statistic, time=time, **kw)
+    value = motion_statistic(imu, legs, statistic=statistic, time=time, over=over, **kw)
     names = tuple(f"{field}[{leg}]" for field, leg, _lo, _hi in spec)
     lower = np.array([lo for _f, _l, lo, _h in spec])
     upper = np.array([hi for _f, _l, _lo, hi in spec])
@@ -261,7 +266,7 @@ def design_motion(
     return MotionDesign(
         free=names, lower=lower, upper=upper, before=lower + width * u0,
         after=lower + width * u_best, legs=designed, given=legs, objective_before=objective_before,
-        objective_after=v_after, statistic=statistic, time=float(time), gradient=gradient,
+        objective_after=v_after, statistic=statistic, time=float(time), over=over, gradient=gradient,
         active=tuple(active), converged=converged, message=str(best.message),
         iterations=int(best.nit), evaluations=int(best.nfev),
         starts=tuple((float(r.fun), bool(r.success)) for r in ends),
@@ -386,6 +391,7 @@ class DesignPlan:
     seed: int = 0
     max_iterations: int = 200
     limits: dict | None = None
+    over: str = "end"
 
 
 def load_design(path):
@@ -394,6 +400,7 @@ def load_design(path):
 
         [design]
         statistic = "R95"          # R95 (default) | DRMS | CEP50
+        over = "end"               # end (default) | rms (over the outage) | worst (outages)
         at = "3 min"               # default: the end of the last outage
         starts = 3                 # the given legs and 2 seeded random points
         free = [
@@ -414,7 +421,9 @@ def load_design(path):
         raise ValueError(f"{path}: no [design] table (the free legs and their bounds)")
     table = raw["design"]
     check_keys(
-        table, ("statistic", "at", "starts", "seed", "max_iterations", "free", "limits"), where
+        table,
+        ("statistic", "over", "at", "starts", "seed", "max_iterations", "free", "limits"),
+        where,
     )
     if not isinstance(mission.trajectory, Legs):
         raise ValueError(
@@ -467,7 +476,12 @@ def load_design(path):
         _limits(parsed)
     except ValueError as err:
         raise ValueError(f"{where}: {err}") from None
-    plan = DesignPlan(tuple(free), _STAT_NAMES[stat.lower()], at, **ints, limits=parsed or None)
+    over = str(table.get("over", "end"))
+    if over not in ("end", "rms", "worst"):
+        raise ValueError(f"{where}.over = {over!r}; expected end, rms or worst")
+    plan = DesignPlan(
+        tuple(free), _STAT_NAMES[stat.lower()], at, **ints, limits=parsed or None, over=over
+    )
     return mission, plan
 
 
@@ -477,7 +491,8 @@ def design_mission(mission, plan: DesignPlan, progress=None) -> MotionDesign:
         mission.imu, mission.trajectory, free=plan.free, measurements=mission.aids,
         duration=mission.duration, step=mission.step, filter=mission.filter,
         initial=mission.initial, vertical=mission.vertical, earth=mission.earth,
-        statistic=plan.statistic, time=plan.time, starts=plan.starts, seed=plan.seed,
+        statistic=plan.statistic, time=plan.time, over=plan.over, starts=plan.starts,
+        seed=plan.seed,
         max_iterations=plan.max_iterations, limits=plan.limits, progress=progress,
     )  # fmt: skip
 

@@ -83,6 +83,11 @@ def _run_design(args) -> int:
         raise UsageError(str(err)) from None
     scale, u = LENGTH_UNITS[args.unit], args.unit
     stat = {"r95": "R95", "drms": "DRMS", "cep50": "CEP50"}[d.statistic]
+    what = {
+        "end": f"{stat} at {fmt_time(d.time)}",
+        "rms": f"the RMS of {stat} over the outage that ends at {fmt_time(d.time)}",
+        "worst": f"the worst {stat} at the end of the outages up to {fmt_time(d.time)}",
+    }[d.over]
     learnt = d.learnt()
     before, after = d.covariance_before, d.covariance_after
     k_b, k_a = before.index(d.time), after.index(d.time)
@@ -111,6 +116,7 @@ def _run_design(args) -> int:
         return {
             "mission": mission.name,
             "statistic": stat,
+            "over": d.over,
             "time_s": d.time,
             "converged": d.converged,
             "message": d.message,
@@ -147,7 +153,7 @@ def _run_design(args) -> int:
 
     def as_text():
         lines = [
-            f"inspro design: {mission.name}: minimise {stat} at {fmt_time(d.time)}, "
+            f"inspro design: {mission.name}: minimise {what}, "
             f"{len(d.free)} free parameter{'s' * (len(d.free) > 1)}, {len(d.starts)} start"
             f"{'s' * (len(d.starts) > 1)} (the given legs first)",
             "  starts end at: "
@@ -160,14 +166,14 @@ def _run_design(args) -> int:
             lines += [
                 f"no start converged (L-BFGS-B: {d.message}): no design is offered; raise "
                 "max_iterations in [design] or narrow the bounds",
-                f"{stat} at {fmt_time(d.time)} as given: {d.objective_before / scale:.4g} {u}",
+                f"{what} as given: {d.objective_before / scale:.4g} {u}",
             ]
             return "\n".join(lines)
         lines += [
             f"  kept: {d.objective_after / scale:.4g} {u}, converged in {d.iterations} "
             f"iterations, {d.evaluations} evaluations (L-BFGS-B: {d.message})",
             "",
-            f"{stat} at {fmt_time(d.time)}: {d.objective_before / scale:.4g} {u} as given -> "
+            f"{what}: {d.objective_before / scale:.4g} {u} as given -> "
             f"{d.objective_after / scale:.4g} {u} designed "
             f"({100 * (d.objective_after / d.objective_before - 1):+.1f} %)",
             "",
