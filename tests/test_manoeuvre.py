@@ -247,3 +247,18 @@ def test_the_rms_over_an_outage_and_the_worst_of_several_are_the_covariances():
         aided.motion_statistic(IMU, STRAIGHT, over="rms", time=80.0, **kw)
     with pytest.raises(ValueError, match="over='mean'"):
         aided.motion_statistic(IMU, STRAIGHT, over="mean", **kw)
+
+
+@pytest.mark.parametrize(
+    "out, match",
+    [
+        ("/nonexistent-dir/d.toml", "does not exist"),
+        ("d.txt", "ending in .toml"),
+        (".", "directory"),
+    ],
+)
+def test_inspro_design_refuses_a_bad_out_before_designing(tmp_path, capsys, out, match):
+    path = tmp_path / "drive.toml"
+    path.write_text(MISSION)
+    code, _, err = _cli(capsys, "design", str(path), "--out", out)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and match in err, err

@@ -72,7 +72,11 @@ def _run_design(args) -> int:
     plot, csv = plot_path(args), csv_path(args)
     out = None if args.out is None else Path(args.out)
     if out is not None and out.is_dir():
-        raise UsageError(f"--out: {args.out!r} is a directory, not a file")
+        raise UsageError(f"--out {args.out!r}: a directory, not a file")
+    if out is not None and not out.parent.is_dir():
+        raise UsageError(f"--out {args.out!r}: directory {str(out.parent)!r} does not exist")
+    if out is not None and out.suffix != ".toml":
+        raise UsageError(f"--out {args.out!r}: expected a file ending in .toml (a mission)")
     try:
         mission, plan = manoeuvre.load_design(args.mission)
     except ValueError as err:
