@@ -86,6 +86,7 @@ def test_a_parameter_the_outage_does_not_depend_on_is_left_alone():
         ([("duration", 0, 0.0, 40.0)], "must be > 0"),
         ([("turn", 0, -1.0, 1.0), ("turn", 0, -1.0, 1.0)], "named twice"),
         ([], "free is empty"),
+        ([("duration", 2, 5.0, 40.0), ("duration", 3, 5.0, 40.0)], "legs last 70 s, less than"),
     ],
 )
 def test_bad_designs_are_refused_with_the_argument_named(free, match):

@@ -178,6 +178,15 @@ def design_motion(
         initial=initial, vertical=vertical, baro_time_constant=baro_time_constant, earth=earth,
     )  # fmt: skip
     before_cov = aided_covariance(imu, legs, **kw)
+    shortest = float(np.sum(legs.duration)) - sum(
+        float(legs.duration[leg]) - lo for f, leg, lo, _hi in spec if f == "duration"
+    )
+    if shortest < float(before_cov.t[-1]) * (1 - 1e-12):
+        raise ValueError(
+            f"free: with the durations at their lower bounds the legs last {shortest:g} s, "
+            f"less than the analysis ({float(before_cov.t[-1]):g} s): raise the lower bounds "
+            "or add a last leg (past its end a leg would go on ramping and turning)"
+        )
     if time is None:
         time = before_cov.outages[-1].end if before_cov.outages else float(before_cov.t[-1])
     value = motion_statistic(imu, legs, statistic=statistic, time=time, over=over, **kw)
