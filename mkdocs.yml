@@ -68,6 +68,7 @@ nav:
       - 04 Budget trade-offs: notebooks/04_budget_tradeoffs.ipynb
       - 05 Aided trade-offs: notebooks/05_aided_tradeoffs.ipynb
       - 06 From an Allan log to a budget: notebooks/06_allan_to_budget.ipynb
+      - 07 Designing the manoeuvre: notebooks/07_designing_the_manoeuvre.ipynb
   - Physics: physics.md
   - API reference:
       - inspro, units, earth: api/core.md
