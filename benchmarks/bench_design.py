@@ -23,7 +23,7 @@ import platform
 import time
 
 import jax
-from bench_aided import INIT, LAT, TRUTH
+from bench_aided import INIT, LAT, TRUTH, timed
 
 from inspro import aided
 from inspro.local_level import Legs
@@ -38,16 +38,6 @@ def car_legs() -> Legs:
     return Legs.build(LAT, block * 6, speed=15.0)
 
 
-def timed(fn, repeat: int = 3):
-    fn()
-    best = math.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
-
-
 def main() -> None:
     print(f"inspro design benchmark, {datetime.date.today().isoformat()}")
     print(
@@ -60,9 +50,9 @@ def main() -> None:
     cov = aided.aided_covariance(TRUTH, legs, budget=False, **kw)
     worst = max(cov.outages, key=lambda o: o.r95)
     r95 = aided.motion_statistic(TRUTH, legs, time=worst.end, **kw)
-    t_one, value = timed(lambda: jax.block_until_ready(r95(legs)))
+    t_one, value = timed(lambda: jax.block_until_ready(r95(legs)), repeat=3)
     print(f"\n1) R95 at {worst.end:.0f} s, one run: {t_one:.2f} s warm (R95 {float(value):.3f} m)")
-    t_vg, (_v, g) = timed(lambda: jax.block_until_ready(r95.value_and_grad(legs)))
+    t_vg, (_v, g) = timed(lambda: jax.block_until_ready(r95.value_and_grad(legs)), repeat=3)
     print(
         f"2) value + gradient w.r.t. all {5 + 4 * legs.duration.shape[0]} leg fields: {t_vg:.2f} s "
         f"warm = {t_vg / t_one:.1f}x run 1 (target 3x); largest d R95 / d turn "

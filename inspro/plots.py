@@ -567,7 +567,7 @@ def motion_design(design, *, length_unit: str = "m", title: str | None = None) -
         ax2.axvspan(
             o.start / k, o.end / k, color="0.9", zorder=0, label="outage" * (n == 0) or None
         )
-    stat = {"r95": "R95", "drms": "DRMS", "cep50": "CEP50"}[design.statistic]
+    stat = design.statistic.upper()
     ax2.plot(th, getattr(before, design.statistic) / scale, color="0.55", lw=1.4, label="as given")
     ax2.plot(th, getattr(after, design.statistic) / scale, color="C0", lw=1.4, label="designed")
     ax2.axvline(design.time / k, color="k", lw=0.8, ls=":", label="minimised here")

@@ -5,6 +5,7 @@ physics of heading observability, a parameter the objective does not depend on."
 import dataclasses
 import json
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -263,3 +264,20 @@ def test_inspro_design_refuses_a_bad_out_before_designing(tmp_path, capsys, out,
     path.write_text(MISSION)
     code, _, err = _cli(capsys, "design", str(path), "--out", out)
     assert code == 2 and len(err.strip().splitlines()) == 1 and match in err, err
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted(Path(__file__).parent.parent.glob("examples/*.toml"))
+    + sorted(Path(__file__).parent.parent.glob("inspro/data/**/*.toml")),
+    ids=lambda p: p.name,
+)
+def test_the_toml_writer_reads_back_equal(path):
+    """The designed mission is written by _files.dump_toml: every example and built-in file
+    through it reads back to the same tables, values and types."""
+    import tomllib
+
+    from inspro._files import dump_toml
+
+    raw = tomllib.loads(path.read_text())
+    assert tomllib.loads(dump_toml(raw)) == raw

@@ -343,11 +343,10 @@ def _environment(trajectory_or_latitude, t, attitude, earth: Earth):
         traj = trajectory_or_latitude
         mids = 0.5 * (t[1:] + t[:-1])
         env = traj.sample(mids, earth)
-        end = traj.sample(t[1:], earth)
+        at = traj.sample(t, earth)
+        end = {k: v[1:] for k, v in at.items()}
         h = min(0.05, 0.25 * float(t[1] - t[0]))
-        c = np.asarray(local_level.dcm(jnp.asarray(traj.sample(t, earth)["euler"], DTYPE)))
-        turned = local_level.rotation_vector(jnp.einsum("kij,klj->kil", c[1:], c[:-1]))
-        omega = np.asarray(turned) / np.diff(t)[:, None]  # each step's mean turn rate
+        omega = local_level.mean_turn_rate(jnp.asarray(at["euler"], DTYPE), jnp.asarray(t, DTYPE))
         end["rate"] = traj.body_rate(t[1:], earth, h)
         return (
             False,

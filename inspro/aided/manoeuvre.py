@@ -61,7 +61,7 @@ class MotionDesign:
             unit]: positive on a lower bound, negative on an upper one and on a limit
             (moving it outwards by d lowers the objective by |price| d).
         converged: True when the kept start converged (the optimiser's stop rule).
-        message, iterations, evaluations: L-BFGS-B's report of the kept start.
+        message, iterations, evaluations: the optimiser's report of the kept start.
         starts: ``((objective [m], converged), ...)`` every start's end.
         covariance_before, covariance_after: the :class:`AidedCovariance` of both.
     """
@@ -88,13 +88,17 @@ class MotionDesign:
     covariance_before: AidedCovariance = dataclasses.field(repr=False)
     covariance_after: AidedCovariance = dataclasses.field(repr=False)
 
+    @property
+    def learnt_at(self) -> float:
+        """The start of the outage that ends at the design's time [s], else that time."""
+        ends = [o for o in self.covariance_before.outages if abs(o.end - self.time) < 1e-9]
+        return ends[0].start if ends else self.time
+
     def learnt(self, time: float | None = None) -> dict:
-        """``{state: (sigma before, sigma after)}`` at ``time`` [s] (default: the start of
-        the outage that ends at the design's time, else that time): the heading [rad] and
-        the gyro [rad/s] and accelerometer [m/s^2] bias estimation errors."""
-        if time is None:
-            ends = [o for o in self.covariance_before.outages if abs(o.end - self.time) < 1e-9]
-            time = ends[0].start if ends else self.time
+        """``{state: (sigma before, sigma after)}`` at ``time`` [s] (default
+        :attr:`learnt_at`): the heading [rad] and the gyro [rad/s] and accelerometer
+        [m/s^2] bias estimation errors."""
+        time = self.learnt_at if time is None else time
         out: dict[str, list[float]] = {}
         for label, cov in (("before", self.covariance_before), ("after", self.covariance_after)):
             k = cov.index(time)
@@ -195,8 +199,8 @@ def design_motion(
     upper = np.array([hi for _f, _l, _lo, hi in spec])
     width = upper - lower
 
-    def legs_at(u):
-        x = lower + width * np.asarray(u, dtype=float)
+    def legs_at(u):  # the legs at scaled values u (NumPy or traced: the limits' Jacobian)
+        x = jnp.asarray(lower, DTYPE) + jnp.asarray(width, DTYPE) * jnp.asarray(u, DTYPE)
         m = legs
         for i, (field, leg, _lo, _hi) in enumerate(spec):
             m = dataclasses.replace(m, **{field: getattr(m, field).at[leg].set(x[i])})
@@ -213,15 +217,11 @@ def design_motion(
     points = [u0] + [rng.uniform(0.0, 1.0, len(spec)) for _ in range(starts - 1)]
     checked = _limits(limits)
     limited = sorted({leg for _f, leg, _lo, _hi in spec})
-    constraint = jax.jit(lambda u: _limit_margins(legs_of(u), limited, checked))
-    jacobian = jax.jit(jax.jacfwd(lambda u: _limit_margins(legs_of(u), limited, checked)))
 
-    def legs_of(u):  # JAX, for the limits' Jacobian
-        x = jnp.asarray(lower, DTYPE) + jnp.asarray(width, DTYPE) * u
-        m = legs
-        for i, (field, leg, _lo, _hi) in enumerate(spec):
-            m = dataclasses.replace(m, **{field: getattr(m, field).at[leg].set(x[i])})
-        return m
+    def margins(u):
+        return _limit_margins(legs_at(u), limited, checked)
+
+    constraint, jacobian = jax.jit(margins), jax.jit(jax.jacfwd(margins))
 
     ends = []
     meter = as_meter(progress)
@@ -249,7 +249,7 @@ def design_motion(
         meter.close()
     done = [r for r in ends if r.success]
     best = min(done or ends, key=lambda r: r.fun)
-    objective_before = float(fun(u0)[0])
+    objective_before = float(fun(u0)[0])  # the same program as the after (to the bit)
     converged = bool(done)
     u_best = np.asarray(best.x) if converged else u0
     designed = legs_at(u_best)

@@ -3,7 +3,6 @@ least (the mission's ``[design]`` table: free legs, bounds, objective)."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 from .. import units
@@ -86,7 +85,7 @@ def _run_design(args) -> int:
     except ValueError as err:
         raise UsageError(str(err)) from None
     scale, u = LENGTH_UNITS[args.unit], args.unit
-    stat = {"r95": "R95", "drms": "DRMS", "cep50": "CEP50"}[d.statistic]
+    stat = d.statistic.upper()
     what = {
         "end": f"{stat} at {fmt_time(d.time)}",
         "rms": f"the RMS of {stat} over the outage that ends at {fmt_time(d.time)}",
@@ -94,8 +93,7 @@ def _run_design(args) -> int:
     }[d.over]
     learnt = d.learnt()
     before, after = d.covariance_before, d.covariance_after
-    k_b, k_a = before.index(d.time), after.index(d.time)
-    budget = _budget_rows(before, after, k_b, k_a)
+    budget = _budget_rows(d)
 
     if d.converged and out is not None:
         text = manoeuvre.designed_mission_text(args.mission, d, out)
@@ -147,7 +145,7 @@ def _run_design(args) -> int:
                 }
                 for n, side, p in d.active
             ],
-            "learnt_at_s": _learnt_time(d),
+            "learnt_at_s": d.learnt_at,
             "learnt": {k: {"before": v[0], "after": v[1]} for k, v in learnt.items()},
             "budget": [
                 {"source": g, "before_m": b, "after_m": a if d.converged else None}
@@ -201,7 +199,7 @@ def _run_design(args) -> int:
             ],
             1,
         )  # fmt: skip
-        at = _learnt_time(d)
+        at = d.learnt_at
         held = [(n, p) for n, side, p in d.active if side == "limit"]
         if held:
             lines += ["", f"limits the design presses on (d {stat} / d limit, SI units):"]
@@ -238,17 +236,8 @@ def _run_design(args) -> int:
     return 0 if d.converged else 1
 
 
-def _learnt_time(d) -> float:
-    ends = [o for o in d.covariance_before.outages if abs(o.end - d.time) < 1e-9]
-    return ends[0].start if ends else d.time
-
-
-def _budget_rows(before, after, k_b: int, k_a: int) -> list:
-    """[(source, sigma given [m], sigma designed [m])], largest designed first."""
-    rows = []
-    for g, c in before.contributions.items():
-        a = after.contributions[g]
-        sb = math.sqrt(max(float(c[k_b, 0, 0] + c[k_b, 1, 1]), 0.0))
-        sa = math.sqrt(max(float(a[k_a, 0, 0] + a[k_a, 1, 1]), 0.0))
-        rows.append((g, sb, sa))
-    return sorted(rows, key=lambda r: -r[2])
+def _budget_rows(d) -> list:
+    """[(source, sigma given [m], sigma designed [m])] at the design's time, largest
+    designed first (each covariance's own budget table)."""
+    given = {g: s for g, s, _share in d.covariance_before.budget_table(d.time)}
+    return [(g, given[g], s) for g, s, _share in d.covariance_after.budget_table(d.time)]

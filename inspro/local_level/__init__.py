@@ -84,6 +84,7 @@ from .dynamics import baro_gains as baro_gains
 from .dynamics import dcm as dcm
 from .dynamics import error_dynamics as error_dynamics
 from .dynamics import euler_errors as euler_errors
+from .dynamics import mean_turn_rate as mean_turn_rate
 from .dynamics import rotation_vector as rotation_vector
 from .motion import Legs as Legs
 from .propagation import align as align
@@ -127,6 +128,7 @@ __all__ = [
     "growth_kinds",
     "heading_sensitivity",
     "latitude_sensitivity",
+    "mean_turn_rate",
     "modes",
     "propagate",
     "rotation_vector",

@@ -152,6 +152,14 @@ def rotation_vector(r):
     return v * factor[:, None]  # theta / sin(theta) times the axis's sin(theta)
 
 
+def mean_turn_rate(euler, t):
+    """(K - 1, 3) each step's mean turn rate [rad/s, NED]: the rotation of the body between
+    the grid times ``t`` (K,) at attitudes ``euler`` (K, 3), log(C(t_k+1) C(t_k)^T) / dt.
+    A bank entered between two times counts whole, whatever the rate it is rolled at."""
+    c = dcm(euler)
+    return rotation_vector(jnp.einsum("kij,klj->kil", c[1:], c[:-1])) / (t[1:] - t[:-1])[:, None]
+
+
 def rates(lat, alt, vel, earth):
     """(r [m] of the gravity gradient, g [m/s^2], Earth rate (3,) and transport rate (3,) in
     NED [rad/s]); on the ellipsoid the transport rate takes the radii of curvature R_N, R_E

@@ -38,8 +38,8 @@ import numpy as np
 
 from .._config import DTYPE
 from ..earth import WGS84, Earth
-from .dynamics import dcm, rates, rotation_vector
-from .trajectory import Motion, Trajectory, sample_count
+from .dynamics import dcm, mean_turn_rate, rates
+from .trajectory import Motion, Trajectory, inertial_body_rate, sample_count
 
 __all__ = ["Legs"]
 
@@ -241,7 +241,7 @@ class Legs(Motion):
         """(..., 3) the body's inertial rate in body axes [rad/s] (what the gyros sense)."""
         t = np.asarray(t, dtype=float)
         env = self.environment(t.ravel(), earth)
-        return np.asarray(inertial_body_rate(env, earth)).reshape((*t.shape, 3))
+        return np.asarray(inertial_body_rate(env, earth, env["turn_rate"])).reshape((*t.shape, 3))
 
     def to_trajectory(self, samples_per_second: float = 10.0, earth: Earth = WGS84) -> Trajectory:
         """The same path as a sampled :class:`Trajectory` (for export and plots; an analysis
@@ -274,19 +274,10 @@ def _step_environment_jit(motion: Legs, t, earth: Earth):
     keys = ("lat", "alt", "vel", "force", "euler")
     mid = motion._environment(0.5 * (t[1:] + t[:-1]), earth)
     at = motion._environment(t, earth)
-    c = dcm(at["euler"])
-    turned = rotation_vector(jnp.einsum("kij,klj->kil", c[1:], c[:-1]))
     end = {k: v[1:] for k, v in at.items()}
-    rate = inertial_body_rate(end, earth)
-    mean_rate = turned / (t[1:] - t[:-1])[:, None]
-    return {k: mid[k] for k in keys}, {**{k: end[k] for k in keys}, "rate": rate}, mean_rate
-
-
-def inertial_body_rate(env: dict, earth: Earth):
-    """(K, 3) C^T (Omega + rho + turn rate) [rad/s]: the inertial rate of the body in body
-    axes from a :meth:`Legs.environment` (JAX, differentiable)."""
-    _r, _g, omega, rho = rates(env["lat"], env["alt"], env["vel"], earth)
-    return jnp.einsum("...ji,...j->...i", dcm(env["euler"]), omega + rho + env["turn_rate"])
+    rate = inertial_body_rate(end, earth, end["turn_rate"])
+    turned = mean_turn_rate(at["euler"], t)
+    return {k: mid[k] for k in keys}, {**{k: end[k] for k in keys}, "rate": rate}, turned
 
 
 def _path_angle(climb_rate, speed):

@@ -298,13 +298,18 @@ def _dcm(euler):
 def body_rate(env: dict, earth: Earth, turn_rate=None) -> np.ndarray:
     """(..., 3) body-axis inertial angular rate C^T (Omega + rho + turn rate) [rad/s] at the
     samples ``env`` (lat, alt, vel, euler) and the turn rate (body relative to NED, in NED;
-    None: zero)."""
+    None: zero), as NumPy (:func:`inertial_body_rate` in JAX)."""
+    return np.asarray(inertial_body_rate(env, earth, turn_rate))
+
+
+def inertial_body_rate(env: dict, earth: Earth, turn_rate=None):
+    """:func:`body_rate` in JAX (traceable and differentiable)."""
     _r, _g, omega, rho = rates(
         jnp.asarray(env["lat"], DTYPE), jnp.asarray(env["alt"], DTYPE),
         jnp.asarray(env["vel"], DTYPE), earth,
     )  # fmt: skip
-    w_n = np.asarray(omega + rho) + (0.0 if turn_rate is None else np.asarray(turn_rate))
-    return np.einsum("...ji,...j->...i", np.asarray(_dcm(env["euler"])), w_n)
+    w_n = omega + rho + (0.0 if turn_rate is None else jnp.asarray(turn_rate, DTYPE))
+    return jnp.einsum("...ji,...j->...i", _dcm(env["euler"]), w_n)
 
 
 def stationary_env(latitude, attitude):
