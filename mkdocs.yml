@@ -71,7 +71,7 @@ nav:
       - 07 Designing the manoeuvre: notebooks/07_designing_the_manoeuvre.ipynb
   - Physics: physics.md
   - API reference:
-      - inspro, units, earth: api/core.md
+      - inspro, scenario, units, earth: api/core.md
       - schuler (single channel): api/schuler.md
       - local_level (3D model): api/local_level.md
       - sensors, formats, catalog: api/sensors.md

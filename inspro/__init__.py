@@ -24,6 +24,7 @@ from . import catalog as catalog
 from . import earth as earth
 from . import local_level as local_level
 from . import progress as progress
+from . import scenario as scenario
 from . import schuler as schuler
 from . import sensors as sensors
 from . import units as units
@@ -32,6 +33,7 @@ from .earth import MEAN_SPHERE as MEAN_SPHERE
 from .earth import WGS84 as WGS84
 from .earth import Earth as Earth
 from .local_level import compare_models as compare_models
+from .scenario import Scenario as Scenario
 
 
 def _version() -> str:
@@ -50,6 +52,7 @@ __all__ = [
     "WGS84",
     "Earth",
     "Growth",
+    "Scenario",
     "aided",
     "allan",
     "budget",
@@ -59,6 +62,7 @@ __all__ = [
     "formats",
     "local_level",
     "progress",
+    "scenario",
     "schuler",
     "sensors",
     "units",

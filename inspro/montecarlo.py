@@ -41,6 +41,7 @@ from . import _linear, _rng, covariance, local_level
 from ._config import DTYPE, ensure_x64
 from .earth import WGS84, Earth
 from .progress import ProgressMeter, as_meter
+from .scenario import Scenario
 from .sensors import IMUSpec
 
 __all__ = ["MonteCarlo", "monte_carlo"]
@@ -213,15 +214,17 @@ def _on_trajectory(key, imu, t, trajectory, n_samples, initial, sampler, chunk, 
                    meter, earth, model) -> MonteCarlo:  # fmt: skip
     """The Monte Carlo on a trajectory: each IMU step's exact transition and process noise
     (the aided analysis's, without aids), sampled step by step."""
+    from .aided import Aiding
     from .aided.lincov import covariance_of, prepare_run, step_matrices
 
     step = covariance.trajectory_step(t, model)
     if not isinstance(sampler, str):
         raise ValueError("on a Trajectory the sampler must be 'normal' or 'uniform'")
-    run = prepare_run(
-        imu, trajectory, (), float(np.atleast_1d(t)[-1]), step, None, initial, vertical,
-        (0.0, 0.0, 0.0), 100.0, earth,
+    scenario = Scenario(
+        imu, trajectory, duration=float(np.atleast_1d(t)[-1]), step=step,
+        initial=initial or covariance.InitialUncertainty(), vertical=vertical, earth=earth,
     )  # fmt: skip
+    run = prepare_run(scenario, Aiding())
     cov = covariance.from_aided(covariance_of(run))  # the run prepared once, for both
     flat = cov.t
     steps = jax.jit(jax.vmap(lambda x: step_matrices(run.spec, x, run.arrays)))(run.xs)
@@ -231,7 +234,7 @@ def _on_trajectory(key, imu, t, trajectory, n_samples, initial, sampler, chunk, 
         lqs = jnp.broadcast_to(_linear.cholesky_factor(steps.qd.sum(0)), phis.shape)
     else:
         lqs = jax.vmap(_linear.cholesky_factor)(steps.qd.sum(1))
-    s0 = jnp.asarray(_linear.psd_factor(np.asarray(run.arrays["p0"]).sum(0)), DTYPE)
+    s0 = jnp.asarray(_linear.psd_factor(np.asarray(run.arrays.p0).sum(0)), DTYPE)
     scale = jnp.asarray(run.d[:2], DTYPE)
     r_max_np = np.maximum(_SPAN * cov.drms, 1e-9)
     chunk = min(n_samples, 4096) if chunk is None else chunk

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from inspro import aided, covariance, sensors, units
+from inspro import WGS84, aided, covariance, sensors, units
 from inspro.local_level import Trajectory
 
 LAT = 45 * units.DEG
@@ -263,7 +263,7 @@ def test_the_lever_arm_rows_are_the_swing_of_the_antenna():
     g = aided.GNSSPosition(lever_arm=arm)
     euler = np.array([0.1, -0.2, 2.0])
     env = {"lat": LAT, "alt": 0.0, "vel": np.zeros(3), "euler": euler}
-    h = np.asarray(g.rows(env, aided.lincov.WGS84, "free"))
+    h = np.asarray(g.rows(env, WGS84, "free"))
     phi = np.array([2e-4, -1e-4, 3e-4])
     c = np.asarray(dcm(euler))
     swing = -np.cross(phi, c @ np.array(arm))  # (C~ - C) l = -[phi x] C l

@@ -154,7 +154,7 @@ LAYERS = {
                    "inspro.units", "inspro._files", "inspro._io", "inspro._table",
                    "inspro._growth", "inspro._rng", "inspro.progress", "inspro._linear"),
     "models": ("inspro.schuler", "inspro.local_level", "inspro.sensors", "inspro.catalog",
-               "inspro._cost", "inspro._uncertainty"),
+               "inspro._cost", "inspro._uncertainty", "inspro.scenario"),
     "analyses": ("inspro.aided", "inspro.covariance", "inspro.montecarlo", "inspro.allan"),
     "budget": ("inspro.budget",),
     "faces": ("inspro.cli", "inspro.plots", "inspro.report", "inspro.explore", "inspro.formats"),

@@ -11,6 +11,7 @@ study: trajectory, IMU, aids, filter design and requirements (``inspro aided``).
 """
 
 from .._uncertainty import InitialUncertainty as InitialUncertainty
+from .aiding import Aiding as Aiding
 from .design import FilterDesign as FilterDesign
 from .gradient import motion_statistic as motion_statistic
 from .lincov import AidedCovariance as AidedCovariance
@@ -46,6 +47,7 @@ __all__ = [
     "AidedCovariance",
     "AidedMission",
     "AidedMonteCarlo",
+    "Aiding",
     "BaroAltitude",
     "FilterDesign",
     "GNSSPosition",

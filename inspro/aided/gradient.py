@@ -22,10 +22,12 @@ import numpy as np
 
 from .._config import DTYPE
 from .._uncertainty import radial_quantile
-from ..earth import WGS84, Earth
 from ..local_level import Legs
 from ..local_level.motion import step_environment
+from ..scenario import Scenario
+from ..sensors import IMUSpec
 from . import lincov
+from .aiding import Aiding, scenario_and_aiding
 
 __all__ = ["MotionStatistic", "motion_statistic"]
 
@@ -33,24 +35,18 @@ _STATISTICS = ("drms", "cep50", "r95")
 
 
 def motion_statistic(
-    imu,
-    motion: Legs,
+    scenario: Scenario | IMUSpec,
+    aiding: Aiding | Legs | None = None,
+    /,
     *,
-    measurements=(),
-    duration: float | None = None,
-    step: float = 1.0,
-    filter=None,
-    initial=None,
-    vertical: str = "none",
-    baro_time_constant: float = 100.0,
-    earth: Earth = WGS84,
     statistic: str = "r95",
     time: float | None = None,
     over: str = "end",
+    **front_door,
 ) -> MotionStatistic:
     """The function motion -> ``statistic`` [m] of the true horizontal error at ``time`` [s]
-    (default: the end), the rest of the run as :func:`inspro.aided.aided_covariance` takes
-    it; jit-compiled, differentiable (``jax.grad`` gives a :class:`Legs` of derivatives;
+    (default: the end) of ``(scenario, aiding)``, whose motion is a :class:`Legs` (or the
+    keyword front door of :func:`inspro.aided.aided_covariance`); jit-compiled, differentiable (``jax.grad`` gives a :class:`Legs` of derivatives;
     :meth:`MotionStatistic.value_and_grad` both at once).
 
     ``over``: ``"end"`` the statistic at ``time``; ``"rms"`` its RMS over the outage that
@@ -74,6 +70,8 @@ def motion_statistic(
         >>> d.turn.shape
         (3,)
     """
+    scenario, aiding = scenario_and_aiding(scenario, aiding, front_door, "motion_statistic")
+    motion = scenario.motion
     if not isinstance(motion, Legs):
         raise ValueError(
             f"motion must be an inspro.local_level.Legs (a closed-form path), got "
@@ -83,24 +81,21 @@ def motion_statistic(
         raise ValueError(f"statistic={statistic!r}; expected one of {', '.join(_STATISTICS)}")
     if over not in _OVER:
         raise ValueError(f"over={over!r}; expected one of {', '.join(_OVER)}")
-    spans = sorted({w for mz in measurements for w in mz.outages})
+    spans = list(aiding.outages)
     if over != "end" and time is None:
         if not spans:
             raise ValueError(f"over={over!r} needs an outage: the aids have none")
         time = spans[-1][1]
     if time is not None:  # the run stops there: later steps cannot change the statistic
-        duration = _on_grid(time, step, motion.span if duration is None else duration)
-    run = lincov.merged(
-        lincov.prepare_run(
-            imu, motion, measurements, duration, step, filter, initial, vertical,
-            (0.0, 0.0, 0.0), baro_time_constant, earth,
+        scenario = scenario.replace(
+            duration=on_grid(time, scenario.step, float(scenario.times[-1]))
         )
-    )  # fmt: skip
+    run = lincov.merged(lincov.prepare_run(scenario, aiding))
     spec = run.spec._replace(constant=False)  # the motion varies, even from rest
-    ks, reduce = _indices(run.t, spans, over, run.step)
+    ks, reduce = statistic_indices(run.t, spans, over, run.step)
     dn = run.d[: run.n_nav]
     unscale = jnp.asarray(1.0 / (dn[:2, None] * dn[None, :2]), DTYPE)
-    fixed = (jnp.asarray(run.t, DTYPE), earth, run.xs[3], run.arrays, unscale)
+    fixed = (jnp.asarray(run.t, DTYPE), scenario.earth, run.xs[3], run.arrays, unscale)
     return MotionStatistic(spec, run.n_nav, ks, reduce, statistic, fixed, motion.duration.shape[0])
 
 
@@ -140,8 +135,9 @@ def _value(m, t, earth, masks, arrays, unscale, *, spec, n_nav, ks, reduce, stat
     return jnp.max(values)  # one value ("end") or the worst
 
 
-def _indices(t: np.ndarray, spans: list, over: str, step: float) -> tuple[tuple, str]:
-    """The grid indices the statistic is taken at, and how they combine."""
+def statistic_indices(t: np.ndarray, spans: list, over: str, step: float) -> tuple[tuple, str]:
+    """The grid indices a statistic ``over`` (``"end"``, ``"rms"``, ``"worst"``) is taken at
+    on the grid ``t`` [s] with the outages ``spans``, and how they combine."""
     last = len(t) - 1
     if over == "end":
         return (last,), "max"
@@ -166,8 +162,8 @@ _value_jit = jax.jit(_value, static_argnames=_STATIC)
 _value_and_grad_jit = jax.jit(jax.value_and_grad(_value), static_argnames=_STATIC)
 
 
-def _on_grid(time, step: float, horizon: float) -> float:
-    """``time`` [s] as a whole number of steps within the horizon, or a ValueError."""
+def on_grid(time, step: float, horizon: float) -> float:
+    """``time`` [s] as a whole number of ``step`` s within the horizon [s], or a ValueError."""
     n = round(time / step) if isinstance(time, int | float) and math.isfinite(time) else -1
     if n < 1 or abs(n * step - time) > 1e-9 * max(1.0, abs(time)) or time > horizon * (1 + 1e-12):
         raise ValueError(

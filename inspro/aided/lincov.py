@@ -30,15 +30,16 @@ from jax import lax
 
 from .. import _checks, _linear, local_level
 from .._config import DTYPE, ensure_x64
-from .._uncertainty import InitialUncertainty, radial_quantile
-from ..earth import WGS84, Earth
+from .._uncertainty import radial_quantile
+from ..earth import Earth
 from ..local_level import Legs, Motion
 from ..local_level.augmented import AugmentedModel, GroupNoise, SensorState
 from ..local_level.dynamics import STATE_INDEX
 from ..local_level.motion import step_environment
+from ..scenario import Scenario
 from ..sensors import IMUSpec
+from .aiding import Aiding, scenario_and_aiding
 from .design import FilterDesign
-from .measurements import Measurement
 
 __all__ = ["AidedCovariance", "Outage", "aided_covariance"]
 
@@ -59,10 +60,34 @@ class _Spec(NamedTuple):
     order: int
 
 
+class RunArrays(NamedTuple):
+    """The numbers of a run (a pytree of JAX arrays, traced: new values, same program).
+    Scaled coordinates: a state x is stored as d * x (``d``, ``d_f`` the truth's and the
+    filter's scales); the truth has one batch member per source group."""
+
+    earth: Earth
+    tau: jax.Array  # the baro loop's time constant [s]
+    dt: jax.Array  # the step [s]
+    d: jax.Array  # (n,) the truth's state scales
+    d_f: jax.Array  # (m,) the filter's
+    p0: jax.Array  # (groups, n, n) each group's initial covariance (scaled)
+    qc: jax.Array  # (noise groups, n, n) continuous process noise of the sensor states
+    arw2: jax.Array  # (noise groups, 3) angle random walk^2 [rad^2/s] of each group
+    vrw2: jax.Array  # (noise groups, 3) velocity random walk^2 [m^2/s^3]
+    r: jax.Array  # (groups, rows, rows) each group's measurement noise
+    p0_f: jax.Array  # (m, m) the filter's prior (scaled)
+    qc_f: jax.Array  # (m, m) its bias states' process noise
+    arw2_f: jax.Array  # (3,) its assumed angle random walk^2
+    vrw2_f: jax.Array  # (3,) its assumed velocity random walk^2
+    decay_f: jax.Array  # (m - n_nav,) 1/tau of its bias and aid states [1/s]
+    r_f: jax.Array  # (rows, rows) its assumed measurement noise
+    tmap: jax.Array  # (m, n): filter state i estimates (T x)_i
+
+
 class _Prepared(NamedTuple):
     spec: _Spec
     xs: tuple
-    arrays: dict
+    arrays: RunArrays
     t: np.ndarray
     names: tuple
     groups: list
@@ -249,42 +274,36 @@ def step_matrices(spec: _Spec, x, a):
     n_aid = len(spec.aid_decay)
     n = n_core + n_aid
     env, end, omega, mask = x
-    f_core, gm = local_level.augmented_matrix(model, env, a["earth"], a["tau"], omega)
+    f_core, gm = local_level.augmented_matrix(model, env, a.earth, a.tau, omega)
     aid = np.arange(n_core, n)
     f = jnp.zeros((n, n), DTYPE).at[:n_core, :n_core].set(f_core)
     f = f.at[aid, aid].set(-jnp.asarray(spec.aid_decay, DTYPE))
-    d, df = a["d"], a["d_f"]
+    d, df = a.d, a.d_f
     fs = d[:, None] * f / d[None, :]
     g_gyro, g_acc = gm[:, 0:3], gm[:, 3:6]
     # process noise only for the groups that have some (random constants have none)
     idx = np.asarray(spec.noisy, dtype=int)
-    nav_q = _nav_noise(g_gyro, g_acc, a["arw2"][idx], a["vrw2"][idx])
-    qc = a["qc"][idx].at[:, :n_nav, :n_nav].add(nav_q)
+    nav_q = _nav_noise(g_gyro, g_acc, a.arw2[idx], a.vrw2[idx])
+    qc = a.qc[idx].at[:, :n_nav, :n_nav].add(nav_q)
     qcs = d[None, :, None] * qc * d[None, None, :]
-    phi, qd = _linear.discretize_series(fs, qcs, a["dt"], spec.squarings, spec.order)
+    phi, qd = _linear.discretize_series(fs, qcs, a.dt, spec.squarings, spec.order)
     m = n_nav + 6 + n_aid
     ff = jnp.zeros((m, m), DTYPE).at[:n_nav, :n_nav].set(f[:n_nav, :n_nav])
     ff = ff.at[:n_nav, n_nav : n_nav + 3].set(g_gyro).at[:n_nav, n_nav + 3 : n_nav + 6].set(g_acc)
-    ff = ff.at[jnp.arange(n_nav, m), jnp.arange(n_nav, m)].set(-a["decay_f"])
-    qf = (
-        a["qc_f"]
-        .at[:n_nav, :n_nav]
-        .add(_nav_noise(g_gyro, g_acc, a["arw2_f"][None], a["vrw2_f"][None])[0])
-    )
+    ff = ff.at[jnp.arange(n_nav, m), jnp.arange(n_nav, m)].set(-a.decay_f)
+    qf = a.qc_f.at[:n_nav, :n_nav].add(_nav_noise(g_gyro, g_acc, a.arw2_f[None], a.vrw2_f[None])[0])
     ffs = df[:, None] * ff / df[None, :]
     phi_f, qd_f = _linear.discretize_series(
-        ffs, (df[:, None] * qf * df[None, :])[None], a["dt"], spec.squarings, spec.order
+        ffs, (df[:, None] * qf * df[None, :])[None], a.dt, spec.squarings, spec.order
     )
     nav_cols = jnp.array(STATE_INDEX[spec.vertical])
     blocks, col = [], 0
     for (cls, geometry), count in zip(spec.measurements, spec.aid_counts, strict=True):
         mz = cls(**dict(geometry))
-        h_nav = mz.rows(end, a["earth"], spec.vertical)[:, nav_cols]
+        h_nav = mz.rows(end, a.earth, spec.vertical)[:, nav_cols]
         h_aid = jnp.zeros((h_nav.shape[0], n_aid), DTYPE)
         if count:
-            h_aid = h_aid.at[:, col : col + count].set(
-                mz.state_rows(end, a["earth"], spec.vertical)
-            )
+            h_aid = h_aid.at[:, col : col + count].set(mz.state_rows(end, a.earth, spec.vertical))
         col += count
         blocks.append((h_nav, h_aid))
     r = sum(b[0].shape[0] for b in blocks)
@@ -293,7 +312,7 @@ def step_matrices(spec: _Spec, x, a):
     h = jnp.zeros((r, n), DTYPE).at[:, :n_nav].set(h_nav).at[:, n_core:].set(h_aid)
     h_f = jnp.zeros((r, m), DTYPE).at[:, :n_nav].set(h_nav).at[:, n_nav + 6 :].set(h_aid)
     h, h_f = h / d[None, :], h_f / df[None, :]
-    return _linear.FilteredSteps(phi, qd, phi_f, qd_f[0], h, h_f, a["r"], a["r_f"], mask)
+    return _linear.FilteredSteps(phi, qd, phi_f, qd_f[0], h, h_f, a.r, a.r_f, mask)
 
 
 def run_steps(spec: _Spec, xs, a, n_keep: int, remat: bool = False):
@@ -301,7 +320,7 @@ def run_steps(spec: _Spec, xs, a, n_keep: int, remat: bool = False):
     ``remat``: recompute each step's matrices in a reverse-mode derivative instead of keeping
     them (memory of the carry per step, not of the series' terms)."""
     maybe = jax.checkpoint if remat else (lambda f: f)
-    carry = _linear.initial(a["p0"], a["p0_f"], a["tmap"])
+    carry = _linear.initial(a.p0, a.p0_f, a.tmap)
     first = _linear.report(carry, n_keep)
 
     if spec.constant:  # the same step every time: build it once
@@ -309,7 +328,7 @@ def run_steps(spec: _Spec, xs, a, n_keep: int, remat: bool = False):
 
         @maybe
         def body(c, mask):
-            c, k = _linear.advance(c, fixed._replace(mask=mask), a["tmap"], spec.noisy)
+            c, k = _linear.advance(c, fixed._replace(mask=mask), a.tmap, spec.noisy)
             return c, (_linear.report(c, n_keep), k)
 
         _, (outs, ks) = lax.scan(body, carry, xs[3])
@@ -317,7 +336,7 @@ def run_steps(spec: _Spec, xs, a, n_keep: int, remat: bool = False):
 
         @maybe
         def body(c, x):
-            c, k = _linear.advance(c, step_matrices(spec, x, a), a["tmap"], spec.noisy)
+            c, k = _linear.advance(c, step_matrices(spec, x, a), a.tmap, spec.noisy)
             return c, (_linear.report(c, n_keep), k)
 
         _, (outs, ks) = lax.scan(body, carry, xs)
@@ -391,34 +410,26 @@ def _outage_windows(measurements, t_end):
 
 
 def aided_covariance(
-    imu: IMUSpec,
-    trajectory_or_latitude,
+    scenario: Scenario | IMUSpec,
+    aiding: Aiding | Motion | float | None = None,
+    /,
     *,
-    measurements=(),
-    duration: float | None = None,
-    step: float = 1.0,
-    filter: FilterDesign | None = None,
-    initial: InitialUncertainty | None = None,
-    vertical: str = "none",
-    attitude=(0.0, 0.0, 0.0),
-    baro_time_constant: float = 100.0,
-    earth: Earth = WGS84,
     budget: bool = True,
+    **front_door,
 ) -> AidedCovariance:
     """True and filter covariance of a Kalman-filtered INS, and each source's contribution.
 
+    Called as ``aided_covariance(scenario, aiding)`` (an :class:`inspro.Scenario` and an
+    :class:`Aiding`) or through its keyword front door ``aided_covariance(imu, motion,
+    measurements=..., duration=..., step=..., filter=..., initial=..., vertical=...,
+    attitude=..., baro_time_constant=..., earth=...)``, which builds the two (the fields
+    are documented there: every field of the true IMU spec is a truth state or noise; the
+    dynamics are discretised exactly at each step's midpoint; ``vertical`` ``"none"``
+    (altitude aided) or ``"free"``).
+
     Args:
-        imu: the true sensor errors (every field of the spec is a truth state or noise).
-        trajectory_or_latitude: a :class:`inspro.local_level.Legs` (closed form) or
-            ``Trajectory`` (samples), or a latitude [rad] (stationary at ``attitude``).
-        measurements: the aids (:mod:`inspro.aided.measurements`), each with its rate,
-            noise and outages.
-        duration: [s] (default: the trajectory's); a multiple of ``step``.
-        step: the IMU / filter step [s]: the dynamics are discretised exactly at each step's
-            midpoint (exact for any step on constant dynamics).
-        filter: the :class:`FilterDesign` (default: the true IMU and initial uncertainty).
-        initial: true initial 1-sigma errors (attitude [rad], velocity [m/s], position [m]).
-        vertical: ``"none"`` (altitude aided) or ``"free"``.
+        scenario: the :class:`inspro.Scenario` (or, at the front door, the true IMU).
+        aiding: the :class:`Aiding` (default: none; at the front door, the motion).
         budget: run every source group separately (the error budget; default) or all
             together in one (``contributions`` then has the single entry ``"total"``).
 
@@ -436,10 +447,7 @@ def aided_covariance(
         >>> bool(o.r95 > 2 * c.r95[c.index(600.0)])   # the drift through 60 s without GNSS
         True
     """
-    run = prepare_run(
-        imu, trajectory_or_latitude, measurements, duration, step, filter, initial, vertical,
-        attitude, baro_time_constant, earth,
-    )  # fmt: skip
+    run = prepare_run(*scenario_and_aiding(scenario, aiding, front_door, "aided_covariance"))
     return covariance_of(run if budget else merged(run), budget=budget)
 
 
@@ -488,46 +496,14 @@ def covariance_of(run: _Prepared, *, budget: bool = True) -> AidedCovariance:
     )  # fmt: skip
 
 
-def prepare_run(
-    imu, trajectory_or_latitude, measurements, duration, step, filter, initial, vertical,
-    attitude, baro_time_constant, earth,
-) -> _Prepared:  # fmt: skip
-    """Checks and the arrays of a run (shared by the covariance and the Monte Carlo)."""
+def prepare_run(scenario: Scenario, aiding: Aiding) -> _Prepared:
+    """The arrays of a run (shared by the covariance, the Monte Carlo and the gradients),
+    from a checked scenario and aiding (:func:`inspro.aided.aiding.scenario_and_aiding`)."""
     ensure_x64()
-    if not isinstance(imu, IMUSpec):
-        raise ValueError(f"imu must be an inspro.sensors.IMUSpec, got {type(imu).__name__}")
-    if vertical not in ("none", "free"):
-        raise ValueError(f"vertical={vertical!r}; expected 'none' or 'free'")
-    filt = filter or FilterDesign()
-    if not isinstance(filt, FilterDesign):
-        raise ValueError(f"filter must be an inspro.aided.FilterDesign, got {type(filt).__name__}")
-    measurements = tuple(measurements)
-    for mz in measurements:
-        if not isinstance(mz, Measurement):
-            raise ValueError(f"measurements: {mz!r} is not an inspro.aided measurement model")
-        if mz.rate > 1.0 / step * (1 + 1e-9):
-            raise ValueError(
-                f"{type(mz).__name__}.rate={mz.rate!r} Hz is faster than the step ({step!r} s)"
-            )
-    names = [mz.name for mz in measurements]
-    if len(set(names)) != len(names):
-        raise ValueError(f"measurement names must differ (the budget's rows): {names}")
-    if isinstance(trajectory_or_latitude, Motion):
-        span = trajectory_or_latitude.span
-        duration = span if duration is None else duration
-        if duration > span * (1 + 1e-12):
-            raise ValueError(f"duration={duration!r} s goes beyond the trajectory ({span!r} s)")
-    if duration is None:
-        raise ValueError("duration [s] is needed for a stationary vehicle")
-    if not (math.isfinite(step) and step > 0 and math.isfinite(duration) and duration >= step):
-        raise ValueError(
-            f"step={step!r} s and duration={duration!r} s must be positive, step <= duration"
-        )
-    n_steps = round(duration / step)
-    if abs(n_steps * step - duration) > 1e-9 * duration:
-        raise ValueError(f"duration={duration!r} s must be a multiple of step={step!r} s")
-    t = step * np.arange(n_steps + 1)
-    init = initial or InitialUncertainty()
+    imu, earth, vertical, step = scenario.imu, scenario.earth, scenario.vertical, scenario.step
+    filt, measurements = aiding.filter, aiding.measurements
+    t = scenario.times
+    init = scenario.initial
     truth = local_level.augmented_model(imu, init, vertical, earth)
     f_imu = filt.imu or imu
     f_init = filt.initial or init
@@ -539,9 +515,6 @@ def prepare_run(
     # --- groups: the truth's, then one per aid's measurement noise
     sig_true = [mz.sigmas(vertical) for mz in measurements]
     assumed = filt.measurement_sigma or {}
-    unknown = [k for k in assumed if k not in names]
-    if unknown:
-        raise ValueError(f"filter.measurement_sigma names {unknown}; the measurements are {names}")
     sig_filt = [
         np.broadcast_to(
             np.asarray(assumed.get(mz.name, mz.sigma), float), (mz.row_count(vertical),)
@@ -606,17 +579,17 @@ def prepare_run(
     for k in range(n_aid):  # the filter carries the aids' states as they are
         tmap[n_nav + 6 + k, n_core + k] = 1.0
     # --- the environment and the exact-discretisation plan
-    constant, env, end, omega = _environment(trajectory_or_latitude, t, attitude, earth)
+    constant, env, end, omega = _environment(scenario.motion, t, scenario.attitude, earth)
     masks = _schedule(measurements, t, vertical)
-    arrays = {
-        "earth": e64, "tau": jnp.asarray(baro_time_constant, DTYPE), "dt": jnp.asarray(step, DTYPE),
-        "d": jnp.asarray(d), "d_f": jnp.asarray(d_f), "p0": jnp.asarray(p0),
-        "qc": jnp.asarray(qc), "arw2": jnp.asarray(arw2), "vrw2": jnp.asarray(vrw2),
-        "r": jnp.asarray(r), "p0_f": jnp.asarray(p0_f), "qc_f": jnp.asarray(qc_f),
-        "arw2_f": jnp.asarray(f_imu.gyro.axes("random_walk") ** 2),
-        "vrw2_f": jnp.asarray(f_imu.accel.axes("random_walk") ** 2),
-        "decay_f": jnp.asarray(b_decay), "r_f": jnp.asarray(r_f), "tmap": jnp.asarray(tmap),
-    }  # fmt: skip
+    arrays = RunArrays(
+        earth=e64, tau=jnp.asarray(scenario.baro_time_constant, DTYPE),
+        dt=jnp.asarray(step, DTYPE), d=jnp.asarray(d), d_f=jnp.asarray(d_f),
+        p0=jnp.asarray(p0), qc=jnp.asarray(qc), arw2=jnp.asarray(arw2),
+        vrw2=jnp.asarray(vrw2), r=jnp.asarray(r), p0_f=jnp.asarray(p0_f),
+        qc_f=jnp.asarray(qc_f), arw2_f=jnp.asarray(f_imu.gyro.axes("random_walk") ** 2),
+        vrw2_f=jnp.asarray(f_imu.accel.axes("random_walk") ** 2),
+        decay_f=jnp.asarray(b_decay), r_f=jnp.asarray(r_f), tmap=jnp.asarray(tmap),
+    )  # fmt: skip
     norm = _plan_norm(truth, env, end, omega, constant, arrays, b_decay, n_nav)
     squarings, order = _linear.series_plan(norm, step)
     spec = _Spec(
@@ -665,12 +638,16 @@ def _padded(grp: GroupNoise, n: int) -> GroupNoise:
 
 def merged(run: _Prepared) -> _Prepared:
     """The same run with every source in one group (the total only)."""
-    a = dict(run.arrays)
-    n = a["p0"].shape[1]
-    for key in ("p0", "r"):
-        a[key] = a[key].sum(0, keepdims=True)
-    for key, shape in (("qc", (1, n, n)), ("arw2", (1, 3)), ("vrw2", (1, 3))):
-        a[key] = a[key].sum(0, keepdims=True) if a[key].shape[0] else jnp.zeros(shape, DTYPE)
+    a = run.arrays
+    n = a.p0.shape[1]
+
+    def one(x, shape):
+        return x.sum(0, keepdims=True) if x.shape[0] else jnp.zeros(shape, DTYPE)
+
+    a = a._replace(
+        p0=a.p0.sum(0, keepdims=True), r=a.r.sum(0, keepdims=True), qc=one(a.qc, (1, n, n)),
+        arw2=one(a.arw2, (1, 3)), vrw2=one(a.vrw2, (1, 3)),
+    )  # fmt: skip
     noisy = (0,) if run.spec.noisy else ()
     return run._replace(
         spec=run.spec._replace(n_truth_groups=1, noisy=noisy), arrays=a, groups=["total"]
@@ -681,8 +658,8 @@ def _plan_norm(truth, env, end, omega, constant, arrays, b_decay, n_nav) -> floa
     """||F||_1 in scaled coordinates, the largest over the steps (truth and filter)."""
 
     def norm_at(e, w):
-        f, _ = local_level.augmented_matrix(truth, e, arrays["earth"], arrays["tau"], w)
-        d = arrays["d"][: f.shape[0]]
+        f, _ = local_level.augmented_matrix(truth, e, arrays.earth, arrays.tau, w)
+        d = arrays.d[: f.shape[0]]
         return jnp.max(jnp.sum(jnp.abs(d[:, None] * f / d[None, :]), axis=0))
 
     if constant:

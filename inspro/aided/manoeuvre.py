@@ -30,9 +30,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._config import DTYPE
-from ..earth import WGS84, Earth
 from ..local_level import Legs
 from ..progress import as_meter
+from ..scenario import Scenario
+from ..sensors import IMUSpec
+from .aiding import Aiding, scenario_and_aiding
 from .gradient import motion_statistic
 from .lincov import AidedCovariance, aided_covariance
 
@@ -113,18 +115,11 @@ class MotionDesign:
 
 
 def design_motion(
-    imu,
-    legs: Legs,
+    scenario: Scenario | IMUSpec,
+    aiding: Aiding | Legs | None = None,
+    /,
     *,
     free,
-    measurements=(),
-    duration: float | None = None,
-    step: float = 1.0,
-    filter=None,
-    initial=None,
-    vertical: str = "none",
-    baro_time_constant: float = 100.0,
-    earth: Earth = WGS84,
     statistic: str = "r95",
     time: float | None = None,
     over: str = "end",
@@ -133,6 +128,7 @@ def design_motion(
     max_iterations: int = 200,
     limits: dict | None = None,
     progress=None,
+    **front_door,
 ) -> MotionDesign:
     """The legs that minimise ``statistic`` (``"r95"``, ``"drms"``, ``"cep50"``) of the
     true horizontal error at ``time`` [s] (default: the end of the last outage, else the
@@ -154,7 +150,9 @@ def design_motion(
         progress: a :class:`inspro.progress.ProgressMeter`, told of each start's end.
         over: ``"end"``, ``"rms"`` (over the outage that ends at ``time``) or ``"worst"``
             (of every outage's end up to ``time``): :func:`motion_statistic`.
-        the rest: as :func:`inspro.aided.aided_covariance`.
+        scenario, aiding: the :class:`inspro.Scenario` (its motion the given
+            :class:`Legs`) and the :class:`Aiding`, or the keyword front door of
+            :func:`inspro.aided.aided_covariance` (``imu, legs, measurements=..., ...``).
 
     Examples:
         >>> from inspro import aided, sensors
@@ -170,6 +168,8 @@ def design_motion(
     """
     import scipy.optimize  # SciPy's optimisers only when designing (a command's start-up)
 
+    scenario, aiding = scenario_and_aiding(scenario, aiding, front_door, "design_motion")
+    legs = scenario.motion
     if not isinstance(legs, Legs):
         raise ValueError(f"legs must be an inspro.local_level.Legs, got {type(legs).__name__}")
     spec = _free_parameters(free, legs)
@@ -177,11 +177,7 @@ def design_motion(
         raise ValueError(f"starts={starts!r}; expected an integer >= 1")
     if not (isinstance(max_iterations, int) and max_iterations >= 1):
         raise ValueError(f"max_iterations={max_iterations!r}; expected an integer >= 1")
-    kw = dict(
-        measurements=tuple(measurements), duration=duration, step=step, filter=filter,
-        initial=initial, vertical=vertical, baro_time_constant=baro_time_constant, earth=earth,
-    )  # fmt: skip
-    before_cov = aided_covariance(imu, legs, **kw)
+    before_cov = aided_covariance(scenario, aiding)
     shortest = float(np.sum(legs.duration)) - sum(
         float(legs.duration[leg]) - lo for f, leg, lo, _hi in spec if f == "duration"
     )
@@ -193,7 +189,7 @@ def design_motion(
         )
     if time is None:
         time = before_cov.outages[-1].end if before_cov.outages else float(before_cov.t[-1])
-    value = motion_statistic(imu, legs, statistic=statistic, time=time, over=over, **kw)
+    value = motion_statistic(scenario, aiding, statistic=statistic, time=time, over=over)
     names = tuple(f"{field}[{leg}]" for field, leg, _lo, _hi in spec)
     lower = np.array([lo for _f, _l, lo, _h in spec])
     upper = np.array([hi for _f, _l, _lo, hi in spec])
@@ -279,7 +275,9 @@ def design_motion(
         active=tuple(active), converged=converged, message=str(best.message),
         iterations=int(best.nit), evaluations=int(best.nfev),
         starts=tuple((float(r.fun), bool(r.success)) for r in ends),
-        covariance_before=before_cov, covariance_after=aided_covariance(imu, designed, **kw),
+        covariance_before=before_cov, covariance_after=aided_covariance(
+            scenario.replace(motion=designed, duration=scenario.duration), aiding
+        ),
     )  # fmt: skip
 
 
@@ -497,10 +495,7 @@ def load_design(path):
 def design_mission(mission, plan: DesignPlan, progress=None) -> MotionDesign:
     """:func:`design_motion` of an :class:`AidedMission` (its legs, IMU, aids, filter)."""
     return design_motion(
-        mission.imu, mission.trajectory, free=plan.free, measurements=mission.aids,
-        duration=mission.duration, step=mission.step, filter=mission.filter,
-        initial=mission.initial, vertical=mission.vertical, earth=mission.earth,
-        statistic=plan.statistic, time=plan.time, over=plan.over, starts=plan.starts,
+        mission.scenario, mission.aiding, free=plan.free, statistic=plan.statistic, time=plan.time, over=plan.over, starts=plan.starts,
         seed=plan.seed,
         max_iterations=plan.max_iterations, limits=plan.limits, progress=progress,
     )  # fmt: skip

@@ -48,8 +48,11 @@ from .._files import check_keys, parse_value, read_toml
 from .._uncertainty import InitialUncertainty
 from ..earth import WGS84, Earth, earth_named
 from ..local_level import Legs, Motion, Trajectory
+from ..scenario import Scenario
 from . import measurements as meas
+from .aiding import Aiding
 from .design import FilterDesign
+from .lincov import aided_covariance
 
 __all__ = [
     "AIDED_SOURCES",
@@ -201,7 +204,7 @@ class AidedMission:
             :data:`inspro.earth.WGS84_ELLIPSOID`.
     """
 
-    trajectory: object
+    trajectory: Motion | float
     imu: sensors.IMUSpec
     aids: tuple
     filter: FilterDesign
@@ -214,16 +217,24 @@ class AidedMission:
     name: str = "mission"
     earth: Earth = WGS84
 
+    @property
+    def scenario(self) -> Scenario:
+        """The mission's :class:`inspro.Scenario` (its truth, motion and time grid)."""
+        return Scenario(
+            self.imu, self.trajectory, duration=self.duration, step=self.step,
+            initial=self.initial, vertical=self.vertical, earth=self.earth,  # type: ignore[arg-type]
+        )  # fmt: skip
+
+    @property
+    def aiding(self) -> Aiding:
+        """The mission's :class:`inspro.aided.Aiding` (its aids and filter design)."""
+        return Aiding(self.aids, self.filter)
+
     def run(self, imu: sensors.IMUSpec | None = None, *, budget: bool = True):
         """The aided covariance of the mission, with ``imu`` in place of the true IMU when
         given (a filter that assumes the true IMU, the default, is then designed for it)."""
-        from .lincov import aided_covariance
-
-        return aided_covariance(
-            self.imu if imu is None else imu, self.trajectory, measurements=self.aids,
-            duration=self.duration, step=self.step, filter=self.filter, initial=self.initial,
-            vertical=self.vertical, budget=budget, earth=self.earth,
-        )  # fmt: skip
+        scenario = self.scenario if imu is None else self.scenario.replace(imu=imu)
+        return aided_covariance(scenario, self.aiding, budget=budget)
 
 
 def _triple(table: dict, key: str, dim: str, where: str):

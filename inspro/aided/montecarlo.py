@@ -25,11 +25,11 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from .. import _linear, _rng
 from .._config import DTYPE, ensure_x64
-from .._uncertainty import InitialUncertainty
-from ..earth import WGS84, Earth
+from ..local_level import Motion
 from ..progress import ProgressMeter, as_meter
+from ..scenario import Scenario
 from ..sensors import IMUSpec
-from .design import FilterDesign
+from .aiding import Aiding, scenario_and_aiding
 from .lincov import AidedCovariance, covariance_of, prepare_run, step_matrices
 
 __all__ = ["AidedMonteCarlo", "aided_monte_carlo"]
@@ -72,7 +72,7 @@ def _noise_factors(spec, xs, a):
         steps = jax.vmap(lambda x: step_matrices(spec, x, a))(xs)
         lq = jax.vmap(_linear.cholesky_factor)(steps.qd.sum(1))
         lr = jax.vmap(_linear.cholesky_factor)(steps.r.sum(1))
-    return lq, lr, _linear.cholesky_factor(a["p0"].sum(0))
+    return lq, lr, _linear.cholesky_factor(a.p0.sum(0))
 
 
 _factors_jit = jax.jit(_noise_factors, static_argnames=("spec",))
@@ -81,9 +81,9 @@ _factors_jit = jax.jit(_noise_factors, static_argnames=("spec",))
 def _chunk(spec, xs, a, factors, key, n_chunk: int, n_keep: int, sharding=None):
     """Sums over one chunk of samples: (T, k, k) of e e^T and (T,) of the NEES. With a
     ``sharding`` the sample axis is split over its devices."""
-    n = a["p0"].shape[1]
-    m = a["p0_f"].shape[0]
-    tmap = a["tmap"]
+    n = a.p0.shape[1]
+    m = a.p0_f.shape[0]
+    tmap = a.tmap
     lqs, lrs, s0 = factors
 
     def shard(z):
@@ -92,7 +92,7 @@ def _chunk(spec, xs, a, factors, key, n_chunk: int, n_keep: int, sharding=None):
     k0, key = jax.random.split(key)
     x = shard(_rng.normal(k0, (n_chunk, n))) @ s0.T
     xh = jnp.zeros((n_chunk, m), DTYPE)
-    pf = a["p0_f"]
+    pf = a.p0_f
 
     def stats(x, xh, pf):
         e = x @ tmap.T - xh
@@ -145,25 +145,18 @@ _chunk_jit = jax.jit(_chunk, static_argnames=("spec", "n_chunk", "n_keep", "shar
 
 def aided_monte_carlo(
     key,
-    imu: IMUSpec,
-    trajectory_or_latitude,
+    scenario: Scenario | IMUSpec,
+    aiding: Aiding | Motion | float | None = None,
+    /,
     *,
     n_samples: int,
-    measurements=(),
-    duration: float | None = None,
-    step: float = 1.0,
-    filter: FilterDesign | None = None,
-    initial: InitialUncertainty | None = None,
-    vertical: str = "none",
-    attitude=(0.0, 0.0, 0.0),
-    baro_time_constant: float = 100.0,
-    earth: Earth = WGS84,
     chunk: int | None = None,
     progress: ProgressMeter | bool | None = None,
     devices=None,
+    **front_door,
 ) -> AidedMonteCarlo:
-    """Run the filter on ``n_samples`` simulated missions; arguments as
-    :func:`inspro.aided.aided_covariance` (``key`` a ``jax.random`` key; ``chunk`` samples
+    """Run the filter on ``n_samples`` simulated missions of ``(scenario, aiding)`` (or the
+    keyword front door, as :func:`inspro.aided.aided_covariance`; ``key`` a ``jax.random`` key; ``chunk`` samples
     per batched run, default min(n_samples, 1000); ``progress`` a meter told of each chunk;
     ``devices`` to split the samples over, default all of ``jax.devices()``: the numbers do
     not depend on how many).
@@ -174,11 +167,7 @@ def aided_monte_carlo(
     chunk = min(n_samples, 1000) if chunk is None else chunk
     if not (isinstance(chunk, int) and chunk >= 1):
         raise ValueError(f"chunk={chunk!r} must be a positive integer")
-    args = (
-        imu, trajectory_or_latitude, measurements, duration, step, filter, initial, vertical,
-        attitude, baro_time_constant, earth,
-    )  # fmt: skip
-    run = prepare_run(*args)
+    run = prepare_run(*scenario_and_aiding(scenario, aiding, front_door, "aided_monte_carlo"))
     cov = covariance_of(run)
     devs = list(jax.devices() if devices is None else devices)
     sharding = None
@@ -208,5 +197,5 @@ def aided_monte_carlo(
     p = s2 / total / (dn[:, None] * dn[None, :])
     return AidedMonteCarlo(
         run.t, total, p, np.sqrt(np.maximum(p[:, 0, 0] + p[:, 1, 1], 0.0)), nees / total,
-        int(run.arrays["p0_f"].shape[0]), cov,
+        int(run.arrays.p0_f.shape[0]), cov,
     )  # fmt: skip

@@ -8,30 +8,24 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._config import DTYPE
-from .._uncertainty import InitialUncertainty, radial_quantile
-from ..earth import WGS84, Earth
+from .._uncertainty import radial_quantile
+from ..local_level import Motion
+from ..scenario import Scenario
 from ..sensors import IMUSpec
-from .design import FilterDesign
+from .aiding import Aiding, scenario_and_aiding
 from .lincov import prepare_run, run_steps
 
 __all__ = ["tuning_sensitivity"]
 
 
 def tuning_sensitivity(
-    imu: IMUSpec,
-    trajectory_or_latitude,
+    scenario: Scenario | IMUSpec,
+    aiding: Aiding | Motion | float | None = None,
+    /,
     *,
     time: float,
     statistic: str = "r95",
-    measurements=(),
-    duration: float | None = None,
-    step: float = 1.0,
-    filter: FilterDesign | None = None,
-    initial: InitialUncertainty | None = None,
-    vertical: str = "none",
-    attitude=(0.0, 0.0, 0.0),
-    baro_time_constant: float = 100.0,
-    earth: Earth = WGS84,
+    **front_door,
 ) -> dict:
     """d statistic(time) / d ln (the filter's assumed sigma) [m per unit relative change] for
     each knob of the filter's tuning: every aid's assumed noise (``"<aid name>"``), its
@@ -39,36 +33,37 @@ def tuning_sensitivity(
     priors (``"filter gyro bias"``, ``"filter accel bias"``). The filter is re-tuned: its
     gains change with the knob, so this differentiates (``jax.jacfwd``) through its whole
     Riccati recursion and the true covariance it leaves. Arguments as
-    :func:`aided_covariance`; ``statistic`` ``"drms"`` or ``"r95"``."""
+    :func:`aided_covariance` (``(scenario, aiding)`` or its keyword front door);
+    ``statistic`` ``"drms"`` or ``"r95"``."""
     if statistic not in ("drms", "r95"):
         raise ValueError(f"statistic={statistic!r}; expected 'drms' or 'r95'")
-    run = prepare_run(
-        imu, trajectory_or_latitude, measurements, duration, step, filter, initial, vertical,
-        attitude, baro_time_constant, earth,
-    )  # fmt: skip
+    scenario, aiding = scenario_and_aiding(scenario, aiding, front_door, "tuning_sensitivity")
+    run = prepare_run(scenario, aiding)
     k = round(time / run.step)
     if not (0 <= k < len(run.t)) or abs(k * run.step - time) > 1e-9 * max(1.0, time):
         raise ValueError(f"time={time!r} s is not on the grid (0 to {run.t[-1]:g} s)")
     knobs = [mz.name for mz in run.measurements]
-    rows = [mz.row_count(vertical) for mz in run.measurements]
+    rows = [mz.row_count(scenario.vertical) for mz in run.measurements]
     knobs += ["filter ARW", "filter VRW", "filter gyro bias", "filter accel bias"]
     n_nav = run.n_nav
     dn = run.d[:n_nav]
 
     def stat(log_s):
         s2 = jnp.exp(2.0 * log_s)
-        a = dict(run.arrays)
+        a = run.arrays
         row_scale = jnp.concatenate(
             [jnp.full((r,), s2[i], DTYPE) for i, r in enumerate(rows)] or [jnp.zeros(0, DTYPE)]
         )
-        a["r_f"] = a["r_f"] * jnp.sqrt(row_scale[:, None] * row_scale[None, :])
         j = len(rows)
-        a["arw2_f"] = a["arw2_f"] * s2[j]
-        a["vrw2_f"] = a["vrw2_f"] * s2[j + 1]
+        n_aid = a.p0_f.shape[0] - n_nav - 6  # the aids' own states keep their priors
         bias = jnp.concatenate([jnp.ones(n_nav, DTYPE), jnp.full((3,), s2[j + 2], DTYPE),
-                                jnp.full((3,), s2[j + 3], DTYPE)])  # fmt: skip
-        a["p0_f"] = a["p0_f"] * jnp.sqrt(bias[:, None] * bias[None, :])
-        a["qc_f"] = a["qc_f"] * jnp.sqrt(bias[:, None] * bias[None, :])
+                                jnp.full((3,), s2[j + 3], DTYPE), jnp.ones(n_aid, DTYPE)])  # fmt: skip
+        a = a._replace(
+            r_f=a.r_f * jnp.sqrt(row_scale[:, None] * row_scale[None, :]),
+            arw2_f=a.arw2_f * s2[j], vrw2_f=a.vrw2_f * s2[j + 1],
+            p0_f=a.p0_f * jnp.sqrt(bias[:, None] * bias[None, :]),
+            qc_f=a.qc_f * jnp.sqrt(bias[:, None] * bias[None, :]),
+        )  # fmt: skip
         true, _f, _d, _df, _k = run_steps(run.spec, run.xs, a, n_nav)
         p = true[k].sum(0)[:2, :2] / (dn[:2, None] * dn[None, :2])
         if statistic == "drms":
