@@ -25,6 +25,7 @@ __all__ = [
     "budget_allocation",
     "channel_responses",
     "error_budget",
+    "filter_tuning",
     "model_comparison",
     "monte_carlo_check",
     "motion_design",
@@ -575,6 +576,43 @@ def motion_design(design, *, length_unit: str = "m", title: str | None = None) -
     ax2.set_ylabel(f"horizontal {stat} [{length_unit}]")
     ax2.grid(alpha=0.3)
     ax2.legend(fontsize=8, loc="upper left")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def filter_tuning(tuning, *, length_unit: str = "m", title: str | None = None) -> Figure:
+    """A tuned filter (:class:`inspro.aided.FilterTuning`), on the first truth: left, the true
+    horizontal DRMS (solid) and the filter's own (dashed), as given and tuned, the outages
+    shaded; right, their ratio true / filter with the consistency bound."""
+    if length_unit not in _LENGTH_UNITS:
+        raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(_LENGTH_UNITS)}")
+    scale = _LENGTH_UNITS[length_unit]
+    before, after = tuning.covariance_before, tuning.covariance_after
+    th, tunit = time_axis(before.t)
+    k = _TIME_SCALE[tunit]
+    fig = Figure(figsize=(11.0, 4.6), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    for ax in (ax1, ax2):
+        for n, o in enumerate(before.outages):
+            ax.axvspan(o.start / k, o.end / k, color="0.9", zorder=0,
+                       label="outage" * (n == 0) or None)  # fmt: skip
+    for label, color, c in (("given", "0.45", before), ("tuned", "C0", after)):
+        ax1.plot(th, c.drms / scale, color=color, lw=1.5, label=f"true, {label}")
+        ax1.plot(th, c.drms_filter / scale, color=color, lw=1.2, ls="--",
+                 label=f"filter's own, {label}")  # fmt: skip
+        ratio = c.drms[1:] / np.maximum(c.drms_filter[1:], 1e-300)
+        ax2.plot(th[1:], ratio, color=color, lw=1.4, label=label)
+    if tuning.consistency is not None:
+        ax2.axhline(1 + tuning.consistency, color="k", lw=0.9, ls=":", label="consistency bound")
+    ax1.axvline(tuning.time / k, color="k", lw=0.8, ls=":")
+    ax1.set_xlabel(f"time [{tunit}]   (dotted: where the objective is taken)")
+    ax1.set_ylabel(f"horizontal DRMS [{length_unit}]")
+    ax2.set_xlabel(f"time [{tunit}]")
+    ax2.set_ylabel("true / filter DRMS (> 1: overconfident)")
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper left")
     if title:
         fig.suptitle(title)
     return fig

@@ -21,10 +21,11 @@ __all__ = ["NoProgress", "ProgressMeter", "TqdmProgress", "as_meter"]
 
 @runtime_checkable
 class ProgressMeter(Protocol):
-    """What a long computation calls: ``start`` once, ``update`` per unit of work done,
+    """What a long computation calls: ``start`` once (with the number of units, or None
+    where an iteration's length is not known ahead), ``update`` per unit of work done,
     ``close`` at the end (also on error)."""
 
-    def start(self, total: int, desc: str) -> None: ...
+    def start(self, total: int | None, desc: str) -> None: ...
 
     def update(self, n: int = 1) -> None: ...
 
@@ -34,8 +35,8 @@ class ProgressMeter(Protocol):
 class NoProgress:
     """Reports nothing (the library's default)."""
 
-    def start(self, total: int, desc: str) -> None:
-        """Begin a run of ``total`` units (ignored)."""
+    def start(self, total: int | None, desc: str) -> None:
+        """Begin a run of ``total`` units (None: not known ahead; ignored)."""
 
     def update(self, n: int = 1) -> None:
         """``n`` more units done (ignored)."""
@@ -57,8 +58,8 @@ class TqdmProgress:
         self.file = file
         self._bar: Any = None
 
-    def start(self, total: int, desc: str) -> None:
-        """Create the (delayed) bar for ``total`` units."""
+    def start(self, total: int | None, desc: str) -> None:
+        """Create the (delayed) bar for ``total`` units (None: a counter, no percentage)."""
         from tqdm import tqdm
 
         self._bar = tqdm(

@@ -38,11 +38,16 @@ from .mission import describe_aid as describe_aid
 from .mission import load_mission as load_mission
 from .montecarlo import AidedMonteCarlo as AidedMonteCarlo
 from .montecarlo import aided_monte_carlo as aided_monte_carlo
+from .tune import KNOBS as KNOBS
+from .tune import FilterTuning as FilterTuning
+from .tune import TruthResult as TruthResult
+from .tune import tune_filter as tune_filter
 from .tuning import tuning_sensitivity as tuning_sensitivity
 
 __all__ = [
     "AIDED_SOURCES",
     "FREE_FIELDS",
+    "KNOBS",
     "AidState",
     "AidedCovariance",
     "AidedMission",
@@ -50,6 +55,7 @@ __all__ = [
     "Aiding",
     "BaroAltitude",
     "FilterDesign",
+    "FilterTuning",
     "GNSSPosition",
     "GNSSVelocity",
     "Heading",
@@ -61,6 +67,7 @@ __all__ = [
     "Odometer",
     "Outage",
     "RequirementCheck",
+    "TruthResult",
     "ZeroVelocity",
     "aided_covariance",
     "aided_monte_carlo",
@@ -69,5 +76,6 @@ __all__ = [
     "design_motion",
     "load_mission",
     "motion_statistic",
+    "tune_filter",
     "tuning_sensitivity",
 ]

@@ -495,8 +495,8 @@ def load_design(path):
 def design_mission(mission, plan: DesignPlan, progress=None) -> MotionDesign:
     """:func:`design_motion` of an :class:`AidedMission` (its legs, IMU, aids, filter)."""
     return design_motion(
-        mission.scenario, mission.aiding, free=plan.free, statistic=plan.statistic, time=plan.time, over=plan.over, starts=plan.starts,
-        seed=plan.seed,
+        mission.scenario, mission.aiding, free=plan.free, statistic=plan.statistic,
+        time=plan.time, over=plan.over, starts=plan.starts, seed=plan.seed,
         max_iterations=plan.max_iterations, limits=plan.limits, progress=progress,
     )  # fmt: skip
 
@@ -505,14 +505,11 @@ def designed_mission_text(path, design: MotionDesign, out) -> str:
     """The TOML of the mission file ``path`` with its legs replaced by the designed ones
     (every number to the last bit, so ``inspro aided`` on it gives the design's numbers)
     and no ``[design]``; relative file names are rewritten for the directory of ``out``."""
-    import os
-    from pathlib import Path
-
     from .._files import dump_toml, read_toml
+    from .mission import rebase_files
 
     raw = read_toml(path, "mission")
     raw.pop("design", None)
-    base, target = Path(path).resolve().parent, Path(out).resolve().parent
     m = design.legs
     traj = {k: v for k, v in raw["trajectory"].items() if k != "repeat"}
     traj["legs"] = [
@@ -525,8 +522,5 @@ def designed_mission_text(path, design: MotionDesign, out) -> str:
         for d, v, w, c in zip(m.duration, m.end_speed, m.turn, m.climb, strict=True)
     ]
     raw["trajectory"] = traj
-    for table in (raw.get("imu", {}), raw.get("filter", {}).get("imu", {})):
-        name = table.get("file") if isinstance(table, dict) else None
-        if isinstance(name, str) and (base / name).exists() and base != target:
-            table["file"] = os.path.relpath(base / name, target)
+    rebase_files(raw, path, out)
     return dump_toml(raw)

@@ -32,6 +32,7 @@ Schema (every value a string with its unit; see ``examples/*-aided.toml``)::
                     DRMS | CEP50
     [sources.NAME]  cost models for ``inspro budget`` (NAME in :data:`AIDED_SOURCES`)
     [design]        the manoeuvre ``inspro design`` frees (:mod:`inspro.aided.manoeuvre`)
+    [tune]          the filter knobs ``inspro tune`` may change (:mod:`inspro.aided.tune_plan`)
 """
 
 from __future__ import annotations
@@ -66,6 +67,7 @@ __all__ = [
 
 _TABLES = (
     "mission", "trajectory", "imu", "initial", "aid", "filter", "requirement", "sources", "design",
+    "tune",
 )  # fmt: skip
 _MISSION_KEYS = ("step", "duration", "vertical", "name", "earth")
 _TRAJ_KEYS = (
@@ -255,6 +257,34 @@ def _windows(raw, where: str) -> tuple:
             raise ValueError(f"{where}: {w!r} is not a [start, end] pair")
         out.append(tuple(parse_value({"t": x}, "t", "time", where, "s") for x in w))
     return tuple(out)
+
+
+def aid_sigma_dimension(aid: meas.Measurement) -> str:
+    """The dimension of an aid's sigma in a mission file (``"length"``, ``"velocity"``,
+    ``"angle"``)."""
+    return next(dim for cls, dim, _extra in _AID_TYPES.values() if type(aid) is cls)
+
+
+def imu_of_table(table, where: str, base: Path) -> sensors.IMUSpec:
+    """The IMU spec of an ``[imu]``-like table (``file``, ``grade`` or inline ``[gyro]`` /
+    ``[accel]``), files relative to ``base``."""
+    return _imu(table, where, base)
+
+
+def rebase_files(raw: dict, source, out) -> None:
+    """Rewrite the relative file names of a parsed mission file ``source`` (its trajectory,
+    IMU and filter IMU, a [tune]'s truths) for a copy written to ``out``, in place."""
+    import os
+
+    base, target = Path(source).resolve().parent, Path(out).resolve().parent
+    if base == target:
+        return
+    tables = [raw.get("trajectory", {}), raw.get("imu", {}), raw.get("filter", {}).get("imu", {})]
+    tables += list(raw.get("tune", {}).get("truths", []))
+    for table in tables:
+        name = table.get("file") if isinstance(table, dict) else None
+        if isinstance(name, str) and (base / name).exists():
+            table["file"] = os.path.relpath(base / name, target)
 
 
 def _imu(table, where: str, base: Path) -> sensors.IMUSpec:

@@ -266,3 +266,42 @@ def version() -> str:
     from .. import __version__
 
     return f"inspro {__version__}"
+
+
+def add_mission_design_flags(p, out_help: str, plot_help: str) -> None:
+    """The flags of the commands that re-design a mission file (``design``, ``tune``):
+    ``--unit``, ``--json``, ``--out FILE.toml``, ``--plot``, ``--csv``."""
+    p.add_argument(
+        "--unit", default="m", choices=sorted(LENGTH_UNITS), help="length unit [default m]"
+    )
+    p.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    p.add_argument("--out", default=None, metavar="FILE", help=out_help)
+    p.add_argument("--plot", default=None, metavar="FILE", help=plot_help)
+    add_csv_flag(p)
+
+
+def mission_out_path(args):
+    """``--out`` as a Path (None if not given), refused before any work unless it can be a
+    mission file (.toml) in an existing directory."""
+    from pathlib import Path
+
+    if args.out is None:
+        return None
+    out = Path(args.out)
+    if out.is_dir():
+        raise UsageError(f"--out {args.out!r}: a directory, not a file")
+    if not out.parent.is_dir():
+        raise UsageError(f"--out {args.out!r}: directory {str(out.parent)!r} does not exist")
+    if out.suffix != ".toml":
+        raise UsageError(f"--out {args.out!r}: expected a file ending in .toml (a mission)")
+    return out
+
+
+def objective_words(statistic: str, over: str, time: float) -> str:
+    """What a design or a tuning minimises, in words: ``"R95 at 3 min"``, ..."""
+    stat = statistic.upper()
+    return {
+        "end": f"{stat} at {fmt_time(time)}",
+        "rms": f"the RMS of {stat} over the outage that ends at {fmt_time(time)}",
+        "worst": f"the worst {stat} at the end of the outages up to {fmt_time(time)}",
+    }[over]

@@ -10,10 +10,12 @@ from .._io import write_atomic, write_csv
 from .common import (
     LENGTH_UNITS,
     UsageError,
-    add_csv_flag,
+    add_mission_design_flags,
     csv_path,
     emit,
     fmt_time,
+    mission_out_path,
+    objective_words,
     plot_path,
     text_table,
 )
@@ -40,17 +42,11 @@ def add_parser(sub) -> None:
         ),
     )
     p.add_argument("mission", help="aided mission TOML file with a [design] table")
-    p.add_argument(
-        "--unit", default="m", choices=sorted(LENGTH_UNITS), help="length unit [default m]"
+    add_mission_design_flags(
+        p,
+        out_help="write the designed mission file (TOML)",
+        plot_help="draw the path and the R95 before / after",
     )
-    p.add_argument("--json", action="store_true", help="print machine-readable JSON")
-    p.add_argument(
-        "--out", default=None, metavar="FILE", help="write the designed mission file (TOML)"
-    )
-    p.add_argument(
-        "--plot", default=None, metavar="FILE", help="draw the path and the R95 before / after"
-    )
-    add_csv_flag(p)
     p.set_defaults(run=_run_design)
 
 
@@ -69,13 +65,7 @@ def _run_design(args) -> int:
     from ..progress import TqdmProgress
 
     plot, csv = plot_path(args), csv_path(args)
-    out = None if args.out is None else Path(args.out)
-    if out is not None and out.is_dir():
-        raise UsageError(f"--out {args.out!r}: a directory, not a file")
-    if out is not None and not out.parent.is_dir():
-        raise UsageError(f"--out {args.out!r}: directory {str(out.parent)!r} does not exist")
-    if out is not None and out.suffix != ".toml":
-        raise UsageError(f"--out {args.out!r}: expected a file ending in .toml (a mission)")
+    out = mission_out_path(args)
     try:
         mission, plan = manoeuvre.load_design(args.mission)
     except ValueError as err:
@@ -86,11 +76,7 @@ def _run_design(args) -> int:
         raise UsageError(str(err)) from None
     scale, u = LENGTH_UNITS[args.unit], args.unit
     stat = d.statistic.upper()
-    what = {
-        "end": f"{stat} at {fmt_time(d.time)}",
-        "rms": f"the RMS of {stat} over the outage that ends at {fmt_time(d.time)}",
-        "worst": f"the worst {stat} at the end of the outages up to {fmt_time(d.time)}",
-    }[d.over]
+    what = objective_words(d.statistic, d.over, d.time)
     learnt = d.learnt()
     before, after = d.covariance_before, d.covariance_after
     budget = _budget_rows(d)

@@ -1,0 +1,520 @@
+r"""Tune the filter by gradient: the assumed noises that are best for a truth the filter does
+not model.
+
+A filter design assumes an IMU and the aids' noise; the truth has more (scale factors,
+misalignments, Gauss-Markov instabilities the filter carries as constants). With the gains
+from the filter's own Riccati recursion, the true covariance of its estimation error is
+exact (:mod:`inspro.aided.lincov`) and smooth in every assumed noise, so the tuning that
+minimises a true statistic is found by a bound-constrained quasi-Newton method on its exact
+gradient, in log space (the knobs are positive and span decades): SciPy's L-BFGS-B, or its
+SLSQP where the tuning must also keep the filter **consistent** (its own position sigma no
+smaller than the true one divided by 1 + margin, at every step: a filter that reports
+less than it makes is dangerous however small its error) or be **robust** (the worst of
+several truths: the epigraph form, minimise z with z >= each truth's objective).
+
+Knobs (:data:`KNOBS`; SI): the filter's assumed ``arw`` and ``vrw``, the turn-on bias
+priors ``gyro_bias`` / ``accel_bias``, the bias instabilities ``gyro_instability`` /
+``accel_instability`` (Gauss-Markov of the assumed IMU's correlation time), the bias rate
+random walks ``gyro_rate_random_walk`` / ``accel_rate_random_walk`` (the process noise that
+lets the bias states follow a drift), and every aid's assumed sigma (by its name). Each
+knob sets one value for the three axes (for an aid: for all its rows). The tuned filter is a
+:class:`FilterDesign` (its assumed IMU spec with the knobs' values): ``aided_covariance``
+on it gives the tuned numbers.
+
+Stop rule: L-BFGS-B's (relative decrease below ``ftol`` = 1e-12 or projected gradient below
+``gtol`` = 1e-9 per unit of scaled knob), SLSQP's KKT test at ``ftol`` = 1e-12, within
+``max_iterations``; anything else is reported as not converged and the given filter is
+kept as the answer (:attr:`FilterTuning.converged`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._config import DTYPE
+from .._uncertainty import radial_quantile
+from ..local_level import Motion
+from ..progress import as_meter
+from ..scenario import Scenario
+from ..sensors import IMUSpec
+from . import lincov
+from .aiding import Aiding, scenario_and_aiding
+from .design import FilterDesign
+from .gradient import on_grid, statistic_indices
+
+__all__ = ["KNOBS", "FilterTuning", "TruthResult", "tune_filter"]
+
+#: The IMU knobs of a tuning: name -> (triad, SensorSpec field, SI unit). Aids are knobs by
+#: their measurement names (the unit of their sigma).
+KNOBS = {
+    "arw": ("gyro", "random_walk", "rad/s^0.5"),
+    "vrw": ("accel", "random_walk", "m/s^1.5"),
+    "gyro_bias": ("gyro", "bias", "rad/s"),
+    "accel_bias": ("accel", "bias", "m/s^2"),
+    "gyro_instability": ("gyro", "instability", "rad/s"),
+    "accel_instability": ("accel", "instability", "m/s^2"),
+    "gyro_rate_random_walk": ("gyro", "rate_random_walk", "rad/s^1.5"),
+    "accel_rate_random_walk": ("accel", "rate_random_walk", "m/s^2.5"),
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class TruthResult:
+    """One truth's numbers before and after the tuning (SI).
+
+    Attributes:
+        name: ``"truth"`` (the scenario's IMU) or ``"truth 2"``, ... (the extra truths).
+        objective_before, objective_after: the statistic [m] with the given and the tuned
+            filter.
+        ratio_before, ratio_after: the largest true / filter horizontal DRMS over the run
+            after its start (<= 1 + margin: consistent).
+    """
+
+    name: str
+    objective_before: float
+    objective_after: float
+    ratio_before: float
+    ratio_after: float
+
+
+@dataclasses.dataclass(frozen=True)
+class FilterTuning:
+    """Result of :func:`tune_filter` (SI; knob values in the units of :data:`KNOBS`).
+
+    Attributes:
+        knobs: the knobs' names; units: their units.
+        lower, upper: (n,) their bounds; before, after: (n,) the given and tuned values;
+            start: (n,) where the optimiser started (the given values within the bounds; a
+            knob given as zero starts at the geometric mean of its bounds).
+        objective_before, objective_after: the objective [m] of the given and the tuned
+            filter (one truth's statistic, or the worst / mean over the truths).
+        truths: a :class:`TruthResult` per truth.
+        statistic, time, over, robust, consistency: what was minimised, at or up to when
+            [s], how (:func:`inspro.aided.motion_statistic`'s ``over``), over the truths
+            (``"worst"`` / ``"mean"``), and the consistency margin (None: not required).
+        filter: the tuned :class:`FilterDesign` (the given one if nothing converged).
+        gradient: (n,) d objective / d ln knob at the answer [m].
+        active: ``((knob, "lower" | "upper"), ...)`` bounds the answer presses on.
+        converged, message, iterations, evaluations: the optimiser's report.
+        covariance_before, covariance_after: the :class:`AidedCovariance` (the total only)
+            of the given and the tuned filter on the first truth.
+    """
+
+    knobs: tuple
+    units: tuple
+    lower: np.ndarray
+    upper: np.ndarray
+    before: np.ndarray
+    start: np.ndarray
+    after: np.ndarray
+    objective_before: float
+    objective_after: float
+    truths: tuple
+    statistic: str
+    time: float
+    over: str
+    robust: str
+    consistency: float | None
+    filter: FilterDesign
+    gradient: np.ndarray
+    active: tuple
+    converged: bool
+    message: str
+    iterations: int
+    evaluations: int
+    covariance_before: lincov.AidedCovariance = dataclasses.field(repr=False)
+    covariance_after: lincov.AidedCovariance = dataclasses.field(repr=False)
+
+    def table(self) -> list[tuple[str, float, float, str]]:
+        """``[(knob, before, after, unit), ...]``."""
+        return [
+            (k, float(b), float(a), u)
+            for k, b, a, u in zip(self.knobs, self.before, self.after, self.units, strict=True)
+        ]
+
+
+def _rms(x) -> float:
+    return float(np.sqrt(np.mean(np.square(np.asarray(x, dtype=float)))))
+
+
+def _knob_plan(knobs, aiding: Aiding, f_imu: IMUSpec, start) -> tuple:
+    """(names, units, lower, upper, start values, given values) of the knobs, checked."""
+    if not isinstance(knobs, dict) or not knobs:
+        raise ValueError(
+            f"knobs={knobs!r}; expected {{name: (lower, upper)}} of {', '.join(KNOBS)} or an "
+            f"aid's name ({', '.join(aiding.names) or 'no aids'})"
+        )
+    sigma = {mz.name: mz.sigma for mz in aiding.measurements}
+    sigma.update(aiding.filter.measurement_sigma or {})
+    start = dict(start or {})
+    names, units, lo, hi, x0, x_given = [], [], [], [], [], []
+    for name, bounds in knobs.items():
+        if name in KNOBS:
+            triad, field, unit = KNOBS[name]
+            given = _rms(getattr(f_imu, triad).axes(field))
+        elif name in sigma:
+            unit, given = "SI (the aid's sigma)", _rms(sigma[name])
+        else:
+            near = difflib.get_close_matches(name, [*KNOBS, *sigma], n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise ValueError(
+                f"knobs: {name!r} is not a knob{hint}; expected one of {', '.join(KNOBS)} or "
+                f"an aid's name ({', '.join(sigma) or 'no aids'})"
+            )
+        try:
+            a, b = (float(v) for v in bounds)
+        except (TypeError, ValueError):
+            raise ValueError(f"knobs[{name!r}]={bounds!r}; expected (lower, upper)") from None
+        if not (0 < a < b < math.inf):
+            raise ValueError(f"knobs[{name!r}]=({a!r}, {b!r}); expected 0 < lower < upper")
+        value = float(start.pop(name, given))
+        if value <= 0:  # nothing assumed (e.g. no instability): start in the middle
+            value = math.sqrt(a * b)
+        names.append(name)
+        units.append(unit)
+        lo.append(a)
+        hi.append(b)
+        x0.append(min(max(value, a), b))
+        x_given.append(given)
+    if start:
+        raise ValueError(f"start names {sorted(start)}, which are not knobs")
+    return (
+        tuple(names), tuple(units), np.array(lo), np.array(hi), np.array(x0), np.array(x_given)
+    )  # fmt: skip
+
+
+def _tuned_filter(filt: FilterDesign, f_imu: IMUSpec, names, values) -> FilterDesign:
+    """The filter design with the knobs at ``values`` (the assumed IMU spec and sigmas)."""
+    triads: dict[str, dict[str, float]] = {"gyro": {}, "accel": {}}
+    sig = dict(filt.measurement_sigma or {})
+    for name, v in zip(names, values, strict=True):
+        if name in KNOBS:
+            triad, field, _unit = KNOBS[name]
+            triads[triad][field] = float(v)
+        else:
+            sig[name] = float(v)
+    imu = IMUSpec(
+        gyro=dataclasses.replace(f_imu.gyro, **triads["gyro"]),
+        accel=dataclasses.replace(f_imu.accel, **triads["accel"]),
+    )
+    return FilterDesign(imu=imu, initial=filt.initial, measurement_sigma=sig or None)
+
+
+#: the spec fields of one triad the filter's bias states and noise are built from
+_FIELDS = ("bias", "instability", "rate_random_walk", "random_walk", "correlation_time")
+
+
+def _filter_arrays(a: lincov.RunArrays, plan: tuple, base: dict, log_x) -> lincov.RunArrays:
+    """The run's filter arrays with the knobs at exp(log_x), as
+    :meth:`FilterDesign.bias_model` builds them from the tuned spec. ``plan`` is structure
+    (the knobs' names, each aid's (name, rows), n_nav); ``base`` the numbers the knobs leave
+    (each triad's fields, (3,) each, and each aid's assumed row variances), traced."""
+    names, rows, n_nav = plan
+    x = jnp.exp(log_x)
+    value = {name: x[i] for i, name in enumerate(names)}
+
+    def field(triad, name):
+        knob = next((k for k, v in KNOBS.items() if v[:2] == (triad, name)), None)
+        return jnp.full((3,), value[knob], DTYPE) if knob in value else base[triad][name]
+
+    p0, q = [], []
+    for triad in ("gyro", "accel"):
+        b, s, k = (
+            field(triad, "bias"),
+            field(triad, "instability"),
+            field(triad, "rate_random_walk"),
+        )
+        p0.append(b**2 + s**2)
+        q.append(2 * s**2 / base[triad]["correlation_time"] + k**2)
+    i = jnp.arange(n_nav, n_nav + 6)
+    df = a.d_f[n_nav : n_nav + 6]
+    r2 = [
+        jnp.full((n,), value[name] ** 2, DTYPE) if name in value else base["aids"][j]
+        for j, (name, n) in enumerate(rows)
+    ]
+    return a._replace(
+        p0_f=a.p0_f.at[i, i].set(df**2 * jnp.concatenate(p0)),
+        qc_f=a.qc_f.at[i, i].set(jnp.concatenate(q)),
+        arw2_f=field("gyro", "random_walk") ** 2,
+        vrw2_f=field("accel", "random_walk") ** 2,
+        r_f=jnp.diag(jnp.concatenate(r2)) if rows else a.r_f,
+    )
+
+
+def _evaluate(log_x, arrays, *, specs, xs, base, plan, n_nav, ks, reduce, statistic, unscales):
+    """(per-truth objective, per-truth (1 + margin)-free consistency: true / filter
+    horizontal variance at every step but the first)."""
+    objs, ratios = [], []
+    for spec, x, a, unscale in zip(specs, xs, arrays, unscales, strict=True):
+        a = _filter_arrays(a, plan, base, log_x)
+        true, filt, _d, _df, _k = lincov.run_steps(spec, x, a, n_nav, remat=False)
+        p = true[jnp.asarray(ks)].sum(axis=1)[:, :2, :2] * unscale
+        if statistic == "drms":
+            values = jnp.sqrt(p[:, 0, 0] + p[:, 1, 1])
+        else:
+            values = radial_quantile(p, 0.5 if statistic == "cep50" else 0.95)
+        objs.append(jnp.sqrt(jnp.mean(values**2)) if reduce == "rms" else jnp.max(values))
+        pt = true.sum(axis=1)[1:, :2, :2] * unscale
+        pf = filt[1:, :2, :2] * unscale
+        vt, vf = pt[:, 0, 0] + pt[:, 1, 1], pf[:, 0, 0] + pf[:, 1, 1]
+        ratios.append(vt / jnp.maximum(vf, 1e-300))
+    return jnp.stack(objs), jnp.stack(ratios)
+
+
+_STATIC = ("specs", "plan", "n_nav", "ks", "reduce", "statistic")  # structure, not numbers
+
+
+def _with_value(log_x, arrays, **kw):
+    out = _evaluate(log_x, arrays, **kw)
+    return out, out
+
+
+# the values and their Jacobian by forward mode (one pass per knob), one compiled program
+_jacobian_jit = jax.jit(jax.jacfwd(_with_value, has_aux=True), static_argnames=_STATIC)
+
+
+def tune_filter(
+    scenario: Scenario | IMUSpec,
+    aiding: Aiding | Motion | float | None = None,
+    /,
+    *,
+    knobs: dict,
+    statistic: str = "r95",
+    time: float | None = None,
+    over: str = "end",
+    consistency: float | None = 0.0,
+    truths=(),
+    robust: str = "worst",
+    start: dict | None = None,
+    max_iterations: int = 200,
+    progress=None,
+    **front_door,
+) -> FilterTuning:
+    """The filter tuning (the knobs' values within their bounds) that minimises
+    ``statistic`` (``"r95"``, ``"drms"``, ``"cep50"``) of the **true** horizontal error at
+    ``time`` [s] (default: the end of the last outage, else the end), ``over`` ``"end"`` /
+    ``"rms"`` / ``"worst"`` as :func:`inspro.aided.motion_statistic`, keeping the filter
+    consistent: true / filter horizontal DRMS <= 1 + ``consistency`` at every step (None:
+    no such constraint). The gains follow the tuning: the filter's own Riccati recursion
+    runs on each candidate, and the true covariance it leaves is exact.
+
+    Args:
+        scenario, aiding: the :class:`inspro.Scenario` and :class:`Aiding` (or the keyword
+            front door of :func:`inspro.aided.aided_covariance`); the filter design's
+            assumed IMU (default: the scenario's) is the start.
+        knobs: ``{name: (lower, upper)}`` (:data:`KNOBS`, SI, or an aid's name: its sigma).
+        truths: more true IMUs (:class:`inspro.sensors.IMUSpec`, e.g. the spec sheet's
+            min / max or a temperature spread) the same filter must serve; ``robust``
+            ``"worst"`` (default) or ``"mean"`` of their objectives.
+        start: ``{knob: value}`` to start from instead of the given filter's values.
+        max_iterations: the optimiser's iteration limit.
+        progress: a :class:`inspro.progress.ProgressMeter`, told of each evaluation.
+
+    Examples:
+        >>> from inspro import Scenario, aided, sensors, units
+        >>> truth = sensors.IMUSpec.from_datasheet(gyro_bias="1 deg/h", arw="0.1 deg/sqrt(h)",
+        ...     gyro_instability="3 deg/h", gyro_correlation_time="60 s", accel_bias="1 mg")
+        >>> constant = sensors.IMUSpec.from_datasheet(gyro_bias="1 deg/h", accel_bias="1 mg",
+        ...                                           arw="0.1 deg/sqrt(h)")  # no drift
+        >>> s = Scenario(truth, 45 * units.DEG, duration=120.0,
+        ...              initial=aided.InitialUncertainty(attitude=1e-3))
+        >>> gnss = aided.GNSSPosition(sigma=2.0, outages=[(90.0, 120.0)])
+        >>> t = aided.tune_filter(s, aided.Aiding([gnss], aided.FilterDesign(imu=constant)),
+        ...                       knobs={"gyro_bias": (1e-7, 1e-3),
+        ...                              "gyro_rate_random_walk": (1e-9, 1e-4)})
+        >>> t.converged, t.objective_after < t.objective_before, t.truths[0].ratio_after < 1 + 1e-6
+        (True, True, True)
+    """
+    import scipy.optimize  # SciPy's optimisers only when tuning (a command's start-up)
+
+    scenario, aiding = scenario_and_aiding(scenario, aiding, front_door, "tune_filter")
+    if statistic not in ("drms", "cep50", "r95"):
+        raise ValueError(f"statistic={statistic!r}; expected one of drms, cep50, r95")
+    if over not in ("end", "rms", "worst"):
+        raise ValueError(f"over={over!r}; expected one of end, rms, worst")
+    if robust not in ("worst", "mean"):
+        raise ValueError(f"robust={robust!r}; expected 'worst' or 'mean'")
+    if consistency is not None and not (
+        isinstance(consistency, int | float) and math.isfinite(consistency) and consistency >= 0
+    ):
+        raise ValueError(f"consistency={consistency!r}; expected a margin >= 0 or None")
+    if not (isinstance(max_iterations, int) and max_iterations >= 1):
+        raise ValueError(f"max_iterations={max_iterations!r}; expected an integer >= 1")
+    truths = (scenario.imu, *tuple(truths))
+    for k, imu in enumerate(truths[1:], start=2):
+        if not isinstance(imu, IMUSpec):
+            raise ValueError(f"truths[{k - 2}] must be an inspro.sensors.IMUSpec")
+    filt = aiding.filter
+    f_imu = filt.imu or scenario.imu  # one filter for every truth: the given assumption
+    names, units, lower, upper, x0, given = _knob_plan(knobs, aiding, f_imu, start)
+    spans = list(aiding.outages)
+    if time is None:
+        time = spans[-1][1] if spans else float(scenario.times[-1])
+    scenario = scenario.replace(duration=on_grid(time, scenario.step, float(scenario.times[-1])))
+    # the runs, prepared at the start's tuning (which fixes each bias state's model)
+    start_filter = _tuned_filter(filt, f_imu, names, x0)
+    runs = [
+        lincov.prepare_run(scenario.replace(imu=imu), Aiding(aiding.measurements, start_filter))
+        for imu in truths
+    ]
+    run0 = runs[0]
+    ks, reduce = statistic_indices(run0.t, spans, over, run0.step)
+    n_nav = run0.n_nav
+    dn = run0.d[:n_nav]
+    unscale = jnp.asarray(1.0 / (dn[:2, None] * dn[None, :2]), DTYPE)
+    spec_imu = start_filter.imu
+    assert spec_imu is not None
+    assumed = dict(start_filter.measurement_sigma or {})
+    vertical = scenario.vertical
+    base: dict = {
+        t: {f: jnp.asarray(getattr(spec_imu, t).axes(f), DTYPE) for f in _FIELDS}
+        for t in ("gyro", "accel")
+    }
+    base["aids"] = tuple(
+        jnp.asarray(
+            np.broadcast_to(
+                np.asarray(assumed.get(mz.name, mz.sigma), float), (mz.row_count(vertical),)
+            )
+            ** 2,
+            DTYPE,
+        )
+        for mz in aiding.measurements
+    )
+    plan = (names, tuple((mz.name, mz.row_count(vertical)) for mz in aiding.measurements), n_nav)
+    static = dict(
+        specs=tuple(r.spec for r in runs), plan=plan, n_nav=n_nav, ks=ks, reduce=reduce,
+        statistic=statistic,
+    )  # fmt: skip
+    data = dict(
+        arrays=tuple(r.arrays for r in runs), xs=tuple(r.xs for r in runs), base=base,
+        unscales=tuple(unscale for _ in runs),
+    )  # fmt: skip
+    log_lo, log_hi = np.log(lower), np.log(upper)
+    width = log_hi - log_lo
+    meter = as_meter(progress)
+    cache: dict = {}
+
+    def evaluate(u):
+        key = tuple(np.asarray(u, float))
+        if key not in cache:
+            lx = jnp.asarray(log_lo + width * np.asarray(u, float), DTYPE)
+            (d_obj, d_ratio), (obj, ratio) = _jacobian_jit(lx, **data, **static)
+            cache.clear()
+            cache[key] = (
+                np.asarray(obj), np.asarray(ratio), np.asarray(d_obj) * width,
+                np.asarray(d_ratio) * width,
+            )  # fmt: skip
+            meter.update(1)
+        return cache[key]
+
+    n_truths = len(truths)
+    epigraph = robust == "worst" and n_truths > 1
+    bound = None if consistency is None else (1.0 + consistency) ** 2
+
+    def objective(v):
+        obj, _r, d_obj, _dr = evaluate(v[: len(names)])
+        if epigraph:
+            g = np.zeros(len(v))
+            g[-1] = 1.0
+            return float(v[-1]), g
+        if robust == "mean":
+            return float(np.mean(obj)), np.mean(d_obj, axis=0)
+        return float(obj[0]), d_obj[0]
+
+    def cons(v):
+        obj, ratio, _do, _dr = evaluate(v[: len(names)])
+        parts = []
+        if bound is not None:
+            parts.append((bound - ratio).ravel())
+        if epigraph:
+            parts.append(v[-1] - obj)
+        return np.concatenate(parts)
+
+    def cons_jac(v):
+        _o, _ratio, d_obj, d_ratio = evaluate(v[: len(names)])
+        parts = []
+        extra = 1 if epigraph else 0
+        if bound is not None:
+            j = -d_ratio.reshape(-1, len(names))
+            parts.append(np.hstack([j, np.zeros((j.shape[0], extra))]))
+        if epigraph:
+            parts.append(np.hstack([-d_obj, np.ones((n_truths, 1))]))
+        return np.vstack(parts)
+
+    u0 = (np.log(x0) - log_lo) / width
+    meter.start(None, "tune: evaluations")
+    try:
+        obj0 = evaluate(u0)[0]
+        v0 = np.concatenate([u0, [float(np.max(obj0))]]) if epigraph else u0
+        bounds = [(0.0, 1.0)] * len(names) + ([(None, None)] if epigraph else [])
+        if bound is None and not epigraph:
+            res = scipy.optimize.minimize(
+                objective, v0, jac=True, method="L-BFGS-B", bounds=bounds,
+                options={"maxiter": max_iterations, "ftol": 1e-12, "gtol": 1e-9},
+            )  # fmt: skip
+        else:
+            res = scipy.optimize.minimize(
+                objective, v0, jac=True, method="SLSQP", bounds=bounds,
+                constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
+                options={"maxiter": max_iterations, "ftol": 1e-12},
+            )  # fmt: skip
+        converged = bool(res.success)
+        u = np.clip(np.asarray(res.x[: len(names)]), 0.0, 1.0) if converged else u0
+        obj1, ratio1, d_obj1, _dr1 = evaluate(u)
+    finally:
+        meter.close()
+
+    def combine(obj):
+        return float(np.max(obj) if robust == "worst" else np.mean(obj))
+
+    # the given filter, as given (a knob it leaves at zero cannot start there in log space)
+    given_filter = FilterDesign(f_imu, filt.initial, filt.measurement_sigma)
+    obj_given, ratio_given, given_runs = [], [], []
+    for imu in truths:
+        c = lincov.aided_covariance(
+            scenario.replace(imu=imu), Aiding(aiding.measurements, given_filter), budget=False
+        )
+        given_runs.append(c)
+        values = {"drms": c.drms, "cep50": c.cep50, "r95": c.r95}[statistic][list(ks)]
+        obj_given.append(float(np.sqrt(np.mean(values**2)) if reduce == "rms" else np.max(values)))
+        ratio_given.append(float(np.max(c.consistency[1:])))
+    after = np.exp(log_lo + width * u)
+    worst = int(np.argmax(obj1))
+    grad = (d_obj1[worst] if robust == "worst" else np.mean(d_obj1, axis=0)) / width
+    active = tuple(
+        (n, side)
+        for n, ui in zip(names, u, strict=True)
+        for side, at in (("lower", 0.0), ("upper", 1.0))
+        if converged and abs(ui - at) < 1e-9
+    )
+    results = tuple(
+        TruthResult(
+            "truth" if k == 0 else f"truth {k + 1}",
+            obj_given[k],
+            float(obj1[k]),
+            ratio_given[k],
+            math.sqrt(float(np.max(ratio1[k]))),
+        )
+        for k in range(n_truths)
+    )
+    tuned_filter = _tuned_filter(filt, f_imu, names, after) if converged else filt
+    return FilterTuning(
+        knobs=names, units=units, lower=lower, upper=upper, before=given, start=x0, after=after,
+        objective_before=combine(np.array(obj_given)), objective_after=combine(obj1),
+        truths=results,
+        statistic=statistic, time=float(time), over=over, robust=robust,
+        consistency=consistency,
+        filter=tuned_filter,
+        gradient=grad, active=active, converged=converged, message=str(res.message),
+        iterations=int(getattr(res, "nit", 0)), evaluations=int(getattr(res, "nfev", 0)),
+        covariance_before=given_runs[0],
+        covariance_after=lincov.aided_covariance(
+            scenario, Aiding(aiding.measurements, tuned_filter), budget=False
+        ),
+    )  # fmt: skip

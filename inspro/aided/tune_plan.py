@@ -1,0 +1,195 @@
+"""The ``[tune]`` table of a mission file: which of the filter's assumed noises
+``inspro tune`` may change, within which bounds, for what objective; and the mission file
+with the tuned ``[filter]`` (which ``inspro aided`` runs to the tuned numbers).
+
+::
+
+    [tune]
+    statistic = "R95"          # R95 (default) | DRMS | CEP50, of the true error
+    over = "end"               # end (default) | rms (over the outage) | worst (outages)
+    at = "3 min"               # default: the end of the last outage
+    consistency = 0.0          # true / filter DRMS <= 1 + margin at every step; false: none
+    robust = "worst"           # over the truths: worst (default) | mean
+    knobs = [
+      { knob = "arw", lower = "0.01 deg/sqrt(h)", upper = "3 deg/sqrt(h)" },
+      { knob = "GNSS position noise", lower = "0.5 m", upper = "20 m" },
+    ]
+    truths = [{ file = "imu-mems-hot.toml" }]   # more true IMUs, each as [imu]
+
+A knob is one of :data:`inspro.aided.KNOBS` (the filter's assumed IMU) or an aid's name
+(its assumed sigma), its bounds with their units.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+from .._files import check_keys, dump_toml, parse_value, read_toml
+from .mission import AidedMission, aid_sigma_dimension, imu_of_table, load_mission, rebase_files
+from .tune import KNOBS, FilterTuning, tune_filter
+
+__all__ = ["TunePlan", "load_tune", "tune_mission", "tuned_mission_text"]
+
+_STATISTICS = {"r95": "r95", "drms": "drms", "cep50": "cep50", "95%": "r95"}
+#: The dimension (units.parse) of each IMU knob's bounds.
+_DIMENSIONS = {
+    "arw": "angle random walk",
+    "vrw": "velocity random walk",
+    "gyro_bias": "angular rate",
+    "accel_bias": "acceleration",
+    "gyro_instability": "angular rate",
+    "accel_instability": "acceleration",
+    "gyro_rate_random_walk": "rate random walk",
+    "accel_rate_random_walk": "acceleration random walk",
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class TunePlan:
+    """What a ``[tune]`` table asks for (SI): :func:`inspro.aided.tune_filter`'s arguments."""
+
+    knobs: dict
+    statistic: str = "r95"
+    time: float | None = None
+    over: str = "end"
+    consistency: float | None = 0.0
+    robust: str = "worst"
+    truths: tuple = ()
+    max_iterations: int = 200
+
+
+def load_tune(path) -> tuple[AidedMission, TunePlan]:
+    """(:class:`AidedMission`, :class:`TunePlan`) of a mission file with a ``[tune]`` table
+    (schema in this module's docstring)."""
+    mission = load_mission(path)
+    raw = read_toml(path, "mission")
+    where = f"{path}: [tune]"
+    if "tune" not in raw:
+        raise ValueError(f"{path}: no [tune] table (the knobs and their bounds)")
+    table = raw["tune"]
+    check_keys(
+        table,
+        ("statistic", "over", "at", "consistency", "robust", "knobs", "truths", "max_iterations"),
+        where,
+    )
+    rows = table.get("knobs")
+    if not (isinstance(rows, list) and rows and all(isinstance(r, dict) for r in rows)):
+        raise ValueError(
+            f"{where}.knobs = {rows!r} must be a list of tables, e.g. knobs = "
+            '[{knob = "arw", lower = "0.01 deg/sqrt(h)", upper = "3 deg/sqrt(h)"}]'
+        )
+    aids = {mz.name: mz for mz in mission.aids}
+    knobs = {}
+    for k, row in enumerate(rows):
+        here = f"{where}.knobs[{k}]"
+        check_keys(row, ("knob", "lower", "upper"), here)
+        missing = [key for key in ("knob", "lower", "upper") if key not in row]
+        if missing:
+            raise ValueError(f"{here}: needs {', '.join(missing)}")
+        name = str(row["knob"])
+        if name in _DIMENSIONS:
+            dim = _DIMENSIONS[name]
+        elif name in aids:
+            dim = aid_sigma_dimension(aids[name])
+        else:
+            raise ValueError(
+                f"{here}.knob = {name!r}; expected one of {', '.join(KNOBS)} or an aid's name "
+                f"({', '.join(aids)})"
+            )
+        if name in knobs:
+            raise ValueError(f"{here}.knob = {name!r} is given twice")
+        knobs[name] = tuple(parse_value(row, key, dim, here) for key in ("lower", "upper"))
+    stat = str(table.get("statistic", "R95"))
+    if stat.lower() not in _STATISTICS:
+        raise ValueError(f"{where}.statistic = {stat!r}; expected R95, DRMS or CEP50")
+    over = str(table.get("over", "end"))
+    if over not in ("end", "rms", "worst"):
+        raise ValueError(f"{where}.over = {over!r}; expected end, rms or worst")
+    robust = str(table.get("robust", "worst"))
+    if robust not in ("worst", "mean"):
+        raise ValueError(f"{where}.robust = {robust!r}; expected worst or mean")
+    margin = table.get("consistency", 0.0)
+    if margin is False:
+        consistency = None
+    elif (
+        isinstance(margin, bool)
+        or not isinstance(margin, int | float)
+        or not (math.isfinite(margin) and margin >= 0)
+    ):
+        raise ValueError(
+            f"{where}.consistency = {margin!r} must be a margin >= 0 (0.1: the filter may "
+            "report 10 % less than the true DRMS) or false (no consistency required)"
+        )
+    else:
+        consistency = float(margin)
+    iters = table.get("max_iterations", 200)
+    if isinstance(iters, bool) or not isinstance(iters, int) or iters < 1:
+        raise ValueError(f"{where}.max_iterations = {iters!r} must be an integer >= 1")
+    truths_raw = table.get("truths", [])
+    if not isinstance(truths_raw, list):
+        raise ValueError(f"{where}.truths = {truths_raw!r} must be a list of [imu]-like tables")
+    base = Path(path).parent
+    truths = tuple(imu_of_table(t, f"{where}.truths[{k}]", base) for k, t in enumerate(truths_raw))
+    at = parse_value(table, "at", "time", where, "s") if "at" in table else None
+    plan = TunePlan(knobs, _STATISTICS[stat.lower()], at, over, consistency, robust, truths, iters)
+    return mission, plan
+
+
+def tune_mission(mission: AidedMission, plan: TunePlan, progress=None) -> FilterTuning:
+    """:func:`inspro.aided.tune_filter` of a mission (its scenario, aids and filter)."""
+    return tune_filter(
+        mission.scenario, mission.aiding, knobs=plan.knobs, statistic=plan.statistic,
+        time=plan.time, over=plan.over, consistency=plan.consistency, truths=plan.truths,
+        robust=plan.robust, max_iterations=plan.max_iterations, progress=progress,
+    )  # fmt: skip
+
+
+def tuned_mission_text(path, tuning: FilterTuning, out) -> str:
+    """The TOML of the mission file ``path`` with its ``[filter]`` replaced by the tuned
+    design (its assumed IMU inline, every number to the last bit, so ``inspro aided`` on it
+    gives the tuning's numbers) and no ``[tune]``; relative file names are rewritten for the
+    directory of ``out``."""
+    raw = read_toml(path, "mission")
+    raw.pop("tune", None)
+    imu = tuning.filter.imu
+    assert imu is not None  # a tuned design names its assumed IMU
+    tables: dict = {}
+    for triad in ("gyro", "accel"):
+        spec = getattr(imu, triad)
+        body = {}
+        for f in dataclasses.fields(spec):
+            values = spec.axes(f.name)
+            unit = _SI_UNITS[f.name][0 if triad == "gyro" else 1]
+            if not any(values) and f.name != "correlation_time":
+                continue  # zero: the file's default
+            texts = [f"{float(v)!r} {unit}".strip() for v in values]
+            body[f.name] = texts[0] if len(set(texts)) == 1 else texts
+        tables[triad] = body
+    filt = {k: v for k, v in raw.get("filter", {}).items() if k not in ("imu", "measurement_sigma")}
+    filt["imu"] = tables
+    if tuning.filter.measurement_sigma:
+        aids = {mz.name: mz for mz in load_mission(path).aids}
+        filt["measurement_sigma"] = {
+            name: f"{float(s)!r} {_SI_OF_DIMENSION[aid_sigma_dimension(aids[name])]}"
+            for name, s in tuning.filter.measurement_sigma.items()
+        }
+    raw["filter"] = filt
+    rebase_files(raw, path, out)
+    return dump_toml(raw)
+
+
+#: SI units of each IMUSpec field in a file, per triad (what units.parse reads back).
+_SI_UNITS = {
+    "bias": ("rad/s", "m/s^2"),
+    "instability": ("rad/s", "m/s^2"),
+    "correlation_time": ("s", "s"),
+    "random_walk": ("rad/s^0.5", "m/s^1.5"),
+    "rate_random_walk": ("rad/s^1.5", "m/s^2.5"),
+    "scale_factor": ("", ""),
+    "misalignment": ("rad", "rad"),
+    "g_sensitivity": ("rad/s/(m/s^2)", "rad/s/(m/s^2)"),
+    "g2_sensitivity": ("rad/s/(m/s^2)^2", "rad/s/(m/s^2)^2"),
+}
+_SI_OF_DIMENSION = {"length": "m", "velocity": "m/s", "angle": "rad"}
