@@ -43,6 +43,7 @@ from ._uncertainty import InitialUncertainty as InitialUncertainty
 from ._uncertainty import radial_quantile as radial_quantile
 from .earth import WGS84, Earth
 from .local_level.augmented import LABELS as _LABELS
+from .scenario import Scenario, refuse_front_door
 from .sensors import IMUSpec
 
 __all__ = [
@@ -263,9 +264,9 @@ def _ppf_abs_normal(p: float) -> float:
 
 
 def covariance(
-    imu: IMUSpec,
-    t,
-    latitude,
+    imu: IMUSpec | Scenario,
+    t=None,
+    latitude=None,
     *,
     model: Model = "local-level",
     initial: InitialUncertainty | None = None,
@@ -276,8 +277,12 @@ def covariance(
 ) -> Covariance:
     """Covariance of the navigation errors, and each independent source's contribution.
 
+    Called as ``covariance(scenario)`` (an :class:`inspro.Scenario`: its IMU, motion,
+    initial errors, vertical channel and Earth; ``t`` default its time grid) or as
+    ``covariance(imu, t, latitude, ...)``.
+
     Args:
-        imu: the stochastic sensor model (:class:`inspro.sensors.IMUSpec`).
+        imu: the stochastic sensor model (:class:`inspro.sensors.IMUSpec`), or a Scenario.
         t: output times [s] (strictly increasing; exact at any step).
         latitude: [rad] (stationary vehicle), or a :class:`inspro.local_level.Trajectory`
             (3D model; ``t`` then a uniform grid from 0: the step is the discretisation
@@ -301,6 +306,18 @@ def covariance(
         ((241, 7, 7), 3.43)
     """
     ensure_x64()
+    if isinstance(imu, Scenario):
+        refuse_front_door(
+            "covariance", latitude=latitude, initial=initial, attitude=attitude,
+            vertical=vertical, baro_time_constant=baro_time_constant, earth=earth,
+        )  # fmt: skip
+        s = imu
+        imu, latitude, initial, attitude = s.imu, s.motion, s.initial, s.attitude
+        vertical, baro_time_constant, earth = s.vertical, s.baro_time_constant, s.earth
+        t = s.times if t is None else t
+    elif t is None or latitude is None:
+        raise ValueError("covariance(imu, t, latitude): the output times t and the latitude [rad] "
+                         "(or a Trajectory) are needed, or give a Scenario")  # fmt: skip
     if not isinstance(imu, IMUSpec):
         raise ValueError(f"imu must be an inspro.sensors.IMUSpec, got {type(imu).__name__}")
     if model not in ("single-channel", "local-level"):

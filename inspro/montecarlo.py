@@ -41,7 +41,7 @@ from . import _linear, _rng, covariance, local_level
 from ._config import DTYPE, ensure_x64
 from .earth import WGS84, Earth
 from .progress import ProgressMeter, as_meter
-from .scenario import Scenario
+from .scenario import Scenario, refuse_front_door
 from .sensors import IMUSpec
 
 __all__ = ["MonteCarlo", "monte_carlo"]
@@ -283,9 +283,9 @@ def _quantiles_from_hist(counts, r_max, qs, n):
 
 def monte_carlo(
     key,
-    imu: IMUSpec,
-    t,
-    latitude,
+    imu: IMUSpec | Scenario,
+    t=None,
+    latitude=None,
     *,
     n_samples: int,
     model: covariance.Model = "local-level",
@@ -304,7 +304,9 @@ def monte_carlo(
 
     Args:
         key: a ``jax.random`` key (the run is reproducible from it).
-        imu: the :class:`inspro.sensors.IMUSpec`, as :func:`inspro.covariance.covariance`.
+        imu: the :class:`inspro.sensors.IMUSpec`, or an :class:`inspro.Scenario` (then
+            ``t`` defaults to its grid and ``latitude``, ``initial``, ``attitude``,
+            ``vertical`` and ``earth`` come from it), as :func:`inspro.covariance.covariance`.
         t: output times [s], as :func:`inspro.covariance.covariance` (with a Trajectory, a
             uniform grid from 0; with noise processes ``t`` must be uniform).
         latitude: [rad], or a :class:`inspro.local_level.Trajectory`.
@@ -345,6 +347,19 @@ def monte_carlo(
         ((7,), 'linear')
     """
     ensure_x64()
+    baro_tau = 100.0
+    if isinstance(imu, Scenario):
+        refuse_front_door(
+            "monte_carlo", latitude=latitude, initial=initial, attitude=attitude,
+            vertical=vertical, earth=earth,
+        )  # fmt: skip
+        s = imu
+        imu, latitude, initial, attitude = s.imu, s.motion, s.initial, s.attitude
+        vertical, earth, t = s.vertical, s.earth, s.times if t is None else t
+        baro_tau = s.baro_time_constant
+    elif t is None or latitude is None:
+        raise ValueError("monte_carlo(key, imu, t, latitude): the output times t and the latitude "
+                         "[rad] (or a Trajectory) are needed, or give a Scenario")  # fmt: skip
     if not (isinstance(n_samples, int) and n_samples >= 2):
         raise ValueError(f"n_samples={n_samples!r} must be an integer >= 2")
     if not (sampler in ("normal", "uniform") or callable(sampler)):
@@ -362,7 +377,7 @@ def monte_carlo(
         )  # fmt: skip
     system = covariance.augmented_system(
         imu, latitude, model=model, initial=initial, attitude=attitude, vertical=vertical,
-        earth=earth,
+        baro_time_constant=baro_tau, earth=earth,
     )  # fmt: skip
     cov = covariance.from_system(system, t, model=model)
     t_np = np.atleast_1d(np.asarray(t, dtype=float))

@@ -34,7 +34,7 @@ from .earth import WGS84, Earth
 from .local_level import VERTICAL, Motion, Vertical
 from .sensors import IMUSpec
 
-__all__ = ["Scenario"]
+__all__ = ["Scenario", "refuse_front_door"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -163,6 +163,32 @@ class Scenario:
         if "motion" in changes and "duration" not in changes and not self.stationary:
             changes["duration"] = None
         return dataclasses.replace(self, **changes)
+
+
+def refuse_front_door(where: str, **given) -> None:
+    """A ValueError when a function called with a Scenario is also given its keyword front
+    door's arguments (``latitude``, ``initial``, ``attitude``, ``vertical``,
+    ``baro_time_constant``, ``earth``) at other than their defaults: one source of truth."""
+    defaults = {
+        "latitude": None, "initial": None, "attitude": (0.0, 0.0, 0.0), "vertical": "none",
+        "baro_time_constant": 100.0, "earth": WGS84,
+    }  # fmt: skip
+    mixed = []
+    for name, value in given.items():
+        default = defaults[name]
+        if name == "attitude":
+            changed = bool(np.any(np.asarray(value, dtype=float) != 0.0))
+        elif name == "earth":
+            changed = value is not default
+        else:
+            changed = value is not default and value != default
+        if changed:
+            mixed.append(name)
+    if mixed:
+        raise ValueError(
+            f"{where}(scenario, ...): {', '.join(mixed)} belong in the Scenario "
+            "(scenario.replace(...)), not beside it"
+        )
 
 
 def _real(x) -> bool:

@@ -95,6 +95,12 @@ def test_what_a_scenario_and_an_aiding_cannot_do_together_is_refused_by_each_ana
             run(Scenario(IMU, LAT, duration=20.0), fast)
         with pytest.raises(ValueError, match="vertical='baro': an aided analysis takes"):
             run(Scenario(IMU, LAT, duration=20.0, vertical="baro"), aided.Aiding())
+    slow = aided.Aiding([aided.GNSSPosition(rate=0.01)])
+    with pytest.raises(ValueError, match="measures first at 100 s, after the run's end"):
+        aided.aided_covariance(Scenario(IMU, LAT, duration=20.0), slow)
+    late = aided.Aiding([aided.GNSSPosition(outages=[(30.0, 40.0)])])
+    with pytest.raises(ValueError, match="outages 30-40 s starts at or after the run's end"):
+        aided.aided_covariance(Scenario(IMU, LAT, duration=20.0), late)
 
 
 def test_the_front_door_refuses_a_mixture_and_a_misspelt_keyword():
@@ -144,3 +150,39 @@ def test_the_tuning_of_a_filter_with_aid_states_matches_differences():
     up, down = (aided.aided_covariance(s, aiding(6.0 * np.exp(e))).r95[-1] for e in (h, -h))
     assert got[name] == pytest.approx((up - down) / (2 * h), rel=1e-5)
     assert got[name] > 0  # 6 m assumed for 2 m true: trusting it more would help
+
+
+def test_the_free_inertial_analyses_take_a_scenario_too():
+    """covariance(scenario) and monte_carlo(key, scenario) are the keyword calls on the
+    scenario's grid, stationary (baro loop with its own time constant) and moving; a
+    front-door argument beside a Scenario is refused."""
+    import jax
+
+    from inspro import covariance, montecarlo
+
+    s = Scenario(IMU, LAT, duration=600.0, step=60.0, initial=INIT, vertical="baro",
+                 attitude=(0.0, 0.0, 0.5), baro_time_constant=30.0)  # fmt: skip
+    typed = covariance.covariance(s)
+    keywords = covariance.covariance(
+        IMU, s.times, LAT, initial=INIT, vertical="baro", attitude=(0.0, 0.0, 0.5),
+        baro_time_constant=30.0,
+    )  # fmt: skip
+    np.testing.assert_array_equal(typed.P, keywords.P)
+    assert not np.array_equal(typed.P, covariance.covariance(s.replace(baro_time_constant=100.0)).P)
+    moving = Scenario(IMU, DRIVE, initial=INIT)
+    np.testing.assert_array_equal(
+        covariance.covariance(moving).P,
+        covariance.covariance(IMU, moving.times, DRIVE, initial=INIT).P,
+    )
+    key = jax.random.PRNGKey(1)
+    still = s.replace(vertical="none", imu=sensors.IMUSpec.from_datasheet(gyro_bias="1 deg/h"))
+    a = montecarlo.monte_carlo(key, still, n_samples=1000)
+    b = montecarlo.monte_carlo(key, still.imu, still.times, LAT, n_samples=1000, initial=INIT,
+                               attitude=(0.0, 0.0, 0.5))  # fmt: skip
+    np.testing.assert_array_equal(a.rms, b.rms)
+    with pytest.raises(ValueError, match=r"covariance\(scenario, ...\): vertical belong in"):
+        covariance.covariance(s, vertical="free")
+    with pytest.raises(ValueError, match=r"monte_carlo\(scenario, ...\): latitude, earth belong"):
+        montecarlo.monte_carlo(key, s, latitude=0.1, earth=WGS84_ELLIPSOID, n_samples=10)
+    with pytest.raises(ValueError, match=r"the output times t and the latitude"):
+        covariance.covariance(IMU, s.times)

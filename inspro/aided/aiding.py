@@ -80,17 +80,33 @@ class Aiding:
         return tuple(sorted({w for mz in self.measurements for w in mz.outages}))
 
     def check(self, scenario: Scenario) -> None:
-        """Refuse what this aiding cannot do on ``scenario`` (the combination's checks)."""
+        """Refuse what this aiding cannot do on ``scenario`` (the combination's checks): a
+        vertical channel the aided analyses do not take, an aid faster than the step or
+        too slow to measure once, an outage that begins after the run (windows may: a
+        periodic stance's last one)."""
         if scenario.vertical not in ("none", "free"):
             raise ValueError(
                 f"vertical={scenario.vertical!r}: an aided analysis takes 'none' (altitude "
                 "aided) or 'free' (with a BaroAltitude aid for a damped height)"
             )
+        end = float(scenario.times[-1])
         for mz in self.measurements:
+            what = f"{type(mz).__name__} {mz.name!r}"
             if mz.rate > 1.0 / scenario.step * (1 + 1e-9):
                 raise ValueError(
                     f"{type(mz).__name__}.rate={mz.rate!r} Hz is faster than the step "
                     f"({scenario.step!r} s)"
+                )
+            if 1.0 / mz.rate > end * (1 + 1e-9):
+                raise ValueError(
+                    f"{what}: rate={mz.rate!r} Hz measures first at {1.0 / mz.rate:g} s, after "
+                    f"the run's end ({end:g} s): it would never measure"
+                )
+            late = [w for w in mz.outages if w[0] >= end]  # its drift would never be reported
+            if late:
+                raise ValueError(
+                    f"{what}: outages {late[0][0]:g}-{late[0][1]:g} s starts at or after the "
+                    f"run's end ({end:g} s): shorten it or lengthen the run"
                 )
 
 

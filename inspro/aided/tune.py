@@ -477,9 +477,7 @@ def tune_filter(
     given_filter = FilterDesign(f_imu, filt.initial, filt.measurement_sigma)
     obj_given, ratio_given, given_runs = [], [], []
     for imu in truths:
-        c = lincov.aided_covariance(
-            scenario.replace(imu=imu), Aiding(aiding.measurements, given_filter), budget=False
-        )
+        c = _total(scenario.replace(imu=imu), Aiding(aiding.measurements, given_filter))
         given_runs.append(c)
         values = {"drms": c.drms, "cep50": c.cep50, "r95": c.r95}[statistic][list(ks)]
         obj_given.append(float(np.sqrt(np.mean(values**2)) if reduce == "rms" else np.max(values)))
@@ -514,7 +512,11 @@ def tune_filter(
         gradient=grad, active=active, converged=converged, message=str(res.message),
         iterations=int(getattr(res, "nit", 0)), evaluations=int(getattr(res, "nfev", 0)),
         covariance_before=given_runs[0],
-        covariance_after=lincov.aided_covariance(
-            scenario, Aiding(aiding.measurements, tuned_filter), budget=False
-        ),
+        covariance_after=_total(scenario, Aiding(aiding.measurements, tuned_filter)),
     )  # fmt: skip
+
+
+def _total(scenario: Scenario, aiding: Aiding) -> lincov.AidedCovariance:
+    """The aided covariance (the total only) of a run that may stop before the aids' last
+    outages (the scenario cut at the objective's time: checked whole at the start)."""
+    return lincov.covariance_of(lincov.merged(lincov.prepare_run(scenario, aiding)), budget=False)
