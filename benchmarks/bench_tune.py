@@ -10,7 +10,8 @@ the example's tuning, and the 1 h car with 6 knobs and 3 truths, in the same run
 2. the example's whole tuning, first (compiling) and again;
 3. (--car) the 1 h car of bench_aided.py as closed-form legs (bench_design.py), GNSS at 1 Hz
    with a 60 s outage every 10 min, 6 knobs, 3 truths (the IMU and its gyro instability
-   at 0.5x and 2x), the worst of the three: target <= 2 min on 2 cores.
+   at 0.5x and 2x), the worst of the three, 2 iterations (a whole tuning takes too long to
+   measure routinely: its time projected from the evaluations'): target <= 2 min on 2 cores.
 """
 
 from __future__ import annotations
@@ -74,17 +75,19 @@ def main() -> None:
         "accel_bias": (1e-4, 1e-1), "gyro_rate_random_walk": (1e-10, 1e-4),
         "GNSS position noise": (0.5, 20.0),
     }  # fmt: skip
-    t0 = time.perf_counter()
-    c = aided.tune_filter(
-        scenario, aided.Aiding([gnss]), knobs=knobs, truths=truths, over="worst",
-        time=outages[-1][1], max_iterations=100,
-    )  # fmt: skip
-    took = time.perf_counter() - t0
-    print(
-        f"3) the 1 h car, 6 knobs, 3 truths (worst): {took:.0f} s (target 120 s), "
-        f"{c.iterations} iterations, {c.evaluations} evaluations, converged {c.converged}; "
-        f"worst R95 {c.objective_before:.3f} -> {c.objective_after:.3f} m"
-    )
+    for label in ("first", "again"):
+        t0 = time.perf_counter()
+        c = aided.tune_filter(
+            scenario, aided.Aiding([gnss]), knobs=knobs, truths=truths, over="worst",
+            time=outages[-1][1], max_iterations=2,
+        )  # fmt: skip
+        took = time.perf_counter() - t0
+        print(
+            f"3) the 1 h car, 6 knobs, 3 truths (worst), 2 iterations only ({label}): {took:.0f} s, "
+            f"{c.evaluations} evaluations: {took / max(c.evaluations, 1):.1f} s an evaluation "
+            f"(with the given and tuned runs); a tuning of ~30 evaluations ~ "
+            f"{30 * took / max(c.evaluations, 1):.0f} s (target 120 s)"
+        )
 
 
 if __name__ == "__main__":

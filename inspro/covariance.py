@@ -188,7 +188,7 @@ def _single_channel_system(imu: IMUSpec, init: InitialUncertainty, latitude, ear
             p0[j, j] = sigma**2
         elif proc == "instability":
             p0[j, j] = sigma**2
-            qc[j, j] = 2 * sigma**2 / spec.axes("correlation_time")[axis]
+            qc[j, j] = _linear.gauss_markov_psd(sigma, spec.axes("correlation_time")[axis])
         else:
             qc[j, j] = sigma**2
         name = f"{triad} {_LABELS[proc]}"

@@ -55,6 +55,7 @@ import numpy as np
 
 from . import units
 from ._io import write_atomic
+from ._linear import gauss_markov_psd
 from .sensors import IMUSpec, SensorSpec, datasheet_fields
 
 __all__ = [
@@ -198,7 +199,7 @@ def write_kalibr(
         sensor = getattr(spec, triad)
         v = sensor.axes(field) ** 2
         if field == "rate_random_walk" and np.any(sensor.axes("instability") > 0):
-            gm = 2 * sensor.axes("instability") ** 2 / sensor.axes("correlation_time")
+            gm = gauss_markov_psd(sensor.axes("instability"), sensor.axes("correlation_time"))
             if instability == "fold":
                 v = v + gm
                 left.append(f"{triad} instability folded into {key} (2 sigma^2 / T)")

@@ -40,6 +40,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from . import units
+from ._linear import gauss_markov_psd
 
 __all__ = [
     "DATASHEET_UNITS",
@@ -232,7 +233,7 @@ def allan_deviation(spec: SensorSpec, tau, axis: int = 0) -> np.ndarray:
     n, k = spec.axes("random_walk")[axis], spec.axes("rate_random_walk")[axis]
     s, tc = spec.axes("instability")[axis], spec.axes("correlation_time")[axis]
     x = tau / tc
-    qc = 2 * s**2 / tc
+    qc = gauss_markov_psd(s, tc)
     small = x < 1e-3
     xs = np.where(small, 1.0, x)
     bracket = np.where(

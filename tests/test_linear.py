@@ -1,6 +1,7 @@
 """The private linear engine against references that do not come from it: SciPy's matrix
 exponential and quadrature for Van Loan, the scalar discrete Riccati equation for the
-measurement update, the textbook Kalman update for the Joseph form."""
+measurement update, the textbook Kalman update for the Joseph form, the steady state of a
+Gauss-Markov process for its noise rule."""
 
 import jax.numpy as jnp
 import numpy as np
@@ -65,6 +66,33 @@ def test_joseph_form_equals_the_textbook_update_for_the_optimal_gain_and_any_gai
     emp = e_plus.T @ e_plus / len(e_plus)
     joseph = np.asarray(_linear.joseph_update(p, h, r, k2))
     assert np.allclose(emp, joseph, atol=0.03 * np.max(np.abs(joseph)))
+
+
+def test_an_unmeasured_row_has_no_effect_on_the_filter_update():
+    """filter_update with a row masked out equals the update on the other rows alone."""
+    rng = np.random.default_rng(3)
+    a = rng.standard_normal((4, 4))
+    p = a @ a.T + np.eye(4)
+    h = rng.standard_normal((2, 4))
+    r = np.diag([0.5, 2.0])
+    got, k, h_m, r_m = _linear.filter_update(p, h, r, jnp.array([1.0, 0.0]))
+    k1 = _linear.kalman_gain(p, h[:1], r[:1, :1])
+    ref = _linear.joseph_update(p, h[:1], r[:1, :1], k1)
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(np.asarray(k)[:, 1], 0.0, atol=1e-15)
+    assert np.all(np.asarray(h_m)[1] == 0) and float(r_m[1, 1]) == 1.0
+
+
+def test_the_gauss_markov_rule_gives_its_steady_state_variance():
+    """x' = -x / tau + w with q_c = gauss_markov_psd(sigma, tau): after many correlation
+    times the variance (Van Loan, exact) is sigma^2, and the Allan-style short-term growth
+    q_c t equals 2 sigma^2 t / tau."""
+    sigma, tau = 3e-5, 300.0
+    q = _linear.gauss_markov_psd(sigma, tau)
+    _phi, qd = _linear.van_loan(jnp.array([[-1.0 / tau]]), jnp.array([[q]]), 50 * tau)
+    assert float(qd[0, 0]) == pytest.approx(sigma**2, rel=1e-12)
+    _phi, short = _linear.van_loan(jnp.array([[-1.0 / tau]]), jnp.array([[q]]), 1e-3 * tau)
+    assert float(short[0, 0]) == pytest.approx(2 * sigma**2 * 1e-3, rel=1e-3)
 
 
 def test_blocked_and_per_interval_propagation_agree():

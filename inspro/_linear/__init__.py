@@ -12,7 +12,8 @@ call it. Nothing here knows about navigation:
 - :mod:`.recursion`: the covariance recursion, blocked on uniform grids, run source group by
   source group so the contributions add (the error budget);
 - :mod:`.series`: the same exact discretisation by series, batched over steps and groups;
-- :mod:`.update`: the measurement update (Kalman gain, Joseph form);
+- :mod:`.update`: the measurement update (Kalman gain, Joseph form, the masked rows of a
+  step) and the Gauss-Markov rule q_c = 2 sigma^2 / tau;
 - :mod:`.filtered`: the true covariance of a (suboptimal) Kalman filter's estimation error,
   truth and filter models side by side, per source group.
 
@@ -45,8 +46,11 @@ from .simulation import psd_factor as psd_factor
 from .system import LinearSystem as LinearSystem
 from .system import as_f64 as as_f64
 from .system import skew as skew
+from .update import filter_update as filter_update
+from .update import gauss_markov_psd as gauss_markov_psd
 from .update import joseph_update as joseph_update
 from .update import kalman_gain as kalman_gain
+from .update import masked as masked
 from .van_loan import doublings as doublings
 from .van_loan import van_loan as van_loan
 
@@ -62,12 +66,15 @@ __all__ = [
     "discretize_series",
     "doublings",
     "expm",
+    "filter_update",
+    "gauss_markov_psd",
     "grid_for",
     "grid_indices",
     "initial",
     "interval_lengths",
     "joseph_update",
     "kalman_gain",
+    "masked",
     "noisy_group_covariance",
     "powers",
     "propagate_outputs",

@@ -23,6 +23,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .update import filter_update
+
 
 class FilteredSteps(NamedTuple):
     """Inputs of one step of :func:`advance` (scaled coordinates; a caller's ``lax.scan``
@@ -47,13 +49,6 @@ class FilteredSteps(NamedTuple):
     r: jax.Array
     r_f: jax.Array
     mask: jax.Array
-
-
-def _masked(h, r, mask):
-    """Rows of H zeroed where not measured, R made the identity there (no effect)."""
-    keep = mask[:, None] * mask[None, :]
-    eye = jnp.eye(r.shape[-1], dtype=r.dtype)
-    return h * mask[:, None], r * keep + eye * (1.0 - mask)[:, None] * (1.0 - mask)[None, :]
 
 
 def initial(p0s, p0_f, tmap):
@@ -98,12 +93,9 @@ def advance(carry, s: FilteredSteps, tmap, noisy: tuple[int, ...] | None = None)
     elif noisy:
         py = py.at[np.asarray(noisy, dtype=int)].add(lift @ s.qd @ lift.T)
     pf = s.phi_f @ pf @ s.phi_f.T + s.qd_f
-    h_f, r_f = _masked(s.h_f, s.r_f, s.mask)
+    pf, k, h_f, _r = filter_update(pf, s.h_f, s.r_f, s.mask)  # k (m, r)
     h = s.h * s.mask[:, None]
-    k = jnp.linalg.solve(h_f @ pf @ h_f.T + r_f, h_f @ pf).T  # (m, r)
     ikh = jnp.eye(m, dtype=pf.dtype) - k @ h_f
-    pf = ikh @ pf @ ikh.T + k @ r_f @ k.T
-    pf = 0.5 * (pf + pf.T)
     b = jnp.block([[jnp.eye(n, dtype=py.dtype), zero_nm], [-k @ (h - h_f @ tmap), ikh]])
     kz = jnp.concatenate([jnp.zeros((n, k.shape[1]), py.dtype), -k], axis=0)
     rg = s.r * (s.mask[:, None] * s.mask[None, :])  # unmeasured rows carry no noise

@@ -23,3 +23,27 @@ def joseph_update(p, h, r, k):
     a = jnp.eye(p.shape[0], dtype=p.dtype) - k @ h
     out = a @ p @ a.T + k @ r @ k.T
     return 0.5 * (out + out.T)
+
+
+def masked(h, r, mask):
+    """(H, R) with the rows not measured this step (``mask`` 0) removed from effect: their
+    rows of H zeroed, R the identity there (a row of zeros and a unit variance: no gain)."""
+    keep = mask[:, None] * mask[None, :]
+    eye = jnp.eye(r.shape[-1], dtype=r.dtype)
+    return h * mask[:, None], r * keep + eye * (1.0 - mask)[:, None] * (1.0 - mask)[None, :]
+
+
+def filter_update(p, h, r, mask):
+    """The filter's own update on its measured rows: (P+ (Joseph form), K, H masked, R
+    masked) for P (n, n), H (m, n), R (m, m), mask (m,) of 0 / 1. The one update of the
+    linear covariance analysis and of the Monte Carlo of the actual filter."""
+    h, r = masked(h, r, mask)
+    k = kalman_gain(p, h, r)
+    return joseph_update(p, h, r, k), k, h, r
+
+
+def gauss_markov_psd(sigma, tau):
+    """q_c = 2 sigma^2 / tau: the driving-noise density of a first-order Gauss-Markov process
+    x' = -x / tau + w of steady-state standard deviation ``sigma`` and correlation time
+    ``tau`` (sigma^2 = q_c tau / 2 in steady state). NumPy or JAX."""
+    return 2 * sigma**2 / tau

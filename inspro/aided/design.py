@@ -7,6 +7,7 @@ import dataclasses
 
 import numpy as np
 
+from .._linear import gauss_markov_psd
 from .._uncertainty import InitialUncertainty
 from ..sensors import IMUSpec
 
@@ -66,5 +67,5 @@ class FilterDesign:
                 p0.append(b[a] ** 2 + s[a] ** 2)
                 gm = s[a] > 0 and b[a] == 0
                 decay.append(1.0 / tau[a] if gm else 0.0)
-                q.append((2 * s[a] ** 2 / tau[a] if s[a] > 0 else 0.0) + k[a] ** 2)
+                q.append((gauss_markov_psd(s[a], tau[a]) if s[a] > 0 else 0.0) + k[a] ** 2)
         return np.array(p0), np.array(decay), np.array(q)

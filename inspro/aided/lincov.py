@@ -530,7 +530,7 @@ def prepare_run(scenario: Scenario, aiding: Aiding) -> _Prepared:
                 j = n_core + k
                 p0_a[j, j] = st.sigma**2
                 if math.isfinite(st.tau):
-                    qc_a[j, j] = 2 * st.sigma**2 / st.tau
+                    qc_a[j, j] = _linear.gauss_markov_psd(st.sigma, st.tau)
         groups.append((label, GroupNoise(p0_a, qc_a, np.zeros(3), np.zeros(3))))
     n_groups = len(groups) + len(measurements)
     if n_groups == 0:
@@ -556,7 +556,13 @@ def prepare_run(scenario: Scenario, aiding: Aiding) -> _Prepared:
     aid_decay = np.array([1 / st.tau if math.isfinite(st.tau) else 0.0 for st in aid])
     b_p0 = np.concatenate([b_p0, [st.sigma**2 for st in aid]])
     b_q = np.concatenate(
-        [b_q, [2 * st.sigma**2 * dk for st, dk in zip(aid, aid_decay, strict=True)]]
+        [
+            b_q,
+            [
+                _linear.gauss_markov_psd(st.sigma, st.tau) if dk else 0.0
+                for st, dk in zip(aid, aid_decay, strict=True)
+            ],
+        ]
     )
     b_decay = np.concatenate([b_decay, aid_decay])
     w0, gr = float(earth.schuler_frequency), float(earth.gravity)

@@ -114,19 +114,9 @@ def _chunk(spec, xs, a, factors, key, n_chunk: int, n_keep: int, sharding=None):
         xh = xh @ s.phi_f.T
         pf = s.phi_f @ pf @ s.phi_f.T + s.qd_f
         v = shard(_rng.normal(kv, (n_chunk, lr.shape[1]))) @ lr.T
-        mask = s.mask
-        z = (x @ s.h.T + v) * mask[None, :]
-        eye = jnp.eye(mask.shape[0], dtype=DTYPE)
-        h_f = s.h_f * mask[:, None]
-        r_f = (
-            s.r_f * (mask[:, None] * mask[None, :])
-            + eye * (1 - mask)[:, None] * (1 - mask)[None, :]
-        )
-        gain = jnp.linalg.solve(h_f @ pf @ h_f.T + r_f, h_f @ pf).T
+        z = (x @ s.h.T + v) * s.mask[None, :]
+        pf, gain, h_f, _r = _linear.filter_update(pf, s.h_f, s.r_f, s.mask)  # as the LinCov
         xh = xh + (z - xh @ h_f.T) @ gain.T
-        ikh = jnp.eye(m, dtype=DTYPE) - gain @ h_f
-        pf = ikh @ pf @ ikh.T + gain @ r_f @ gain.T
-        pf = 0.5 * (pf + pf.T)
         return (x, xh, pf), stats(x, xh, pf)
 
     n_steps = xs[3].shape[0]

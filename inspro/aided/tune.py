@@ -37,6 +37,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import _linear
 from .._config import DTYPE
 from .._uncertainty import radial_quantile
 from ..local_level import Motion
@@ -231,7 +232,7 @@ def _filter_arrays(a: lincov.RunArrays, plan: tuple, base: dict, log_x) -> linco
             field(triad, "rate_random_walk"),
         )
         p0.append(b**2 + s**2)
-        q.append(2 * s**2 / base[triad]["correlation_time"] + k**2)
+        q.append(_linear.gauss_markov_psd(s, base[triad]["correlation_time"]) + k**2)
     i = jnp.arange(n_nav, n_nav + 6)
     df = a.d_f[n_nav : n_nav + 6]
     r2 = [

@@ -23,7 +23,7 @@ from typing import NamedTuple
 import jax.numpy as jnp
 import numpy as np
 
-from .._linear import skew
+from .._linear import gauss_markov_psd, skew
 from ..earth import Earth
 from .dynamics import STATE_INDEX, STATE_NAMES, Vertical, dcm, rates, scales, system_matrix
 
@@ -130,7 +130,7 @@ def augmented_model(imu, initial, vertical: Vertical, earth: Earth) -> Augmented
         p0, qc = np.zeros((n, n)), np.zeros((n, n))
         if proc == "instability":
             p0[j, j] = sigma**2
-            qc[j, j] = 2 * sigma**2 / spec.axes("correlation_time")[axis]
+            qc[j, j] = gauss_markov_psd(sigma, spec.axes("correlation_time")[axis])
         elif proc == "rate_random_walk":
             qc[j, j] = sigma**2
         else:
