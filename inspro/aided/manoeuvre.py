@@ -463,7 +463,7 @@ def load_design(path):
     stat = str(table.get("statistic", "R95"))
     if stat.lower() not in _STAT_NAMES:
         raise ValueError(f"{where}.statistic = {stat!r}; expected R95, DRMS or CEP50")
-    at = parse_value(table, "at", "time", where, "s") if "at" in table else None
+    at = parse_value(table, "at", "time", where) if "at" in table else None
     ints = {}
     for key, default, least in (("starts", 3, 1), ("seed", 0, 0), ("max_iterations", 200, 1)):
         v = table.get(key, default)

@@ -255,7 +255,7 @@ def _windows(raw, where: str) -> tuple:
     for w in raw:
         if not (isinstance(w, list) and len(w) == 2):
             raise ValueError(f"{where}: {w!r} is not a [start, end] pair")
-        out.append(tuple(parse_value({"t": x}, "t", "time", where, "s") for x in w))
+        out.append(tuple(parse_value({"t": x}, "t", "time", where) for x in w))
     return tuple(out)
 
 
@@ -320,7 +320,7 @@ def _trajectory(table, where: str, base: Path, earth: Earth = WGS84):
         return _trajectory_csv(base / str(table["file"]), where)
     if "latitude" not in table:
         raise ValueError(f"{where}: needs 'latitude' (or a 'file' of samples)")
-    lat = parse_value(table, "latitude", "angle", where, "deg")
+    lat = parse_value(table, "latitude", "angle", where)
     if abs(lat) >= math.pi / 2:
         raise ValueError(f"{where}.latitude = {table['latitude']!r} must lie inside (-90, 90) deg")
     if "legs" not in table:
@@ -341,19 +341,17 @@ def _trajectory(table, where: str, base: Path, earth: Earth = WGS84):
             raise ValueError(f"{here}: needs 'duration'")
         legs.append(
             (
-                parse_value(leg, "duration", "time", here, "s"),
+                parse_value(leg, "duration", "time", here),
                 parse_value(leg, "speed", "velocity", here) if "speed" in leg else None,
-                parse_value(leg, "turn", "angle", here, "deg") if "turn" in leg else 0.0,
+                parse_value(leg, "turn", "angle", here) if "turn" in leg else 0.0,
                 parse_value(leg, "climb", "length", here) if "climb" in leg else 0.0,
             )
         )
     opt: dict = {
         "speed": parse_value(table, "speed", "velocity", where) if "speed" in table else 0.0,
-        "heading": parse_value(table, "heading", "angle", where, "deg")
-        if "heading" in table
-        else 0.0,
+        "heading": parse_value(table, "heading", "angle", where) if "heading" in table else 0.0,
         "altitude": parse_value(table, "altitude", "length", where) if "altitude" in table else 0.0,
-        "longitude": parse_value(table, "longitude", "angle", where, "deg")
+        "longitude": parse_value(table, "longitude", "angle", where)
         if "longitude" in table
         else 0.0,
     }
@@ -407,7 +405,7 @@ def _aid(table, where: str, horizon: float):
     if "sigma" in table:
         kw["sigma"] = parse_value(table, "sigma", sigma_dim, where)
     if "rate" in table:
-        kw["rate"] = parse_value(table, "rate", "frequency", where, "Hz")
+        kw["rate"] = parse_value(table, "rate", "frequency", where)
         if kw["rate"] > 0 and 1.0 / kw["rate"] > horizon * (1 + 1e-9):
             raise ValueError(
                 f"{where}.rate = {table['rate']!r} measures first at {1.0 / kw['rate']:g} s, "
@@ -443,7 +441,7 @@ def _aid(table, where: str, horizon: float):
 def _periodic(table, where: str, horizon: float) -> tuple:
     """Windows repeating every ``period``: ``stance = [start, end]`` within each (a foot's
     stance phase in every stride), up to ``horizon`` [s] (the mission's end)."""
-    period = parse_value(table, "period", "time", where, "s")
+    period = parse_value(table, "period", "time", where)
     ((a, b),) = _windows([table["stance"]], f"{where}.stance")
     if not (period > 0 and b <= period):
         raise ValueError(f"{where}: stance {table['stance']!r} must lie within the period")
@@ -461,8 +459,8 @@ def _requirement(table, where: str) -> MissionRequirement:
         raise ValueError(f"{where}: a {table['kind']!r} requirement needs {key!r} (only)")
     if "grace" in table and not rate:
         raise ValueError(f"{where}: 'grace' applies to a 'rate' requirement only")
-    start = parse_value(table, "from", "time", where, "s") if "from" in table else 0.0
-    grace = parse_value(table, "grace", "time", where, "h") if "grace" in table else 3600.0
+    start = parse_value(table, "from", "time", where) if "from" in table else 0.0
+    grace = parse_value(table, "grace", "time", where) if "grace" in table else 3600.0
     try:
         return MissionRequirement(
             str(table["kind"]), str(table.get("statistic", "R95")), parse_value(table, key, dim, where),
@@ -483,13 +481,13 @@ def load_mission(path) -> AidedMission:
     check_keys(m, _MISSION_KEYS, f"{where}: [mission]")
     earth = earth_named(str(m.get("earth", "sphere")), f"{where}: mission.earth")
     traj = _trajectory(raw["trajectory"], f"{where}: trajectory", base, earth)
-    step = parse_value(m, "step", "time", f"{where}: mission", "s") if "step" in m else 1.0
+    step = parse_value(m, "step", "time", f"{where}: mission") if "step" in m else 1.0
     if isinstance(traj, Motion):
         duration = traj.span
     elif "duration" not in m:
         raise ValueError(f"{where}: [mission] needs 'duration' for a stationary vehicle")
     if "duration" in m:
-        duration = parse_value(m, "duration", "time", f"{where}: mission", "s")
+        duration = parse_value(m, "duration", "time", f"{where}: mission")
     if not (step > 0 and duration >= step):
         raise ValueError(f"{where}: mission step {step:g} s and duration {duration:g} s conflict")
     duration = step * math.floor(duration / step + 1e-9)  # a whole number of steps

@@ -132,7 +132,7 @@ def load_tune(path) -> tuple[AidedMission, TunePlan]:
         raise ValueError(f"{where}.truths = {truths_raw!r} must be a list of [imu]-like tables")
     base = Path(path).parent
     truths = tuple(imu_of_table(t, f"{where}.truths[{k}]", base) for k, t in enumerate(truths_raw))
-    at = parse_value(table, "at", "time", where, "s") if "at" in table else None
+    at = parse_value(table, "at", "time", where) if "at" in table else None
     plan = TunePlan(knobs, _STATISTICS[stat.lower()], at, over, consistency, robust, truths, iters)
     return mission, plan
 
