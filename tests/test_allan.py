@@ -217,6 +217,47 @@ def test_fit_of_white_noise_alone_reads_n_at_one_second():
     assert f.model(1.0) == pytest.approx(f.values["random_walk"], rel=1e-12)  # N = sigma(1 s)
 
 
+def test_a_fit_where_the_rate_random_walk_governs_many_octaves_settles_or_says_so():
+    """A 4 h log at 100 Hz of a MEMS gyro (N 0.1 deg/sqrt(h), B 10 deg/h, K 100 deg/h/sqrt(h):
+    K governs ~7 octaves). The correlated reweighting drifts there (its K went towards zero
+    without a word); the fit falls back to independent weights and says so, and recovers
+    N, B to 2 % and K to 25 % on each of three axes (one log's K rests on its few longest
+    taus). With one iteration allowed it reports that it has not converged, and the command
+    offers no answer."""
+    n, b = 0.1 * units.DEG_PER_SQRT_HOUR, 10 * units.DEG_PER_HOUR
+    k = 100 * units.DEG_PER_HOUR / 60.0  # deg/h/sqrt(h) in rad/s^1.5
+    y = allan.simulate(4 * 3600 * 100, 100.0, axes=3, seed=2, random_walk=n,
+                       bias_instability=b, rate_random_walk=k)  # fmt: skip
+    adev = allan.deviation(y, 100.0, axes=("gx", "gy", "gz"))
+    for a in adev.axes:
+        f = allan.fit(adev, a)
+        assert f.converged and f.weighting == "independent", (a, f.iterations)
+        v = f.values
+        assert v["random_walk"] == pytest.approx(n, rel=0.02)
+        assert v["bias_instability"] == pytest.approx(b, rel=0.02)
+        assert v["rate_random_walk"] == pytest.approx(k, rel=0.25)
+    stuck = allan.fit(adev, "gz", max_iterations=1)
+    assert not stuck.converged and stuck.iterations == 2
+    quiet = allan.simulate(1 << 16, 100.0, random_walk=n, seed=4)
+    assert allan.fit(allan.deviation(quiet[:, 0], 100.0)).weighting == "correlated"
+
+
+def test_inspro_allan_offers_no_answer_from_a_fit_that_did_not_converge(tmp_path, capsys,
+                                                                       monkeypatch):  # fmt: skip
+    from inspro import cli
+
+    y = allan.simulate(1 << 14, 100.0, random_walk=1e-4, seed=1)
+    path = tmp_path / "log.npy"
+    np.save(path, y)
+    real = allan.fit
+    monkeypatch.setattr(allan, "fit", lambda adev, a: real(adev, a, max_iterations=1))
+    out = tmp_path / "imu.toml"
+    code = cli.main(["allan", str(path), "--rate", "100Hz", "--columns", "gx",
+                     "--units", "gyro=rad/s", "--imu-out", str(out)])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 1 and "did not converge" in err and not out.exists()
+
+
 def test_gauss_markov_peak_is_the_maximum_of_its_allan_variance():
     from scipy.optimize import minimize_scalar
 

@@ -125,6 +125,13 @@ class NoiseFit:
         chi2: weighted sum of squared residuals, and ``dof`` its degrees of freedom.
         correlation: the correlation matrix of the estimates used in the fit.
         free: which terms were fitted.
+        converged: whether the reweighting reached its fixed point (the coefficients equal
+            to 1e-9 between iterations); iterations: how many it took (both weightings
+            together). A fit that did not converge is the last iterate, not an answer.
+        weighting: ``"correlated"`` (the estimates' variances and their correlation between
+            taus) or ``"independent"`` (each tau's variance alone: the fallback where the
+            correlated reweighting does not settle; the intervals then still take the
+            correlation at the answer into account, through the profile).
     """
 
     axis: str
@@ -138,6 +145,9 @@ class NoiseFit:
     dof: int
     correlation: np.ndarray
     free: np.ndarray
+    converged: bool = True
+    iterations: int = 0
+    weighting: str = "correlated"
 
     @property
     def values(self) -> dict[str, float]:
@@ -335,6 +345,7 @@ def fit(
     terms: tuple[str, ...] = _NAMES,
     tau_range: tuple[float, float] | None = None,
     min_edf: float = 2.0,
+    max_iterations: int = 30,
 ) -> NoiseFit:
     """Fit the IEEE 952 terms to one axis of an Allan deviation.
 
@@ -345,7 +356,16 @@ def fit(
         tau_range: (lo, hi) [s] of the averaging times to use (default: all).
         min_edf: points with fewer equivalent degrees of freedom are left out (their
             estimate is little more than one squared number).
+        max_iterations: reweighting iterations of each weighting (correlated, then the
+            independent fallback); a fit that has not settled by then says so
+            (:attr:`NoiseFit.converged` False).
     """
+    if (
+        isinstance(max_iterations, bool)
+        or not isinstance(max_iterations, int)
+        or max_iterations < 1
+    ):
+        raise ValueError(f"max_iterations={max_iterations!r}; expected an integer >= 1")
     a = adev.axis(axis) if isinstance(axis, str) else int(axis)
     if not 0 <= a < len(adev.axes):
         raise ValueError(f"axis={axis!r}; this log has {len(adev.axes)} axes")
@@ -373,27 +393,41 @@ def fit(
     design = basis(tau)
     per_term_edf = np.stack([edf(points, m, al) for al in alphas], axis=-1)
     moments = correlation_moments(m, 1.0 / adev.rate_hz)
-    model = avar.copy()
-    coef = np.zeros(5)
-    e = per_term_edf[:, 1]
-    whiten = np.eye(len(tau))
-    last_corr = np.eye(len(tau))
-    for _ in range(30):
-        if coef.any():
-            share = design * coef
-            share = share / np.maximum(share.sum(axis=1, keepdims=True), 1e-300)
-            e = 1.0 / np.sum(share / per_term_edf, axis=1)  # noise mix: shares add in 1/edf
+
+    # Reweighting to a fixed point: the estimates' variances and their correlation between
+    # taus from the current model. Where that does not settle (a rate random walk or ramp
+    # governing many octaves: the correlated weights and the fit feed each other and the
+    # iterates drift, K towards zero), the fit falls back to independent weights (each
+    # tau's variance from the model, no correlation), which settles in a few iterations;
+    # ``weighting`` says which, and a fit that settles under neither says so.
+    def settle(correlated: bool, coef, model, e, limit: int):
+        whiten, corr = np.diag(np.sqrt(e / 2) / model), np.eye(len(tau))
+        for k in range(limit):
+            if coef.any():
+                share = design * coef
+                share = share / np.maximum(share.sum(axis=1, keepdims=True), 1e-300)
+                e = 1.0 / np.sum(share / per_term_edf, axis=1)  # shares add in 1/edf
+                if correlated:
+                    corr = correlation(moments, coef, terms_used)
+                    whiten = _whitener(corr, e, model)
+                else:
+                    whiten = np.diag(np.sqrt(e / 2) / model)
+            new = np.zeros(5)
+            new[free] = _nnls(whiten @ design[:, free], whiten @ avar)
+            if coef.any() and np.allclose(new, coef, rtol=1e-9, atol=0):
+                return new, e, whiten, corr, True, k + 1
+            coef, model = new, np.maximum(design @ new, np.finfo(float).tiny)
+        return coef, e, whiten, corr, False, limit
+
+    start = (np.zeros(5), avar.copy(), per_term_edf[:, 1])
+    coef, e, whiten, last_corr, converged, iterations = settle(True, *start, max_iterations)
+    weighting = "correlated"
+    if not converged:
+        coef, e, whiten, _c, converged, more = settle(False, *start, max_iterations)
+        iterations += more
+        weighting = "independent"
+        if converged:  # the intervals: the estimates' correlation at the answer
             last_corr = correlation(moments, coef, terms_used)
-            whiten = _whitener(last_corr, e, model)
-        else:
-            whiten = np.diag(np.sqrt(e / 2) / model)
-        new = np.zeros(5)
-        new[free] = _nnls(whiten @ design[:, free], whiten @ avar)
-        model_new = np.maximum(design @ new, np.finfo(float).tiny)
-        done = np.allclose(new, coef, rtol=1e-9, atol=0)
-        coef, model = new, model_new
-        if done:
-            break
     aw = whiten @ design
     # the intervals: the same weighted fit without the sign constraint (clipping the terms
     # that sit at zero would bias the others, as the positive ones take what they cannot)
@@ -415,4 +449,7 @@ def fit(
         dof=int(len(tau) - active.sum()),
         correlation=last_corr,
         free=free,
+        converged=converged,
+        iterations=iterations,
+        weighting=weighting,
     )

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from .._io import write_csv
@@ -117,6 +119,17 @@ def _run_allan(args) -> int:
             fits[a] = allan.fit(adev, a)
         except ValueError as err:
             raise UsageError(str(err)) from None
+    unsettled = [a for a, f in fits.items() if not f.converged]
+    if unsettled:  # the last iterate is not an answer: nothing printed or written as one
+        f = fits[unsettled[0]]
+        print(
+            f"inspro allan: the noise fit of {', '.join(unsettled)} did not converge "
+            f"({f.iterations} reweighting iterations, correlated and independent weights): "
+            "no terms or spec are offered; fit fewer terms or a tau range (the API's "
+            "allan.fit terms=, tau_range=)",
+            file=sys.stderr,
+        )
+        return 1
     imu = _spec_or_none(spec, fits)
     wanted = [f for f, p in (("--imu-out", imu_out), ("--kalibr-out", kalibr_out),
                              ("--matlab-out", matlab_out)) if p is not None]  # fmt: skip
@@ -125,7 +138,12 @@ def _run_allan(args) -> int:
             f"{wanted[0]}: a spec needs the axes named gx, gy, gz, ax, ay, az (this log has "
             f"{', '.join(log.axes)}); name them with --columns"
         )
-    notes = spec.notes(fits, args.confidence)
+    notes = spec.notes(fits, args.confidence) + [
+        f"{a}: the correlated reweighting did not settle (a random walk or ramp governs many "
+        "octaves): fitted with independent weights, the intervals with the correlation"
+        for a, f in fits.items()
+        if f.weighting != "correlated"
+    ]
     if imu is not None:
         _write_specs(args, formats, imu, log, imu_out, kalibr_out, matlab_out, notes)
     adev = adev.with_alpha(np.stack([fits[a].dominant_alpha(adev.tau) for a in adev.axes]))
@@ -162,6 +180,8 @@ def _run_allan(args) -> int:
                     "terms": tables[a],
                     "chi2": fits[a].chi2,
                     "dof": fits[a].dof,
+                    "weighting": fits[a].weighting,
+                    "iterations": fits[a].iterations,
                     "floor_tau_s": fits[a].floor_tau,
                 }
                 for i, a in enumerate(log.axes)
