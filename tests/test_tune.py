@@ -39,6 +39,24 @@ def test_the_matched_filter_is_the_optimum_and_the_tuner_returns_to_it_from_3x_o
     assert t.truths[0].ratio_after == pytest.approx(1.0, abs=1e-5)  # the filter is the truth
 
 
+def test_a_knob_for_one_axis_finds_that_axis_true_value():
+    """The truth's x gyro has 3x the datasheet ARW, the filter assumes the datasheet on every
+    axis (otherwise the truth): tuning arw_x alone returns the true x value (the matched
+    filter is the optimum) and leaves the other axes as they were."""
+    n = MATCHED.gyro.random_walk
+    truth = dataclasses.replace(
+        MATCHED, gyro=dataclasses.replace(MATCHED.gyro, random_walk=np.array([3 * n, n, n]))
+    )
+    aiding = aided.Aiding([GNSS], aided.FilterDesign(imu=MATCHED))
+    t = aided.tune_filter(STILL.replace(imu=truth), aiding, knobs={"arw_x": (1e-6, 1e-3)},
+                          consistency=None)  # fmt: skip
+    assert t.converged, t.message
+    assert t.after[0] == pytest.approx(3 * n, rel=1e-3) and t.before[0] == pytest.approx(n)
+    np.testing.assert_allclose(t.filter.imu.gyro.axes("random_walk"), [t.after[0], n, n])
+    with pytest.raises(ValueError, match="'arw' and 'arw_x' both set the gyro random_walk"):
+        aided.tune_filter(STILL, aiding, knobs={"arw": (1e-6, 1e-3), "arw_x": (1e-6, 1e-3)})
+
+
 def _wander():
     """A car: north at 15 m/s, a left and a right turn, a long straight."""
     return Legs.build(

@@ -12,12 +12,13 @@ smaller than the true one divided by 1 + margin, at every step: a filter that re
 less than it makes is dangerous however small its error) or be **robust** (the worst of
 several truths: the epigraph form, minimise z with z >= each truth's objective).
 
-Knobs (:data:`KNOBS`; SI): the filter's assumed ``arw`` and ``vrw``, the turn-on bias
+Knobs (:data:`KNOBS`; SI; ``_x`` / ``_y`` / ``_z`` after a name for one axis, e.g.
+``arw_z``): the filter's assumed ``arw`` and ``vrw``, the turn-on bias
 priors ``gyro_bias`` / ``accel_bias``, the bias instabilities ``gyro_instability`` /
 ``accel_instability`` (Gauss-Markov of the assumed IMU's correlation time), the bias rate
 random walks ``gyro_rate_random_walk`` / ``accel_rate_random_walk`` (the process noise that
-lets the bias states follow a drift), and every aid's assumed sigma (by its name). Each
-knob sets one value for the three axes (for an aid: for all its rows). The tuned filter is a
+lets the bias states follow a drift), and every aid's assumed sigma (by its name). A knob
+without an axis sets one value for the three (an aid's: for all its rows). The tuned filter is a
 :class:`FilterDesign` (its assumed IMU spec with the knobs' values): ``aided_covariance``
 on it gives the tuned numbers.
 
@@ -63,6 +64,21 @@ KNOBS = {
     "gyro_rate_random_walk": ("gyro", "rate_random_walk", "rad/s^1.5"),
     "accel_rate_random_walk": ("accel", "rate_random_walk", "m/s^2.5"),
 }
+
+
+_AXES = {"_x": 0, "_y": 1, "_z": 2}
+
+
+def imu_knob(name: str) -> tuple[str, str, int | None, str] | None:
+    """(triad, SensorSpec field, axis or None for all three, SI unit) of an IMU knob name:
+    a name of :data:`KNOBS`, or one with ``_x``, ``_y`` or ``_z`` for one axis
+    (``"arw_z"``); None for anything else (an aid's name)."""
+    if name in KNOBS:
+        return (*KNOBS[name][:2], None, KNOBS[name][2])
+    base, axis = name[:-2], _AXES.get(name[-2:])
+    if axis is not None and base in KNOBS:
+        return (*KNOBS[base][:2], axis, KNOBS[base][2])
+    return None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -155,10 +171,18 @@ def _knob_plan(knobs, aiding: Aiding, f_imu: IMUSpec, start) -> tuple:
     sigma.update(aiding.filter.measurement_sigma or {})
     start = dict(start or {})
     names, units, lo, hi, x0, x_given = [], [], [], [], [], []
+    taken: dict[tuple[str, str], str] = {}
     for name, bounds in knobs.items():
-        if name in KNOBS:
-            triad, field, unit = KNOBS[name]
-            given = _rms(getattr(f_imu, triad).axes(field))
+        if (spec := imu_knob(name)) is not None:
+            triad, field, axis, unit = spec
+            other = taken.setdefault((triad, field), name)
+            if other != name and (axis is None or imu_knob(other)[2] is None):  # type: ignore[index]
+                raise ValueError(
+                    f"knobs: {other!r} and {name!r} both set the {triad} {field}: give the "
+                    "three axes as one knob or each axis once"
+                )
+            values = getattr(f_imu, triad).axes(field)
+            given = _rms(values) if axis is None else float(values[axis])
         elif name in sigma:
             unit, given = "SI (the aid's sigma)", _rms(sigma[name])
         else:
@@ -192,12 +216,17 @@ def _knob_plan(knobs, aiding: Aiding, f_imu: IMUSpec, start) -> tuple:
 
 def _tuned_filter(filt: FilterDesign, f_imu: IMUSpec, names, values) -> FilterDesign:
     """The filter design with the knobs at ``values`` (the assumed IMU spec and sigmas)."""
-    triads: dict[str, dict[str, float]] = {"gyro": {}, "accel": {}}
+    triads: dict[str, dict[str, np.ndarray]] = {"gyro": {}, "accel": {}}
     sig = dict(filt.measurement_sigma or {})
     for name, v in zip(names, values, strict=True):
-        if name in KNOBS:
-            triad, field, _unit = KNOBS[name]
-            triads[triad][field] = float(v)
+        if (spec := imu_knob(name)) is not None:
+            triad, field, axis, _unit = spec
+            now = triads[triad].get(field, getattr(f_imu, triad).axes(field))
+            triads[triad][field] = (
+                np.full(3, float(v))
+                if axis is None
+                else np.where(np.arange(3) == axis, float(v), now)
+            )
         else:
             sig[name] = float(v)
     imu = IMUSpec(
@@ -221,8 +250,12 @@ def _filter_arrays(a: lincov.RunArrays, plan: tuple, base: dict, log_x) -> linco
     value = {name: x[i] for i, name in enumerate(names)}
 
     def field(triad, name):
-        knob = next((k for k, v in KNOBS.items() if v[:2] == (triad, name)), None)
-        return jnp.full((3,), value[knob], DTYPE) if knob in value else base[triad][name]
+        out = base[triad][name]
+        for knob, v in value.items():
+            spec = imu_knob(knob)
+            if spec is not None and spec[:2] == (triad, name):
+                out = jnp.full((3,), v, DTYPE) if spec[2] is None else out.at[spec[2]].set(v)
+        return out
 
     p0, q = [], []
     for triad in ("gyro", "accel"):

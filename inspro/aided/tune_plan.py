@@ -16,8 +16,8 @@ with the tuned ``[filter]`` (which ``inspro aided`` runs to the tuned numbers).
     ]
     truths = [{ file = "imu-mems-hot.toml" }]   # more true IMUs, each as [imu]
 
-A knob is one of :data:`inspro.aided.KNOBS` (the filter's assumed IMU) or an aid's name
-(its assumed sigma), its bounds with their units.
+A knob is one of :data:`inspro.aided.KNOBS` (the filter's assumed IMU; ``arw_z`` for one
+axis) or an aid's name (its assumed sigma), its bounds with their units.
 """
 
 from __future__ import annotations
@@ -89,14 +89,15 @@ def load_tune(path) -> tuple[AidedMission, TunePlan]:
         if missing:
             raise ValueError(f"{here}: needs {', '.join(missing)}")
         name = str(row["knob"])
-        if name in _DIMENSIONS:
-            dim = _DIMENSIONS[name]
+        stem = name[:-2] if name[-2:] in ("_x", "_y", "_z") else name
+        if stem in _DIMENSIONS:
+            dim = _DIMENSIONS[stem]
         elif name in aids:
             dim = aid_sigma_dimension(aids[name])
         else:
             raise ValueError(
-                f"{here}.knob = {name!r}; expected one of {', '.join(KNOBS)} or an aid's name "
-                f"({', '.join(aids)})"
+                f"{here}.knob = {name!r}; expected one of {', '.join(KNOBS)} (with _x, _y or _z "
+                f"for one axis) or an aid's name ({', '.join(aids)})"
             )
         if name in knobs:
             raise ValueError(f"{here}.knob = {name!r} is given twice")

@@ -55,8 +55,9 @@ def add_parser(sub) -> None:
 
 
 def _unit_of(name: str, mission) -> str:
-    if name in _SHOWN:
-        return _SHOWN[name]
+    base = name[:-2] if name[-2:] in ("_x", "_y", "_z") else name
+    if base in _SHOWN:
+        return _SHOWN[base]
     from ..aided.mission import aid_sigma_dimension
 
     aid = next(mz for mz in mission.aids if mz.name == name)
