@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from inspro import Scenario, aided, sensors, units
+from inspro.aided import tune_plan
 from inspro.local_level import Legs
 
 LAT = 45 * units.DEG
@@ -280,3 +281,34 @@ def test_inspro_tune_refuses_a_bad_tune_table_in_one_line(tmp_path, capsys, chan
     code, _, err = _cli(capsys, "tune", str(path))
     assert code == 2 and len(err.strip().splitlines()) == 1, err
     assert re.search(match, err), err
+
+
+def test_a_prior_knob_finds_the_true_initial_uncertainty_and_the_file_keeps_it(tmp_path):
+    """The filter assumes 3x the true initial tilt (otherwise the truth): tuning initial_tilt
+    returns the true value to 1e-3 (the matched filter is the optimum); the tuned mission
+    file carries it in [filter.initial] and runs to the tuned R95."""
+    true = INIT.axes("attitude")[0]
+    wrong = aided.InitialUncertainty(attitude=(3 * true, 3 * true, 0.02), velocity=0.1,
+                                     position=2.0)  # fmt: skip
+    aiding = aided.Aiding([GNSS], aided.FilterDesign(initial=wrong))
+    t = aided.tune_filter(STILL, aiding, knobs={"initial_tilt": (1e-5, 1e-1)}, consistency=None)
+    assert t.converged, t.message
+    assert t.before[0] == pytest.approx(3 * true) and t.after[0] == pytest.approx(true, rel=1e-3)
+    np.testing.assert_allclose(t.filter.initial.axes("attitude"), [t.after[0], t.after[0], 0.02])
+    c = aided.aided_covariance(STILL, aided.Aiding([GNSS], t.filter), budget=False)
+    assert c.r95[-1] == pytest.approx(t.objective_after, rel=1e-9)
+    text = MISSION.replace(
+        "[filter.imu.gyro]", '[filter.initial]\nattitude = "3 mrad"\n[filter.imu.gyro]'
+    )
+    text = text.split("[tune]")[0] + (
+        '[tune]\nconsistency = false\nknobs = [{knob = "initial_tilt", lower = "0.01 mrad", '
+        'upper = "100 mrad"}]\n'
+    )
+    path, out = tmp_path / "m.toml", tmp_path / "tuned.toml"
+    path.write_text(text)
+    mission, plan = tune_plan.load_tune(path)
+    tuned = tune_plan.tune_mission(mission, plan)
+    out.write_text(tune_plan.tuned_mission_text(path, tuned, out))
+    again = aided.load_mission(out)
+    assert again.filter.initial.axes("attitude")[0] == pytest.approx(tuned.after[0], rel=1e-12)
+    assert again.run(budget=False).r95[-1] == pytest.approx(tuned.objective_after, rel=1e-9)

@@ -17,7 +17,9 @@ Knobs (:data:`KNOBS`; SI; ``_x`` / ``_y`` / ``_z`` after a name for one axis, e.
 priors ``gyro_bias`` / ``accel_bias``, the bias instabilities ``gyro_instability`` /
 ``accel_instability`` (Gauss-Markov of the assumed IMU's correlation time), the bias rate
 random walks ``gyro_rate_random_walk`` / ``accel_rate_random_walk`` (the process noise that
-lets the bias states follow a drift), and every aid's assumed sigma (by its name). A knob
+lets the bias states follow a drift), the filter's initial uncertainty (:data:`PRIORS`:
+``initial_tilt``, ``initial_heading``, ``initial_velocity``, ``initial_position``), and
+every aid's assumed sigma (by its name). A knob
 without an axis sets one value for the three (an aid's: for all its rows). The tuned filter is a
 :class:`FilterDesign` (its assumed IMU spec with the knobs' values): ``aided_covariance``
 on it gives the tuned numbers.
@@ -38,9 +40,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import _linear
+from .. import _linear, local_level
 from .._config import DTYPE
-from .._uncertainty import radial_quantile
+from .._uncertainty import InitialUncertainty, radial_quantile
 from ..local_level import Motion
 from ..progress import as_meter
 from ..scenario import Scenario
@@ -50,7 +52,7 @@ from .aiding import Aiding, scenario_and_aiding
 from .design import FilterDesign
 from .gradient import on_grid, statistic_indices
 
-__all__ = ["KNOBS", "FilterTuning", "TruthResult", "tune_filter"]
+__all__ = ["KNOBS", "PRIORS", "FilterTuning", "TruthResult", "imu_knob", "tune_filter"]
 
 #: The IMU knobs of a tuning: name -> (triad, SensorSpec field, SI unit). Aids are knobs by
 #: their measurement names (the unit of their sigma).
@@ -65,6 +67,14 @@ KNOBS = {
     "accel_rate_random_walk": ("accel", "rate_random_walk", "m/s^2.5"),
 }
 
+
+#: The filter's initial-uncertainty knobs: name -> (InitialUncertainty field, axes, SI unit).
+PRIORS = {
+    "initial_tilt": ("attitude", (0, 1), "rad"),
+    "initial_heading": ("attitude", (2,), "rad"),
+    "initial_velocity": ("velocity", (0, 1, 2), "m/s"),
+    "initial_position": ("position", (0, 1, 2), "m"),
+}
 
 _AXES = {"_x": 0, "_y": 1, "_z": 2}
 
@@ -160,7 +170,7 @@ def _rms(x) -> float:
     return float(np.sqrt(np.mean(np.square(np.asarray(x, dtype=float)))))
 
 
-def _knob_plan(knobs, aiding: Aiding, f_imu: IMUSpec, start) -> tuple:
+def _knob_plan(knobs, aiding: Aiding, f_imu: IMUSpec, f_init, start) -> tuple:
     """(names, units, lower, upper, start values, given values) of the knobs, checked."""
     if not isinstance(knobs, dict) or not knobs:
         raise ValueError(
@@ -183,14 +193,17 @@ def _knob_plan(knobs, aiding: Aiding, f_imu: IMUSpec, start) -> tuple:
                 )
             values = getattr(f_imu, triad).axes(field)
             given = _rms(values) if axis is None else float(values[axis])
+        elif name in PRIORS:
+            field, axes, unit = PRIORS[name]
+            given = _rms(f_init.axes(field)[list(axes)])
         elif name in sigma:
             unit, given = "SI (the aid's sigma)", _rms(sigma[name])
         else:
-            near = difflib.get_close_matches(name, [*KNOBS, *sigma], n=1)
+            near = difflib.get_close_matches(name, [*KNOBS, *PRIORS, *sigma], n=1)
             hint = f" (did you mean {near[0]!r}?)" if near else ""
             raise ValueError(
-                f"knobs: {name!r} is not a knob{hint}; expected one of {', '.join(KNOBS)} or "
-                f"an aid's name ({', '.join(sigma) or 'no aids'})"
+                f"knobs: {name!r} is not a knob{hint}; expected one of {', '.join(KNOBS)}, "
+                f"{', '.join(PRIORS)} or an aid's name ({', '.join(sigma) or 'no aids'})"
             )
         try:
             a, b = (float(v) for v in bounds)
@@ -214,11 +227,19 @@ def _knob_plan(knobs, aiding: Aiding, f_imu: IMUSpec, start) -> tuple:
     )  # fmt: skip
 
 
-def _tuned_filter(filt: FilterDesign, f_imu: IMUSpec, names, values) -> FilterDesign:
-    """The filter design with the knobs at ``values`` (the assumed IMU spec and sigmas)."""
+def _tuned_filter(filt: FilterDesign, f_imu: IMUSpec, f_init, names, values) -> FilterDesign:
+    """The filter design with the knobs at ``values`` (the assumed IMU spec, initial
+    uncertainty and sigmas)."""
     triads: dict[str, dict[str, np.ndarray]] = {"gyro": {}, "accel": {}}
     sig = dict(filt.measurement_sigma or {})
+    init = {f: f_init.axes(f) for f in ("attitude", "velocity", "position")}
+    priors = False
     for name, v in zip(names, values, strict=True):
+        if name in PRIORS:
+            field, axes, _unit = PRIORS[name]
+            init[field][list(axes)] = float(v)
+            priors = True
+            continue
         if (spec := imu_knob(name)) is not None:
             triad, field, axis, _unit = spec
             now = triads[triad].get(field, getattr(f_imu, triad).axes(field))
@@ -233,7 +254,8 @@ def _tuned_filter(filt: FilterDesign, f_imu: IMUSpec, names, values) -> FilterDe
         gyro=dataclasses.replace(f_imu.gyro, **triads["gyro"]),
         accel=dataclasses.replace(f_imu.accel, **triads["accel"]),
     )
-    return FilterDesign(imu=imu, initial=filt.initial, measurement_sigma=sig or None)
+    initial = InitialUncertainty(**init) if priors else filt.initial
+    return FilterDesign(imu=imu, initial=initial, measurement_sigma=sig or None)
 
 
 #: the spec fields of one triad the filter's bias states and noise are built from
@@ -272,8 +294,11 @@ def _filter_arrays(a: lincov.RunArrays, plan: tuple, base: dict, log_x) -> linco
         jnp.full((n,), value[name] ** 2, DTYPE) if name in value else base["aids"][j]
         for j, (name, n) in enumerate(rows)
     ]
+    p0_f = a.p0_f
+    for name, (unit_p0, start2) in base["priors"].items():  # P0 is linear in each variance
+        p0_f = p0_f.at[:n_nav, :n_nav].add((value[name] ** 2 - start2) * unit_p0)
     return a._replace(
-        p0_f=a.p0_f.at[i, i].set(df**2 * jnp.concatenate(p0)),
+        p0_f=p0_f.at[i, i].set(df**2 * jnp.concatenate(p0)),
         qc_f=a.qc_f.at[i, i].set(jnp.concatenate(q)),
         arw2_f=field("gyro", "random_walk") ** 2,
         vrw2_f=field("accel", "random_walk") ** 2,
@@ -386,13 +411,14 @@ def tune_filter(
             raise ValueError(f"truths[{k - 2}] must be an inspro.sensors.IMUSpec")
     filt = aiding.filter
     f_imu = filt.imu or scenario.imu  # one filter for every truth: the given assumption
-    names, units, lower, upper, x0, given = _knob_plan(knobs, aiding, f_imu, start)
+    f_init = filt.initial or scenario.initial
+    names, units, lower, upper, x0, given = _knob_plan(knobs, aiding, f_imu, f_init, start)
     spans = list(aiding.outages)
     if time is None:
         time = spans[-1][1] if spans else float(scenario.times[-1])
     scenario = scenario.replace(duration=on_grid(time, scenario.step, float(scenario.times[-1])))
     # the runs, prepared at the start's tuning (which fixes each bias state's model)
-    start_filter = _tuned_filter(filt, f_imu, names, x0)
+    start_filter = _tuned_filter(filt, f_imu, f_init, names, x0)
     runs = [
         lincov.prepare_run(scenario.replace(imu=imu), Aiding(aiding.measurements, start_filter))
         for imu in truths
@@ -420,6 +446,21 @@ def tune_filter(
         )
         for mz in aiding.measurements
     )
+    dnav = run0.d_f[:n_nav]
+    base["priors"] = {}
+    for name, x in zip(names, x0, strict=True):
+        if name in PRIORS:  # the filter's P0 (scaled) of a unit sigma on the knob's axes
+            field, axes, _unit = PRIORS[name]
+            unit = np.zeros(3)
+            unit[list(axes)] = 1.0
+            groups = local_level.augmented_model(
+                IMUSpec(), InitialUncertainty(**{field: unit}), vertical, scenario.earth
+            ).groups
+            p0 = sum(g.p0[:n_nav, :n_nav] for g in groups.values())
+            base["priors"][name] = (
+                jnp.asarray(dnav[:, None] * p0 * dnav[None, :], DTYPE),
+                float(x) ** 2,
+            )
     plan = (names, tuple((mz.name, mz.row_count(vertical)) for mz in aiding.measurements), n_nav)
     static = dict(
         specs=tuple(r.spec for r in runs), plan=plan, n_nav=n_nav, ks=ks, reduce=reduce,
@@ -535,7 +576,7 @@ def tune_filter(
         )
         for k in range(n_truths)
     )
-    tuned_filter = _tuned_filter(filt, f_imu, names, after) if converged else filt
+    tuned_filter = _tuned_filter(filt, f_imu, f_init, names, after) if converged else filt
     return FilterTuning(
         knobs=names, units=units, lower=lower, upper=upper, before=given, start=x0, after=after,
         objective_before=combine(np.array(obj_given)), objective_after=combine(obj1),

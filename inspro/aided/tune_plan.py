@@ -17,7 +17,8 @@ with the tuned ``[filter]`` (which ``inspro aided`` runs to the tuned numbers).
     truths = [{ file = "imu-mems-hot.toml" }]   # more true IMUs, each as [imu]
 
 A knob is one of :data:`inspro.aided.KNOBS` (the filter's assumed IMU; ``arw_z`` for one
-axis) or an aid's name (its assumed sigma), its bounds with their units.
+axis), of :data:`inspro.aided.tune.PRIORS` (its initial uncertainty) or an aid's name (its
+assumed sigma), its bounds with their units.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from pathlib import Path
 
 from .._files import check_keys, dump_toml, parse_value, read_toml
 from .mission import AidedMission, aid_sigma_dimension, imu_of_table, load_mission, rebase_files
-from .tune import KNOBS, FilterTuning, tune_filter
+from .tune import KNOBS, PRIORS, FilterTuning, tune_filter
 
 __all__ = ["TunePlan", "load_tune", "tune_mission", "tuned_mission_text"]
 
@@ -43,6 +44,10 @@ _DIMENSIONS = {
     "accel_instability": "acceleration",
     "gyro_rate_random_walk": "rate random walk",
     "accel_rate_random_walk": "acceleration random walk",
+    "initial_tilt": "angle",
+    "initial_heading": "angle",
+    "initial_velocity": "velocity",
+    "initial_position": "length",
 }
 
 
@@ -97,7 +102,7 @@ def load_tune(path) -> tuple[AidedMission, TunePlan]:
         else:
             raise ValueError(
                 f"{here}.knob = {name!r}; expected one of {', '.join(KNOBS)} (with _x, _y or _z "
-                f"for one axis) or an aid's name ({', '.join(aids)})"
+                f"for one axis), {', '.join(PRIORS)} or an aid's name ({', '.join(aids)})"
             )
         if name in knobs:
             raise ValueError(f"{here}.knob = {name!r} is given twice")
@@ -170,6 +175,12 @@ def tuned_mission_text(path, tuning: FilterTuning, out) -> str:
         tables[triad] = body
     filt = {k: v for k, v in raw.get("filter", {}).items() if k not in ("imu", "measurement_sigma")}
     filt["imu"] = tables
+    init = tuning.filter.initial
+    if init is not None and any(k in PRIORS for k in tuning.knobs):  # the tuned priors
+        filt["initial"] = {
+            f: [f"{float(v)!r} {u}" for v in init.axes(f)]
+            for f, u in (("attitude", "rad"), ("velocity", "m/s"), ("position", "m"))
+        }
     if tuning.filter.measurement_sigma:
         aids = {mz.name: mz for mz in load_mission(path).aids}
         filt["measurement_sigma"] = {

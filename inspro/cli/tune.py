@@ -29,6 +29,10 @@ _SHOWN = {
     "accel_instability": sensors.DATASHEET_UNITS["instability"][1],
     "gyro_rate_random_walk": sensors.DATASHEET_UNITS["rate_random_walk"][0],
     "accel_rate_random_walk": sensors.DATASHEET_UNITS["rate_random_walk"][1],
+    "initial_tilt": "deg",
+    "initial_heading": "deg",
+    "initial_velocity": "m/s",
+    "initial_position": "m",
 }
 _AID_UNITS = {"length": "m", "velocity": "m/s", "angle": "deg"}
 
