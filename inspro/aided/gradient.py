@@ -125,6 +125,14 @@ class MotionStatistic:
 def _value(m, t, earth, masks, arrays, unscale, *, spec, n_nav, ks, reduce, statistic):
     env, end, omega = step_environment(m, t, earth)
     true = lincov.run_steps(spec, (env, end, omega, masks), arrays, n_nav, remat=True)[0]
+    return reduced_statistic(true, ks, unscale, statistic, reduce)
+
+
+def reduced_statistic(true, ks, unscale, statistic: str, reduce: str):
+    """The horizontal ``statistic`` [m] (``"drms"``, ``"cep50"``, ``"r95"``) of a run's true
+    covariance ``true`` (T, groups, k, k; scaled, ``unscale`` (2, 2) undoes it) at the grid
+    indices ``ks``, combined by ``reduce``: ``"rms"`` or ``"max"`` (one value, or the
+    worst). JAX, differentiable: the objective of the design and of the tuning."""
     p = true[jnp.asarray(ks)].sum(axis=1)[:, :2, :2] * unscale
     if statistic == "drms":
         values = jnp.sqrt(p[:, 0, 0] + p[:, 1, 1])
@@ -132,7 +140,7 @@ def _value(m, t, earth, masks, arrays, unscale, *, spec, n_nav, ks, reduce, stat
         values = radial_quantile(p, 0.5 if statistic == "cep50" else 0.95)
     if reduce == "rms":
         return jnp.sqrt(jnp.mean(values**2))
-    return jnp.max(values)  # one value ("end") or the worst
+    return jnp.max(values)
 
 
 def statistic_indices(t: np.ndarray, spans: list, over: str, step: float) -> tuple[tuple, str]:

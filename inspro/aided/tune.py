@@ -42,7 +42,7 @@ import numpy as np
 
 from .. import _linear, local_level
 from .._config import DTYPE
-from .._uncertainty import InitialUncertainty, radial_quantile
+from .._uncertainty import InitialUncertainty
 from ..local_level import Motion
 from ..progress import as_meter
 from ..scenario import Scenario
@@ -50,7 +50,7 @@ from ..sensors import IMUSpec
 from . import lincov
 from .aiding import Aiding, scenario_and_aiding
 from .design import FilterDesign
-from .gradient import on_grid, statistic_indices
+from .gradient import on_grid, reduced_statistic, statistic_indices
 
 __all__ = ["KNOBS", "PRIORS", "FilterTuning", "TruthResult", "imu_knob", "tune_filter"]
 
@@ -313,12 +313,7 @@ def _evaluate(log_x, arrays, *, specs, xs, base, plan, n_nav, ks, reduce, statis
     for spec, x, a, unscale in zip(specs, xs, arrays, unscales, strict=True):
         a = _filter_arrays(a, plan, base, log_x)
         true, filt, _d, _df, _k = lincov.run_steps(spec, x, a, n_nav, remat=False)
-        p = true[jnp.asarray(ks)].sum(axis=1)[:, :2, :2] * unscale
-        if statistic == "drms":
-            values = jnp.sqrt(p[:, 0, 0] + p[:, 1, 1])
-        else:
-            values = radial_quantile(p, 0.5 if statistic == "cep50" else 0.95)
-        objs.append(jnp.sqrt(jnp.mean(values**2)) if reduce == "rms" else jnp.max(values))
+        objs.append(reduced_statistic(true, ks, unscale, statistic, reduce))
         pt = true.sum(axis=1)[1:, :2, :2] * unscale
         pf = filt[1:, :2, :2] * unscale
         vt, vf = pt[:, 0, 0] + pt[:, 1, 1], pf[:, 0, 0] + pf[:, 1, 1]
