@@ -12,6 +12,7 @@ import math
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax import lax
 
 from ._config import DTYPE
 
@@ -64,10 +65,18 @@ def radial_quantile(cov2, p: float, n_theta: int = 32, iters: int = 12):
     mean_phi [r / v exp(-r^2 / (2 v))])."""
     if not 0 < p < 1:
         raise ValueError(f"p={p!r} must be in (0, 1)")
-    return _radial_jit(jnp.asarray(cov2, DTYPE), float(p), n_theta, iters)
+    cov2 = jnp.asarray(cov2, DTYPE)
+    batch = cov2.shape[:-2]
+    flat = cov2.reshape(-1, 2, 2)
+    # one compiled program per size bucket (a power of two), not per series length: a new
+    # duration or step reuses it; the padding is zero covariance, whose radius is 0
+    size = max(64, 1 << max(flat.shape[0] - 1, 0).bit_length())
+    flat = jnp.concatenate([flat, jnp.zeros((size - flat.shape[0], 2, 2), DTYPE)])
+    r = _radial_jit(flat, jnp.asarray(p, DTYPE), n_theta, iters)
+    return r[: math.prod(batch)].reshape(batch)
 
 
-def _radial_quantile(cov2, p: float, n_theta: int, iters: int):
+def _radial_quantile(cov2, p, n_theta: int, iters: int):
     # principal variances of the symmetric 2 x 2 (closed form; a batched eigvalsh is slow)
     a, b, c = cov2[..., 0, 0], 0.5 * (cov2[..., 0, 1] + cov2[..., 1, 0]), cov2[..., 1, 1]
     mid, rad = 0.5 * (a + c), jnp.sqrt(0.25 * (a - c) ** 2 + b**2)
@@ -77,13 +86,16 @@ def _radial_quantile(cov2, p: float, n_theta: int, iters: int):
     v2 = jnp.clip(jnp.where(zero, 0.0, (a * c - b**2) / v1), 0.0, v1)  # det / v1
     phi = (jnp.arange(n_theta, dtype=DTYPE) + 0.5) * (0.5 * jnp.pi / n_theta)
     v = v1[..., None] * jnp.cos(phi) ** 2 + v2[..., None] * jnp.sin(phi) ** 2
-    r = jnp.sqrt(-2.0 * math.log1p(-p) * 0.5 * (v1 + v2))
-    for _ in range(iters):
+    r = jnp.sqrt(-2.0 * jnp.log1p(-p) * 0.5 * (v1 + v2))
+
+    def newton(_, r):
         x = r[..., None] ** 2 / (2 * v)
         cdf = -jnp.mean(jnp.expm1(-x), axis=-1)
         pdf = jnp.mean(r[..., None] / v * jnp.exp(-x), axis=-1)
-        r = jnp.clip(r - (cdf - p) / jnp.maximum(pdf, 1e-300), 0.05 * r, 4.0 * r)
+        return jnp.clip(r - (cdf - p) / jnp.maximum(pdf, 1e-300), 0.05 * r, 4.0 * r)
+
+    r = lax.fori_loop(0, iters, newton, r)  # a fixed count: a scan, differentiable both ways
     return jnp.where(zero, 0.0, r)
 
 
-_radial_jit = jax.jit(_radial_quantile, static_argnums=(1, 2, 3))
+_radial_jit = jax.jit(_radial_quantile, static_argnums=(2, 3))

@@ -2,6 +2,7 @@
 JAX compilation cache for the whole run (the xdist workers, the notebook kernels and the CLI
 subprocesses compile many of the same programs; the cache starts empty on a clean clone)."""
 
+import importlib.metadata
 import json
 import os
 import pathlib
@@ -9,6 +10,23 @@ import subprocess
 import sys
 
 _CACHE = pathlib.Path(__file__).resolve().parent.parent / ".pytest_cache" / "jax-cache"
+
+# The suite's XLA compiler settings: most of its time is XLA compiling (hundreds of small
+# programs, each run once or twice), so it compiles the way a debug build does: XLA's older
+# elemental emitters instead of the fusion emitters (-44 % compile time, the same run time)
+# and LLVM at -O0 (another -55 %, programs ~1.5x slower). The numbers are the product's to
+# round-off (test_reproducible.py compares a seeded run against the default compiler at
+# 1e-7; the goldens hold every number to its printed digit). Only for the jaxlib series the
+# flags were checked on: XLA aborts on a flag it does not know. INSPRO_TEST_XLA_FLAGS=""
+# runs the suite with XLA's default compiler.
+SUITE_XLA_FLAGS = os.environ.setdefault(
+    "INSPRO_TEST_XLA_FLAGS",
+    "--xla_cpu_use_fusion_emitters=false --xla_backend_optimization_level=0"
+    if importlib.metadata.version("jaxlib").split(".")[:2] == ["0", "10"]
+    else "",
+)
+if SUITE_XLA_FLAGS and SUITE_XLA_FLAGS not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {SUITE_XLA_FLAGS}".strip()
 for _name, _value in (
     ("JAX_COMPILATION_CACHE_DIR", str(_CACHE)),
     ("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0"),

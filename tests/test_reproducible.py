@@ -28,6 +28,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import scipy.special
+from conftest import SUITE_XLA_FLAGS
 
 from inspro import _linear, _rng
 
@@ -111,10 +112,12 @@ _RUNS = textwrap.dedent(
 def _other_cpu_paths() -> list[dict]:
     """Environments that take other machine code paths on this machine: another OpenBLAS
     kernel (LAPACK's eigen-solver changed the samples through it) and XLA's code without
-    AVX2 / FMA (which rounds the float32 erfinv differently)."""
-    flags = os.environ.get("XLA_FLAGS", "")  # the test run's own (conftest)
+    AVX2 / FMA (which rounds the float32 erfinv differently), compiled as the product is
+    (without the suite's fast-compile flags, conftest.SUITE_XLA_FLAGS: the tests' numbers
+    are the product's)."""
+    flags = os.environ.get("XLA_FLAGS", "").replace(SUITE_XLA_FLAGS, "").strip()
     if platform.machine() in ("x86_64", "AMD64"):
-        isa = {"XLA_FLAGS": f"{flags} --xla_cpu_max_isa=SSE4_2"}
+        isa = {"XLA_FLAGS": f"{flags} --xla_cpu_max_isa=SSE4_2".strip()}
         return [{"OPENBLAS_CORETYPE": "Prescott"}, isa]
     # ARM: XLA has no ISA cap for it; two OpenBLAS kernels
     return [{"OPENBLAS_CORETYPE": "ARMV8"}, {"OPENBLAS_CORETYPE": "NEOVERSEN1"}]
@@ -122,7 +125,8 @@ def _other_cpu_paths() -> list[dict]:
 
 def test_a_seeded_monte_carlo_gives_the_same_numbers_on_other_cpu_code_paths():
     """The free-inertial (noise simulation path) and aided Monte Carlo of one seed, in three
-    processes: the default, another BLAS kernel, another vector ISA. Every statistic agrees
+    processes: the default, another BLAS kernel, another vector ISA (compiled with XLA's
+    default passes, as the product is, not the suite's fast-compile ones). Every statistic agrees
     to 1e-7 relative, the bound that a one-ulp change of float32 variates (6e-8) allows
     (measured: 1e-15 across BLAS kernels; across ISAs 1e-11 free-inertial, 1e-8 for the
     200-sample aided run; before the Cholesky factor the BLAS kernel moved DRMS by 1e-3).

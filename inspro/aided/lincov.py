@@ -247,15 +247,21 @@ class AidedCovariance:
 
 
 def _truth_model(spec: _Spec) -> AugmentedModel:
-    nav = STATE_INDEX[spec.vertical]
+    return _truth_model_of(spec.vertical, spec.sensors, spec.correlation_time)
+
+
+def _truth_model_of(vertical: str, sensors: tuple, correlation_time: tuple) -> AugmentedModel:
+    """The truth model's structure (what :func:`inspro.local_level.augmented_matrix` reads)
+    from hashable parts: the static of a compiled program."""
+    nav = STATE_INDEX[vertical]
     return AugmentedModel(
-        spec.vertical,  # type: ignore[arg-type]
+        vertical,  # type: ignore[arg-type]
         nav,
         (),
-        spec.sensors,
-        np.asarray(spec.correlation_time, dtype=float),
+        sensors,
+        np.asarray(correlation_time, dtype=float),
         {},
-        np.ones(len(nav) + len(spec.sensors)),
+        np.ones(len(nav) + len(sensors)),
     )
 
 
@@ -596,7 +602,7 @@ def prepare_run(scenario: Scenario, aiding: Aiding) -> _Prepared:
         vrw2_f=jnp.asarray(f_imu.accel.axes("random_walk") ** 2),
         decay_f=jnp.asarray(b_decay), r_f=jnp.asarray(r_f), tmap=jnp.asarray(tmap),
     )  # fmt: skip
-    norm = _plan_norm(truth, env, end, omega, constant, arrays, b_decay, n_nav)
+    norm = _plan_norm(truth, env, omega, constant, arrays, b_decay)
     squarings, order = _linear.series_plan(norm, step)
     spec = _Spec(
         vertical,
@@ -660,16 +666,34 @@ def merged(run: _Prepared) -> _Prepared:
     )
 
 
-def _plan_norm(truth, env, end, omega, constant, arrays, b_decay, n_nav) -> float:
-    """||F||_1 in scaled coordinates, the largest over the steps (truth and filter)."""
+def _step_norms(structure, env, omega, earth, tau, d):
+    """||F||_1 in scaled coordinates at each step (a leading step axis on ``env``, ``omega``);
+    ``structure`` = (vertical, sensors, correlation times), static; ``d`` the truth core's
+    state scales (without the aids' states, so that every aiding shares the program)."""
+    truth = _truth_model_of(*structure)
 
     def norm_at(e, w):
-        f, _ = local_level.augmented_matrix(truth, e, arrays.earth, arrays.tau, w)
-        d = arrays.d[: f.shape[0]]
+        f, _ = local_level.augmented_matrix(truth, e, earth, tau, w)
         return jnp.max(jnp.sum(jnp.abs(d[:, None] * f / d[None, :]), axis=0))
 
+    return jax.vmap(norm_at)(env, omega)
+
+
+# one compiled program per truth structure: the numbers are arguments, so a new run of the
+# same structure (another grade, duration, step or motion) reuses it
+_step_norms_jit = jax.jit(_step_norms, static_argnames=("structure",))
+
+
+def _plan_norm(truth, env, omega, constant, arrays, b_decay) -> float:
+    """||F||_1 in scaled coordinates, the largest over the steps (truth and filter)."""
     if constant:
-        nf = float(norm_at(env, omega))
-    else:
-        nf = float(jnp.max(jax.jit(jax.vmap(norm_at))(env, omega)))
+        env, omega = jax.tree.map(lambda x: x[None], (env, omega))
+    structure = (
+        truth.vertical,
+        truth.sensors,
+        tuple(float(x) for x in truth.correlation_time),
+    )
+    d = arrays.d[: truth.n]
+    norms = _step_norms_jit(structure, env, omega, arrays.earth, arrays.tau, d)
+    nf = float(jnp.max(norms))
     return max(nf, float(np.max(b_decay)) if b_decay.size else 0.0) * 1.5

@@ -141,6 +141,13 @@ def _check_sources(mission: Mission, sources: dict, statistical: bool) -> None:
         raise ValueError("every source is fixed: there is nothing to allocate")
 
 
+def _margin(bound, achieved) -> float:
+    """min over t of bound - achieved [m]; a margin within round-off of the bound (1e-9 of
+    it: a bound met with equality) is 0, so that no printed number is round-off."""
+    m = float(np.min(bound - achieved))
+    return 0.0 if abs(m) <= 1e-9 * float(np.max(np.abs(bound))) else m
+
+
 class Allocator:
     """A compiled continuous allocation problem: build once, re-solve fast.
 
@@ -502,7 +509,7 @@ class Allocator:
             cost_by_source=costs,
             achieved=achieved,
             contributions=contrib,
-            margin=float(np.min(bound - achieved)),
+            margin=_margin(bound, achieved),
             max_ratio=ratio,
             checked_times=n_checked,
             _solution=(specs, alloc._solution[1], bound) if alloc._solution else None,
@@ -567,7 +574,7 @@ class Allocator:
             critical_times=self.times[active],
             shadow_prices=dcost_db,
             shadow_price=float(dcost_db.sum()),
-            margin=float(np.min(bound - achieved)),
+            margin=_margin(bound, achieved),
             fixed=self.fixed,
             assumed_zero=self.assumed_zero,
             statistic=self.requirement.statistic,
@@ -599,7 +606,7 @@ class Allocator:
             critical_times=np.array([t]),
             shadow_prices=np.full_like(bound, np.nan),
             shadow_price=math.nan,
-            margin=float(np.min(bound - best_err)),
+            margin=_margin(bound, best_err),
             fixed=self.fixed,
             assumed_zero=self.assumed_zero,
             statistic=self.requirement.statistic,

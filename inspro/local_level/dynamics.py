@@ -152,6 +152,7 @@ def rotation_vector(r):
     return v * factor[:, None]  # theta / sin(theta) times the axis's sin(theta)
 
 
+@jax.jit
 def mean_turn_rate(euler, t):
     """(K - 1, 3) each step's mean turn rate [rad/s, NED]: the rotation of the body between
     the grid times ``t`` (K,) at attitudes ``euler`` (K, 3), log(C(t_k+1) C(t_k)^T) / dt.
