@@ -28,8 +28,11 @@ demo: $(VENV)/.installed
 test: $(VENV)/.installed-test
 	$(BIN)/ruff check inspro tests benchmarks
 	$(BIN)/ruff format --check inspro tests benchmarks
-	$(BIN)/mypy
-	$(BIN)/python -m pytest
+	@# mypy (one core, ~17 s from a clean clone) beside the suite; its report after pytest's
+	report=$$(mktemp); $(BIN)/mypy > $$report 2>&1 & pid=$$!; \
+	  $(BIN)/python -m pytest; status=$$?; \
+	  wait $$pid; typed=$$?; cat $$report; rm -f $$report; \
+	  test $$status -eq 0 && test $$typed -eq 0
 	$(BIN)/mkdocs build --strict --quiet  # the notebooks' executed copies come from pytest
 
 # the site, strict (a broken link or reference is an error), into site/

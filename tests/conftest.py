@@ -47,6 +47,22 @@ jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
 jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 
+# The longest tests first (a notebook's kernel, a module's doctests that design or tune, the
+# tuning and the seeded runs in subprocesses), so that the two workers finish together
+# rather than one running the last long test alone.
+_FIRST = ("test_notebooks.py", "inspro", "test_tune.py", "test_reproducible.py", "test_docs.py")
+
+
+def _rank(item) -> int:
+    rel = item.path.resolve().relative_to(_CACHE.parent.parent).parts  # from the repository
+    key = "inspro" if rel[0] == "inspro" else rel[-1]
+    return _FIRST.index(key) if key in _FIRST else len(_FIRST)
+
+
+def pytest_collection_modifyitems(items):
+    items.sort(key=_rank)  # stable: the order within each rank stays the collection's
+
+
 @pytest.fixture(scope="session")
 def rng():
     return np.random.default_rng(20261213)
@@ -56,8 +72,9 @@ def _on_four_host_devices(code: str) -> dict:
     """Run ``code`` in a fresh interpreter with 4 host devices (XLA's flag must be set before
     JAX starts) and return the JSON object its last printed line holds."""
     env = {
-        "XLA_FLAGS": "--xla_force_host_platform_device_count=4",
+        "XLA_FLAGS": f"--xla_force_host_platform_device_count=4 {SUITE_XLA_FLAGS}".strip(),
         "JAX_PLATFORMS": "cpu",
+        "JAX_COMPILATION_CACHE_DIR": os.environ["JAX_COMPILATION_CACHE_DIR"],
         "PATH": "/usr/bin:/bin",
     }
     out = subprocess.run(
