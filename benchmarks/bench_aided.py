@@ -27,6 +27,7 @@ import jax
 import numpy as np
 
 from inspro import aided, units
+from inspro.aided.aiding import scenario_and_aiding
 from inspro.aided.lincov import prepare_run, step_matrices
 from inspro.local_level import Trajectory
 from inspro.sensors import IMUSpec
@@ -122,9 +123,7 @@ def main() -> None:
         f"MC DRMS {mc.drms[k]:.2f} m vs covariance {cov.drms[k]:.2f} m at the worst outage's end"
     )
     # 5) serial NumPy: the same per-step matrices, one sample per Python loop
-    run = prepare_run(
-        TRUTH, traj, (gnss,), None, 1.0, None, INIT, "free", (0, 0, 0), 100.0, aided.lincov.WGS84
-    )
+    run = prepare_run(*scenario_and_aiding(TRUTH, traj, kw, "aided_covariance"))
     steps = jax.jit(jax.vmap(lambda x: step_matrices(run.spec, x, run.arrays)))(run.xs)
     phi, qd, phi_f, qd_f = (
         np.asarray(a) for a in (steps.phi, steps.qd.sum(1), steps.phi_f, steps.qd_f)
@@ -132,14 +131,14 @@ def main() -> None:
     h, h_f, r, r_f, mask = (
         np.asarray(a) for a in (steps.h, steps.h_f, steps.r.sum(1), steps.r_f, steps.mask)
     )
-    tmap = np.asarray(run.arrays["tmap"])
+    tmap = np.asarray(run.arrays.tmap)
     rng = np.random.default_rng(0)
     n_base = 2
     t0 = time.perf_counter()
     for _ in range(n_base):
         x = np.zeros(phi.shape[1])  # the initial draw costs nothing next to the loop
         xh = np.zeros(phi_f.shape[1])
-        pf = np.asarray(run.arrays["p0_f"]).copy()
+        pf = np.asarray(run.arrays.p0_f).copy()
         for kk in range(phi.shape[0]):
             w, v = np.linalg.eigh(qd[kk])
             x = phi[kk] @ x + v @ (np.sqrt(np.clip(w, 0, None)) * rng.standard_normal(len(w)))

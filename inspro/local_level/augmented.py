@@ -163,8 +163,11 @@ def augmented_model(imu, initial, vertical: Vertical, earth: Earth) -> Augmented
     )
     d = np.asarray(scales(e64, vertical))[:n_nav]
     w0, g = float(earth.schuler_frequency), float(earth.gravity)
+    # a gyro scale factor or misalignment drives the attitude by the body rate (0.1 rad/s in
+    # a car's turn): scaled as 1 / w0, its column of the scaled F stays ~omega / 800 rather
+    # than omega, so the exact discretisation's series needs no squaring in a turn
     sens_scale = [
-        1.0 if s.process in ("scale_factor", "misalignment")
+        (1 / w0 if s.triad == "gyro" else 1.0) if s.process in ("scale_factor", "misalignment")
         else g / w0 if s.process == "g_sensitivity"
         else g * g / w0 if s.process == "g2_sensitivity"
         else (1 / w0 if s.triad == "gyro" else 1 / g)
