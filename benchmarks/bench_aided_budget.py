@@ -29,7 +29,7 @@ for _ in range(6):  # blocks of 10 min at 15 m/s: a right turn, a 30 s stop, a l
         '{ duration = "150 s" }', '{ duration = "15 s", speed = "0 m/s" }',
         '{ duration = "30 s" }', '{ duration = "15 s", speed = "15 m/s" }',
         '{ duration = "2 min" }', '{ duration = "15 s", turn = "-90 deg" }',
-        '{ duration = "120 s" }',  # 600 s a block (was 105 s: 585 s, the last outage past the end)
+        '{ duration = "120 s" }',  # 600 s a block, as OUTAGES assumes
     ]  # fmt: skip
 OUTAGES = ", ".join(f'["{10 * k + 9} min", "{10 * k + 10} min"]' for k in range(6))
 SOURCES = {

@@ -9,7 +9,8 @@ import pathlib
 import subprocess
 import sys
 
-_CACHE = pathlib.Path(__file__).resolve().parent.parent / ".pytest_cache" / "jax-cache"
+_ROOT = pathlib.Path(__file__).resolve().parent.parent
+_CACHE = _ROOT / ".pytest_cache" / "jax-cache"
 
 # The suite's XLA compiler settings: most of its time is XLA compiling (hundreds of small
 # programs, each run once or twice), so it compiles the way a debug build does: XLA's older
@@ -54,7 +55,7 @@ _FIRST = ("test_notebooks.py", "inspro", "test_tune.py", "test_reproducible.py",
 
 
 def _rank(item) -> int:
-    rel = item.path.resolve().relative_to(_CACHE.parent.parent).parts  # from the repository
+    rel = item.path.resolve().relative_to(_ROOT).parts
     key = "inspro" if rel[0] == "inspro" else rel[-1]
     return _FIRST.index(key) if key in _FIRST else len(_FIRST)
 

@@ -602,12 +602,11 @@ def prepare_run(scenario: Scenario, aiding: Aiding) -> _Prepared:
         vrw2_f=jnp.asarray(f_imu.accel.axes("random_walk") ** 2),
         decay_f=jnp.asarray(b_decay), r_f=jnp.asarray(r_f), tmap=jnp.asarray(tmap),
     )  # fmt: skip
-    norm = _plan_norm(truth, env, omega, constant, arrays, b_decay)
+    structure = (vertical, truth.sensors, tuple(float(x) for x in truth.correlation_time))
+    norm = _plan_norm(structure, truth.n, env, omega, constant, arrays, b_decay)
     squarings, order = _linear.series_plan(norm, step)
     spec = _Spec(
-        vertical,
-        truth.sensors,
-        tuple(float(x) for x in truth.correlation_time),
+        *structure,
         tuple((type(mz), mz.geometry()) for mz in measurements),
         tuple(len(mz.aid_states(earth)) for mz in measurements),
         tuple(float(x) for x in aid_decay),
@@ -684,16 +683,13 @@ def _step_norms(structure, env, omega, earth, tau, d):
 _step_norms_jit = jax.jit(_step_norms, static_argnames=("structure",))
 
 
-def _plan_norm(truth, env, omega, constant, arrays, b_decay) -> float:
-    """||F||_1 in scaled coordinates, the largest over the steps (truth and filter)."""
+def _plan_norm(structure, n_core, env, omega, constant, arrays, b_decay) -> float:
+    """||F||_1 in scaled coordinates, the largest over the steps (truth and filter);
+    ``structure`` as :func:`_step_norms` takes it, ``n_core`` the truth's states before
+    the aids'."""
     if constant:
         env, omega = jax.tree.map(lambda x: x[None], (env, omega))
-    structure = (
-        truth.vertical,
-        truth.sensors,
-        tuple(float(x) for x in truth.correlation_time),
-    )
-    d = arrays.d[: truth.n]
+    d = arrays.d[:n_core]
     norms = _step_norms_jit(structure, env, omega, arrays.earth, arrays.tau, d)
     nf = float(jnp.max(norms))
     return max(nf, float(np.max(b_decay)) if b_decay.size else 0.0) * 1.5

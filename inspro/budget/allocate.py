@@ -141,9 +141,10 @@ def _check_sources(mission: Mission, sources: dict, statistical: bool) -> None:
         raise ValueError("every source is fixed: there is nothing to allocate")
 
 
-def _margin(bound, achieved) -> float:
+def margin_of(bound, achieved) -> float:
     """min over t of bound - achieved [m]; a margin within round-off of the bound (1e-9 of
-    it: a bound met with equality) is 0, so that no printed number is round-off."""
+    it: a bound met with equality) is 0, so that no printed number is round-off. (The
+    allocations' and the catalog's margin.)"""
     m = float(np.min(bound - achieved))
     return 0.0 if abs(m) <= 1e-9 * float(np.max(np.abs(bound))) else m
 
@@ -509,7 +510,7 @@ class Allocator:
             cost_by_source=costs,
             achieved=achieved,
             contributions=contrib,
-            margin=_margin(bound, achieved),
+            margin=margin_of(bound, achieved),
             max_ratio=ratio,
             checked_times=n_checked,
             _solution=(specs, alloc._solution[1], bound) if alloc._solution else None,
@@ -574,7 +575,7 @@ class Allocator:
             critical_times=self.times[active],
             shadow_prices=dcost_db,
             shadow_price=float(dcost_db.sum()),
-            margin=_margin(bound, achieved),
+            margin=margin_of(bound, achieved),
             fixed=self.fixed,
             assumed_zero=self.assumed_zero,
             statistic=self.requirement.statistic,
@@ -606,7 +607,7 @@ class Allocator:
             critical_times=np.array([t]),
             shadow_prices=np.full_like(bound, np.nan),
             shadow_price=math.nan,
-            margin=_margin(bound, best_err),
+            margin=margin_of(bound, best_err),
             fixed=self.fixed,
             assumed_zero=self.assumed_zero,
             statistic=self.requirement.statistic,

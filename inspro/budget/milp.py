@@ -10,7 +10,7 @@ import cvxpy as cp
 import numpy as np
 
 from .. import units
-from .allocate import Allocator
+from .allocate import Allocator, margin_of
 from .specs import Mission, Requirement, SourceBudget, display_spec
 
 
@@ -137,7 +137,7 @@ def catalog_milp(
             )
         )
         return CatalogAllocation(
-            False, {}, math.inf, {}, alloc.times, bound, err, float(np.min(bound - err)), why
+            False, {}, math.inf, {}, alloc.times, bound, err, margin_of(bound, err), why
         )
     choice = np.asarray(z.value).argmax(axis=1)
     grades = {slot: names[choice[j]] for j, slot in enumerate(slots)}
@@ -145,5 +145,5 @@ def catalog_milp(
     err, _ = alloc.achieved(specs)
     total = float(sum(cost_of(grades[slot], slot) for slot in slots))
     return CatalogAllocation(
-        True, grades, total, specs, alloc.times, bound, err, float(np.min(bound - err))
+        True, grades, total, specs, alloc.times, bound, err, margin_of(bound, err)
     )
