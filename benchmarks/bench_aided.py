@@ -27,8 +27,9 @@ import jax
 import numpy as np
 
 from inspro import aided, units
+from inspro._assembly import step_matrices
 from inspro.aided.aiding import scenario_and_aiding
-from inspro.aided.lincov import prepare_run, step_matrices
+from inspro.aided.lincov import prepare_run
 from inspro.local_level import Trajectory
 from inspro.sensors import IMUSpec
 

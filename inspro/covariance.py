@@ -37,7 +37,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _checks, _linear, local_level, schuler, units
+from . import _assembly, _checks, _linear, local_level, schuler, units
 from ._config import DTYPE, ensure_x64
 from ._uncertainty import InitialUncertainty as InitialUncertainty
 from ._uncertainty import radial_quantile as radial_quantile
@@ -356,32 +356,29 @@ def trajectory_step(t, model: str) -> float:
 
 
 def from_aided(run) -> Covariance:
-    """The :class:`Covariance` of an aided analysis (an ``inspro.aided.AidedCovariance``),
-    e.g. the free-inertial one on a trajectory (no aids)."""
-    total = run.P
-    idx = [run.outputs.index(n) for n in ("position_N", "position_E")]
+    """The :class:`Covariance` of an aided analysis (an ``inspro.aided.AidedCovariance``) or
+    of a free-inertial run on a moving vehicle (the assembled run's solution)."""
+    total, outputs = run.P, run.outputs
+    idx = [outputs.index(n) for n in ("position_N", "position_E")]
     down = (
-        total[:, run.outputs.index("position_D"), run.outputs.index("position_D")]
-        if "position_D" in run.outputs
+        total[:, outputs.index("position_D"), outputs.index("position_D")]
+        if "position_D" in outputs
         else np.zeros(len(run.t))
     )
     pos_var = np.stack([total[:, idx[0], idx[0]], total[:, idx[1], idx[1]], down], -1)
     return Covariance(
-        run.t, run.outputs, total, run.contributions, np.sqrt(np.maximum(pos_var, 0.0)),
+        run.t, outputs, total, run.contributions, np.sqrt(np.maximum(pos_var, 0.0)),
         run.drms, run.cep50, run.r95, "local-level",
     )  # fmt: skip
 
 
 def _on_trajectory(imu, t, trajectory, model, initial, vertical, earth) -> Covariance:
-    """The free-inertial covariance on a trajectory: the aided analysis without aids."""
-    from .aided import aided_covariance
-
-    step = trajectory_step(t, model)
-    run = aided_covariance(
-        imu, trajectory, duration=float(np.atleast_1d(t)[-1]), step=step, initial=initial,
-        vertical=vertical, earth=earth,
+    """The free-inertial covariance on a trajectory: the assembled run without aids."""
+    scenario = Scenario(
+        imu, trajectory, duration=float(np.atleast_1d(t)[-1]), step=trajectory_step(t, model),
+        initial=initial or InitialUncertainty(), vertical=vertical, earth=earth,
     )  # fmt: skip
-    return from_aided(run)
+    return from_aided(_assembly.solve(_assembly.prepare_run(scenario)))
 
 
 def from_system(system: _linear.LinearSystem, t, *, model: Model = "local-level") -> Covariance:

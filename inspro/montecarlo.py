@@ -37,7 +37,7 @@ from jax import lax
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
-from . import _linear, _rng, covariance, local_level
+from . import _assembly, _linear, _rng, covariance, local_level
 from ._config import DTYPE, ensure_x64
 from .earth import WGS84, Earth
 from .progress import ProgressMeter, as_meter
@@ -214,9 +214,6 @@ def _on_trajectory(key, imu, t, trajectory, n_samples, initial, sampler, chunk, 
                    meter, earth, model) -> MonteCarlo:  # fmt: skip
     """The Monte Carlo on a trajectory: each IMU step's exact transition and process noise
     (the aided analysis's, without aids), sampled step by step."""
-    from .aided import Aiding
-    from .aided.lincov import covariance_of, prepare_run, step_matrices
-
     step = covariance.trajectory_step(t, model)
     if not isinstance(sampler, str):
         raise ValueError("on a Trajectory the sampler must be 'normal' or 'uniform'")
@@ -224,10 +221,10 @@ def _on_trajectory(key, imu, t, trajectory, n_samples, initial, sampler, chunk, 
         imu, trajectory, duration=float(np.atleast_1d(t)[-1]), step=step,
         initial=initial or covariance.InitialUncertainty(), vertical=vertical, earth=earth,
     )  # fmt: skip
-    run = prepare_run(scenario, Aiding())
-    cov = covariance.from_aided(covariance_of(run))  # the run prepared once, for both
+    run = _assembly.prepare_run(scenario)
+    cov = covariance.from_aided(_assembly.solve(run))  # the run prepared once, for both
     flat = cov.t
-    steps = jax.jit(jax.vmap(lambda x: step_matrices(run.spec, x, run.arrays)))(run.xs)
+    steps = jax.jit(jax.vmap(lambda x: _assembly.step_matrices(run.spec, x, run.arrays)))(run.xs)
     phis = steps.phi
     if phis.ndim == 2:  # constant dynamics: one step (and one noise factor), repeated
         phis = jnp.broadcast_to(phis, (len(flat) - 1, *phis.shape))

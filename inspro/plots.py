@@ -519,7 +519,7 @@ def aided_errors(
     ax1.set_ylabel(f"horizontal error [{length_unit}]")
     ax1.grid(alpha=0.3)
     ax1.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    total = run.P[:, 0, 0] + run.P[:, 1, 1]
+    total = run.drms**2  # the horizontal variance [m^2]
     variance = run.horizontal_variance
     names = sorted(variance, key=lambda g: -float(np.max(variance[g])))
     share = [variance[g] / np.maximum(total, 1e-300) for g in names]

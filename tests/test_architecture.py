@@ -147,7 +147,8 @@ def test_every_public_name_is_exported_and_documented():
 
 #: Each top-level module or package of inspro, by layer: the foundations (units, Earth, the
 #: private linear engine and file helpers), the models and what the analyses share, the
-#: analyses, the budget layer over them, the faces. An import may go down or sideways
+#: assembly of a run (state layout, truth and filter, each step), the analyses, the budget
+#: layer over them, the faces. An import may go down or sideways
 #: (within a layer, without a cycle), never up.
 LAYERS = {
     "foundation": ("inspro._config", "inspro._pytree", "inspro.earth", "inspro._checks",
@@ -155,6 +156,7 @@ LAYERS = {
                    "inspro._growth", "inspro._rng", "inspro.progress", "inspro._linear"),
     "models": ("inspro.schuler", "inspro.local_level", "inspro.sensors", "inspro.catalog",
                "inspro._cost", "inspro._uncertainty", "inspro.scenario"),
+    "assembly": ("inspro._assembly",),
     "analyses": ("inspro.aided", "inspro.covariance", "inspro.montecarlo", "inspro.allan"),
     "budget": ("inspro.budget",),
     "faces": ("inspro.cli", "inspro.plots", "inspro.report", "inspro.explore", "inspro.formats"),
@@ -269,3 +271,27 @@ def test_every_public_module_is_an_attribute_of_the_package():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
+
+
+def test_no_analysis_runs_on_another_analysis_engine():
+    """The free-inertial analyses of a moving vehicle run on the assembly layer, not through
+    the aided analysis (issue 25): among the analyses only the Monte Carlo reads the
+    covariance (its statistics' reference)."""
+    analyses = set(LAYERS["analyses"])
+    sideways = sorted(
+        f"{m} -> {t}"
+        for m, targets in _graph().items()
+        for t in targets
+        if _unit(m) in analyses and _unit(t) in analyses and _unit(t) != _unit(m)
+    )
+    assert sideways == ["inspro.montecarlo -> inspro.covariance"], sideways
+
+
+def test_state_vectors_are_indexed_by_name_in_the_measurement_models():
+    """The measurement rows are written on the named parts of the navigation error vector
+    (inspro._assembly.layout), not on literal column numbers."""
+    import re
+
+    src = (PKG / "aided" / "measurements.py").read_text()
+    literal = re.findall(r"\.at\[[^\]]*\b\d+(?::\d+)?\]", src) + re.findall(r"h\[:, \d+\]", src)
+    assert not literal, literal

@@ -7,7 +7,7 @@ import dataclasses
 
 import numpy as np
 
-from .._linear import gauss_markov_psd
+from .. import _assembly
 from .._uncertainty import InitialUncertainty
 from ..sensors import IMUSpec
 
@@ -58,14 +58,4 @@ class FilterDesign:
     @staticmethod
     def bias_model(imu: IMUSpec):
         """Per filter bias state (gyro x y z, accel x y z): (P0, decay 1/tau [1/s], q)."""
-        p0, decay, q = [], [], []
-        for triad in ("gyro", "accel"):
-            spec = getattr(imu, triad)
-            b, s, tau = spec.axes("bias"), spec.axes("instability"), spec.axes("correlation_time")
-            k = spec.axes("rate_random_walk")
-            for a in range(3):
-                p0.append(b[a] ** 2 + s[a] ** 2)
-                gm = s[a] > 0 and b[a] == 0
-                decay.append(1.0 / tau[a] if gm else 0.0)
-                q.append((gauss_markov_psd(s[a], tau[a]) if s[a] > 0 else 0.0) + k[a] ** 2)
-        return np.array(p0), np.array(decay), np.array(q)
+        return _assembly.bias_model(imu)

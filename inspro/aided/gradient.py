@@ -20,6 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import _assembly
 from .._config import DTYPE
 from .._uncertainty import radial_quantile
 from ..local_level import Legs
@@ -90,11 +91,12 @@ def motion_statistic(
         scenario = scenario.replace(
             duration=on_grid(time, scenario.step, float(scenario.times[-1]))
         )
-    run = lincov.merged(lincov.prepare_run(scenario, aiding))
+    run = _assembly.merged(lincov.prepare_run(scenario, aiding))
     spec = run.spec._replace(constant=False)  # the motion varies, even from rest
     ks, reduce = statistic_indices(run.t, spans, over, run.step)
-    dn = run.d[: run.n_nav]
-    unscale = jnp.asarray(1.0 / (dn[:2, None] * dn[None, :2]), DTYPE)
+    dn = run.d[run.layout.nav]
+    dh = dn[run.layout.horizontal]
+    unscale = jnp.asarray(1.0 / (dh[:, None] * dh[None, :]), DTYPE)
     fixed = (jnp.asarray(run.t, DTYPE), scenario.earth, run.xs[3], run.arrays, unscale)
     return MotionStatistic(spec, run.n_nav, ks, reduce, statistic, fixed, motion.duration.shape[0])
 
@@ -124,7 +126,7 @@ class MotionStatistic:
 
 def _value(m, t, earth, masks, arrays, unscale, *, spec, n_nav, ks, reduce, statistic):
     env, end, omega = step_environment(m, t, earth)
-    true = lincov.run_steps(spec, (env, end, omega, masks), arrays, n_nav, remat=True)[0]
+    true = _assembly.run_steps(spec, (env, end, omega, masks), arrays, n_nav, remat=True)[0]
     return reduced_statistic(true, ks, unscale, statistic, reduce)
 
 
@@ -133,9 +135,10 @@ def reduced_statistic(true, ks, unscale, statistic: str, reduce: str):
     covariance ``true`` (T, groups, k, k; scaled, ``unscale`` (2, 2) undoes it) at the grid
     indices ``ks``, combined by ``reduce``: ``"rms"`` or ``"max"`` (one value, or the
     worst). JAX, differentiable: the objective of the design and of the tuning."""
-    p = true[jnp.asarray(ks)].sum(axis=1)[:, :2, :2] * unscale
+    h = _assembly.HORIZONTAL
+    p = true[jnp.asarray(ks)].sum(axis=1)[:, h, h] * unscale
     if statistic == "drms":
-        values = jnp.sqrt(p[:, 0, 0] + p[:, 1, 1])
+        values = jnp.sqrt(_assembly.horizontal_variance(p))
     else:
         values = radial_quantile(p, 0.5 if statistic == "cep50" else 0.95)
     if reduce == "rms":

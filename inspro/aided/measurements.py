@@ -35,6 +35,16 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._assembly import (
+    ATTITUDE,
+    N_FULL,
+    POSITION,
+    POSITION_D,
+    POSITION_E,
+    POSITION_N,
+    VELOCITY,
+    VELOCITY_D,
+)
 from .._config import DTYPE
 from .._linear import skew
 from ..local_level import dcm, euler_errors
@@ -190,9 +200,9 @@ def _d_theta(env, earth):
 def _velocity_rows(env, earth, vertical):
     """True-frame velocity error rows dv_n = dv + [v x] D dr on (dr, dv, psi, baro)."""
     vel = env["vel"]
-    h = jnp.zeros((3, 10), DTYPE)
-    h = h.at[:, 3:6].set(jnp.eye(3, dtype=DTYPE))
-    h = h.at[:, 0:3].set(skew(vel) @ _d_theta(env, earth))
+    h = jnp.zeros((3, N_FULL), DTYPE)
+    h = h.at[:, VELOCITY].set(jnp.eye(3, dtype=DTYPE))
+    h = h.at[:, POSITION].set(skew(vel) @ _d_theta(env, earth))
     if vertical == "none":
         h = _hold_vertical(h, vel, earth.radii(env["lat"], env["alt"]))
     return h
@@ -201,9 +211,9 @@ def _velocity_rows(env, earth, vertical):
 def _hold_vertical(h, vel, radii):
     """With the vertical aided, the computer-frame dv_D is dr_N v_N / R_N + dr_E v_E / R_E."""
     rn, re = radii
-    col = h[:, 5]
-    h = h.at[:, 0].add(col * vel[0] / rn).at[:, 1].add(col * vel[1] / re)
-    return h.at[:, 5].set(0.0)
+    col = h[:, VELOCITY_D]
+    h = h.at[:, POSITION_N].add(col * vel[0] / rn).at[:, POSITION_E].add(col * vel[1] / re)
+    return h.at[:, VELOCITY_D].set(0.0)
 
 
 def _checked_lever_arm(m) -> None:
@@ -259,9 +269,9 @@ class GNSSPosition(Measurement):
     def rows(self, env, earth, vertical):
         arm_n = dcm(env["euler"]) @ jnp.asarray(self.lever_arm, DTYPE)
         swing = skew(arm_n)
-        h = jnp.zeros((3, 10), DTYPE)
-        h = h.at[:, 0:3].set(jnp.eye(3, dtype=DTYPE) + swing @ _d_theta(env, earth))
-        h = h.at[:, 6:9].set(swing)  # phi = psi + D dr
+        h = jnp.zeros((3, N_FULL), DTYPE)
+        h = h.at[:, POSITION].set(jnp.eye(3, dtype=DTYPE) + swing @ _d_theta(env, earth))
+        h = h.at[:, ATTITUDE].set(swing)  # phi = psi + D dr
         return h[: self.row_count(vertical)]
 
     def aid_states(self, earth) -> tuple[AidState, ...]:
@@ -303,7 +313,7 @@ class GNSSVelocity(Measurement):
         if any(self.lever_arm):
             arm = jnp.asarray(self.lever_arm, DTYPE)
             swing = skew(dcm(env["euler"]) @ jnp.cross(_earth_relative_rate(env, earth), arm))
-            h = h.at[:, 6:9].add(swing).at[:, 0:3].add(swing @ _d_theta(env, earth))
+            h = h.at[:, ATTITUDE].add(swing).at[:, POSITION].add(swing @ _d_theta(env, earth))
         return h[: self.row_count(vertical)]
 
     def aid_states(self, earth) -> tuple[AidState, ...]:
@@ -369,9 +379,9 @@ class NonHolonomic(Measurement):
         """(3, 10) the body-frame velocity error C^T dv - C^T [v x] psi, rows x, y, z."""
         c = dcm(env["euler"])
         vel = env["vel"]
-        h = jnp.zeros((3, 10), DTYPE)
-        h = h.at[:, 3:6].set(c.T)
-        h = h.at[:, 6:9].set(-c.T @ skew(vel))
+        h = jnp.zeros((3, N_FULL), DTYPE)
+        h = h.at[:, VELOCITY].set(c.T)
+        h = h.at[:, ATTITUDE].set(-c.T @ skew(vel))
         if vertical == "none":
             h = _hold_vertical(h, vel, earth.radii(env["lat"], env["alt"]))
         return h
@@ -392,9 +402,9 @@ class Heading(Measurement):
     def rows(self, env, earth, vertical):
         euler = env["euler"]
         row = jax.jacfwd(lambda phi: euler_errors(phi, euler)[2])(jnp.zeros(3, DTYPE))
-        h = jnp.zeros((1, 10), DTYPE)
-        h = h.at[0, 6:9].set(row)
-        return h.at[0, 0:3].set(row @ _d_theta(env, earth))
+        h = jnp.zeros((1, N_FULL), DTYPE)
+        h = h.at[0, ATTITUDE].set(row)
+        return h.at[0, POSITION].set(row @ _d_theta(env, earth))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -475,7 +485,7 @@ class BaroAltitude(Measurement):
         return 1
 
     def rows(self, env, earth, vertical):
-        return jnp.zeros((1, 10), DTYPE).at[0, 2].set(-1.0)
+        return jnp.zeros((1, N_FULL), DTYPE).at[0, POSITION_D].set(-1.0)
 
     def aid_states(self, earth) -> tuple[AidState, ...]:
         if self.bias <= 0:

@@ -23,14 +23,14 @@ import numpy as np
 from jax import lax
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from .. import _linear, _rng
+from .. import _assembly, _linear, _rng
 from .._config import DTYPE, ensure_x64
 from ..local_level import Motion
 from ..progress import ProgressMeter, as_meter
 from ..scenario import Scenario
 from ..sensors import IMUSpec
 from .aiding import Aiding, scenario_and_aiding
-from .lincov import AidedCovariance, covariance_of, prepare_run, step_matrices
+from .lincov import AidedCovariance, covariance_of, prepare_run
 
 __all__ = ["AidedMonteCarlo", "aided_monte_carlo"]
 
@@ -63,13 +63,13 @@ def _noise_factors(spec, xs, a):
     n, n), (steps or 1, r, r), (n, n): Cholesky factors, unique, so the samples do not
     depend on the machine or the device count. Computed once, outside the sharded run."""
     if spec.constant:
-        s = step_matrices(spec, (xs[0], xs[1], xs[2], xs[3][0]), a)
+        s = _assembly.step_matrices(spec, (xs[0], xs[1], xs[2], xs[3][0]), a)
         lq, lr = (
             _linear.cholesky_factor(s.qd.sum(0))[None],
             _linear.cholesky_factor(s.r.sum(0))[None],
         )
     else:
-        steps = jax.vmap(lambda x: step_matrices(spec, x, a))(xs)
+        steps = jax.vmap(lambda x: _assembly.step_matrices(spec, x, a))(xs)
         lq = jax.vmap(_linear.cholesky_factor)(steps.qd.sum(1))
         lr = jax.vmap(_linear.cholesky_factor)(steps.r.sum(1))
     return lq, lr, _linear.cholesky_factor(a.p0.sum(0))
@@ -103,12 +103,14 @@ def _chunk(spec, xs, a, factors, key, n_chunk: int, n_keep: int, sharding=None):
         nees = jnp.sum(e * jnp.linalg.solve(safe, e.T).T, axis=1)
         return en.T @ en, jnp.sum(nees)
 
-    fixed = step_matrices(spec, (xs[0], xs[1], xs[2], xs[3][0]), a) if spec.constant else None
+    fixed = (
+        _assembly.step_matrices(spec, (xs[0], xs[1], xs[2], xs[3][0]), a) if spec.constant else None
+    )
 
     def body(carry, inp):
         x, xh, pf = carry
         kstep, xk, lq, lr = inp
-        s = fixed._replace(mask=xk) if fixed is not None else step_matrices(spec, xk, a)
+        s = fixed._replace(mask=xk) if fixed is not None else _assembly.step_matrices(spec, xk, a)
         kw, kv = jax.random.split(kstep)
         x = x @ s.phi.T + shard(_rng.normal(kw, (n_chunk, lq.shape[1]))) @ lq.T
         xh = xh @ s.phi_f.T
@@ -183,9 +185,9 @@ def aided_monte_carlo(
     finally:
         meter.close()
     total = n_chunks * chunk
-    dn = run.d[: run.n_nav]
+    dn = run.d[run.layout.nav]
     p = s2 / total / (dn[:, None] * dn[None, :])
     return AidedMonteCarlo(
-        run.t, total, p, np.sqrt(np.maximum(p[:, 0, 0] + p[:, 1, 1], 0.0)), nees / total,
+        run.t, total, p, np.sqrt(np.maximum(_assembly.horizontal_variance(p), 0.0)), nees / total,
         int(run.arrays.p0_f.shape[0]), cov,
     )  # fmt: skip

@@ -40,7 +40,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import _linear, local_level
+from .. import _assembly, _linear, local_level
 from .._config import DTYPE
 from .._uncertainty import InitialUncertainty
 from ..local_level import Motion
@@ -262,12 +262,12 @@ def _tuned_filter(filt: FilterDesign, f_imu: IMUSpec, f_init, names, values) -> 
 _FIELDS = ("bias", "instability", "rate_random_walk", "random_walk", "correlation_time")
 
 
-def _filter_arrays(a: lincov.RunArrays, plan: tuple, base: dict, log_x) -> lincov.RunArrays:
+def _filter_arrays(a: _assembly.RunArrays, plan: tuple, base: dict, log_x) -> _assembly.RunArrays:
     """The run's filter arrays with the knobs at exp(log_x), as
-    :meth:`FilterDesign.bias_model` builds them from the tuned spec. ``plan`` is structure
-    (the knobs' names, each aid's (name, rows), n_nav); ``base`` the numbers the knobs leave
+    :func:`inspro._assembly.bias_model` builds them from the tuned spec. ``plan`` is structure
+    (the knobs' names, each aid's (name, rows), the layout); ``base`` the numbers the knobs leave
     (each triad's fields, (3,) each, and each aid's assumed row variances), traced."""
-    names, rows, n_nav = plan
+    names, rows, lay = plan
     x = jnp.exp(log_x)
     value = {name: x[i] for i, name in enumerate(names)}
 
@@ -288,15 +288,15 @@ def _filter_arrays(a: lincov.RunArrays, plan: tuple, base: dict, log_x) -> linco
         )
         p0.append(b**2 + s**2)
         q.append(_linear.gauss_markov_psd(s, base[triad]["correlation_time"]) + k**2)
-    i = jnp.arange(n_nav, n_nav + 6)
-    df = a.d_f[n_nav : n_nav + 6]
+    i = jnp.arange(lay.biases.start, lay.biases.stop)
+    df = a.d_f[lay.biases]
     r2 = [
         jnp.full((n,), value[name] ** 2, DTYPE) if name in value else base["aids"][j]
         for j, (name, n) in enumerate(rows)
     ]
     p0_f = a.p0_f
     for name, (unit_p0, start2) in base["priors"].items():  # P0 is linear in each variance
-        p0_f = p0_f.at[:n_nav, :n_nav].add((value[name] ** 2 - start2) * unit_p0)
+        p0_f = p0_f.at[lay.nav, lay.nav].add((value[name] ** 2 - start2) * unit_p0)
     return a._replace(
         p0_f=p0_f.at[i, i].set(df**2 * jnp.concatenate(p0)),
         qc_f=a.qc_f.at[i, i].set(jnp.concatenate(q)),
@@ -312,11 +312,11 @@ def _evaluate(log_x, arrays, *, specs, xs, base, plan, n_nav, ks, reduce, statis
     objs, ratios = [], []
     for spec, x, a, unscale in zip(specs, xs, arrays, unscales, strict=True):
         a = _filter_arrays(a, plan, base, log_x)
-        true, filt, _d, _df, _k = lincov.run_steps(spec, x, a, n_nav, remat=False)
+        true, filt, _d, _df, _k = _assembly.run_steps(spec, x, a, n_nav, remat=False)
         objs.append(reduced_statistic(true, ks, unscale, statistic, reduce))
-        pt = true.sum(axis=1)[1:, :2, :2] * unscale
-        pf = filt[1:, :2, :2] * unscale
-        vt, vf = pt[:, 0, 0] + pt[:, 1, 1], pf[:, 0, 0] + pf[:, 1, 1]
+        h = _assembly.HORIZONTAL
+        vt = _assembly.horizontal_variance(true.sum(axis=1)[1:, h, h] * unscale)
+        vf = _assembly.horizontal_variance(filt[1:, h, h] * unscale)
         ratios.append(vt / jnp.maximum(vf, 1e-300))
     return jnp.stack(objs), jnp.stack(ratios)
 
@@ -420,9 +420,11 @@ def tune_filter(
     ]
     run0 = runs[0]
     ks, reduce = statistic_indices(run0.t, spans, over, run0.step)
-    n_nav = run0.n_nav
-    dn = run0.d[:n_nav]
-    unscale = jnp.asarray(1.0 / (dn[:2, None] * dn[None, :2]), DTYPE)
+    lay = run0.layout
+    n_nav = lay.n_nav
+    dn = run0.d[lay.nav]
+    dh = dn[lay.horizontal]
+    unscale = jnp.asarray(1.0 / (dh[:, None] * dh[None, :]), DTYPE)
     spec_imu = start_filter.imu
     assert spec_imu is not None
     assumed = dict(start_filter.measurement_sigma or {})
@@ -441,7 +443,7 @@ def tune_filter(
         )
         for mz in aiding.measurements
     )
-    dnav = run0.d_f[:n_nav]
+    dnav = run0.d_f[lay.nav]
     base["priors"] = {}
     for name, x in zip(names, x0, strict=True):
         if name in PRIORS:  # the filter's P0 (scaled) of a unit sigma on the knob's axes
@@ -451,12 +453,12 @@ def tune_filter(
             groups = local_level.augmented_model(
                 IMUSpec(), InitialUncertainty(**{field: unit}), vertical, scenario.earth
             ).groups
-            p0 = sum(g.p0[:n_nav, :n_nav] for g in groups.values())
+            p0 = sum(g.p0[lay.nav, lay.nav] for g in groups.values())
             base["priors"][name] = (
                 jnp.asarray(dnav[:, None] * p0 * dnav[None, :], DTYPE),
                 float(x) ** 2,
             )
-    plan = (names, tuple((mz.name, mz.row_count(vertical)) for mz in aiding.measurements), n_nav)
+    plan = (names, tuple((mz.name, mz.row_count(vertical)) for mz in aiding.measurements), lay)
     static = dict(
         specs=tuple(r.spec for r in runs), plan=plan, n_nav=n_nav, ks=ks, reduce=reduce,
         statistic=statistic,
@@ -589,4 +591,6 @@ def tune_filter(
 def _total(scenario: Scenario, aiding: Aiding) -> lincov.AidedCovariance:
     """The aided covariance (the total only) of a run that may stop before the aids' last
     outages (the scenario cut at the objective's time: checked whole at the start)."""
-    return lincov.covariance_of(lincov.merged(lincov.prepare_run(scenario, aiding)), budget=False)
+    return lincov.covariance_of(
+        _assembly.merged(lincov.prepare_run(scenario, aiding)), budget=False
+    )

@@ -7,13 +7,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import _assembly
 from .._config import DTYPE
 from .._uncertainty import radial_quantile
 from ..local_level import Motion
 from ..scenario import Scenario
 from ..sensors import IMUSpec
 from .aiding import Aiding, scenario_and_aiding
-from .lincov import prepare_run, run_steps
+from .lincov import prepare_run
 
 __all__ = ["tuning_sensitivity"]
 
@@ -45,8 +46,9 @@ def tuning_sensitivity(
     knobs = [mz.name for mz in run.measurements]
     rows = [mz.row_count(scenario.vertical) for mz in run.measurements]
     knobs += ["filter ARW", "filter VRW", "filter gyro bias", "filter accel bias"]
-    n_nav = run.n_nav
-    dn = run.d[:n_nav]
+    lay = run.layout
+    n_nav = lay.n_nav
+    dn = run.d[lay.nav]
 
     def stat(log_s):
         s2 = jnp.exp(2.0 * log_s)
@@ -55,17 +57,17 @@ def tuning_sensitivity(
             [jnp.full((r,), s2[i], DTYPE) for i, r in enumerate(rows)] or [jnp.zeros(0, DTYPE)]
         )
         j = len(rows)
-        n_aid = a.p0_f.shape[0] - n_nav - 6  # the aids' own states keep their priors
-        bias = jnp.concatenate([jnp.ones(n_nav, DTYPE), jnp.full((3,), s2[j + 2], DTYPE),
-                                jnp.full((3,), s2[j + 3], DTYPE), jnp.ones(n_aid, DTYPE)])  # fmt: skip
+        bias = jnp.ones(lay.m, DTYPE)  # the aids' own states keep their priors
+        bias = bias.at[lay.gyro_bias].set(s2[j + 2]).at[lay.accel_bias].set(s2[j + 3])
         a = a._replace(
             r_f=a.r_f * jnp.sqrt(row_scale[:, None] * row_scale[None, :]),
             arw2_f=a.arw2_f * s2[j], vrw2_f=a.vrw2_f * s2[j + 1],
             p0_f=a.p0_f * jnp.sqrt(bias[:, None] * bias[None, :]),
             qc_f=a.qc_f * jnp.sqrt(bias[:, None] * bias[None, :]),
         )  # fmt: skip
-        true, _f, _d, _df, _k = run_steps(run.spec, run.xs, a, n_nav)
-        p = true[k].sum(0)[:2, :2] / (dn[:2, None] * dn[None, :2])
+        true, _f, _d, _df, _k = _assembly.run_steps(run.spec, run.xs, a, n_nav)
+        h = lay.horizontal
+        p = true[k].sum(0)[h, h] / (dn[h, None] * dn[None, h])
         if statistic == "drms":
             return jnp.sqrt(p[0, 0] + p[1, 1])
         return radial_quantile(p, 0.95)
