@@ -74,7 +74,7 @@ nav:
       - inspro, scenario, units, earth: api/core.md
       - schuler (single channel): api/schuler.md
       - local_level (3D model): api/local_level.md
-      - sensors, formats, catalog: api/sensors.md
+      - sensors, sources, formats, catalog: api/sensors.md
       - allan: api/allan.md
       - covariance, montecarlo: api/stochastic.md
       - aided: api/aided.md

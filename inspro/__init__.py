@@ -27,6 +27,7 @@ from . import progress as progress
 from . import scenario as scenario
 from . import schuler as schuler
 from . import sensors as sensors
+from . import sources as sources
 from . import units as units
 from ._growth import Growth as Growth
 from .earth import MEAN_SPHERE as MEAN_SPHERE
@@ -65,6 +66,7 @@ __all__ = [
     "scenario",
     "schuler",
     "sensors",
+    "sources",
     "units",
 ]
 

@@ -23,16 +23,12 @@ import dataclasses
 from importlib import resources
 from pathlib import Path
 
+from . import sources as registry
 from . import units
 
 __all__ = ["Catalog", "load"]
 
-_DIMENSIONS = {
-    "gyro_bias": "angular rate",
-    "accel_bias": "acceleration",
-    "arw": "angle random walk",
-    "vrw": "velocity random walk",
-}
+_DIMENSIONS = {k: registry.by_key(k).dimension for k in ("gyro_bias", "accel_bias", "arw", "vrw")}
 
 
 @dataclasses.dataclass(frozen=True)

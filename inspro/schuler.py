@@ -65,6 +65,7 @@ import numpy as np
 from jax.typing import ArrayLike
 
 from . import _checks, _growth, _linear
+from . import sources as registry
 from ._config import DTYPE, ensure_x64
 from ._pytree import pytree_dataclass
 from .earth import WGS84, Earth
@@ -89,27 +90,13 @@ __all__ = [
 ]
 
 #: Names of the error sources, in the order of :class:`ChannelErrors`' fields.
-SOURCES = ("psi0", "eps_a", "eps_g", "eps_gz", "v0", "psi_z0")
+SOURCES = tuple(c.key for c in registry.CHANNEL)
 
 #: Human-readable description and SI unit of each source.
-SOURCE_INFO = {
-    "psi0": ("initial tilt", "rad"),
-    "eps_a": ("accelerometer bias", "m/s^2"),
-    "eps_g": ("level gyro drift", "rad/s"),
-    "eps_gz": ("azimuth gyro drift", "rad/s"),
-    "v0": ("initial velocity error", "m/s"),
-    "psi_z0": ("initial azimuth error", "rad"),
-}
+SOURCE_INFO = {c.key: (c.label, c.si_unit) for c in registry.CHANNEL}
 
 #: Engineering unit each source is shown in (tables, CLI, budget reports).
-DISPLAY_UNITS = {
-    "psi0": "arcsec",
-    "eps_a": "ug",
-    "eps_g": "deg/h",
-    "eps_gz": "deg/h",
-    "v0": "m/s",
-    "psi_z0": "arcmin",
-}
+DISPLAY_UNITS = {c.key: c.unit for c in registry.CHANNEL}
 
 #: What a single-channel sensitivity or growth class can be taken of.
 Output = Literal["position", "velocity", "tilt", "azimuth"]

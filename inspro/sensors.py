@@ -39,6 +39,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
+from . import sources as registry
 from . import units
 from ._linear import gauss_markov_psd
 
@@ -167,27 +168,15 @@ class IMUSpec:
 
 
 #: from_datasheet's arguments: triad -> {argument: (SensorSpec field, dimension)}.
+_REGISTERED = registry.IMU + registry.PARAMETERS
 _DATASHEET = {
-    "gyro": {
-        "gyro_bias": ("bias", "angular rate"),
-        "gyro_instability": ("instability", "angular rate"),
-        "gyro_correlation_time": ("correlation_time", "time"),
-        "arw": ("random_walk", "angle random walk"),
-        "gyro_rrw": ("rate_random_walk", "rate random walk"),
-        "gyro_scale_factor": ("scale_factor", "dimensionless"),
-        "gyro_misalignment": ("misalignment", "angle"),
-        "gyro_g_sensitivity": ("g_sensitivity", "g-sensitivity"),
-        "gyro_g2_sensitivity": ("g2_sensitivity", "g2-sensitivity"),
-    },
-    "accel": {
-        "accel_bias": ("bias", "acceleration"),
-        "accel_instability": ("instability", "acceleration"),
-        "accel_correlation_time": ("correlation_time", "time"),
-        "vrw": ("random_walk", "velocity random walk"),
-        "accel_rrw": ("rate_random_walk", "acceleration random walk"),
-        "accel_scale_factor": ("scale_factor", "dimensionless"),
-        "accel_misalignment": ("misalignment", "angle"),
-    },
+    t: {
+        s.key: (s.field, s.dimension)
+        for f in registry.FIELDS
+        for s in _REGISTERED
+        if s[1:3] == (t, f)
+    }
+    for t in ("gyro", "accel")
 }
 
 
@@ -244,29 +233,13 @@ def allan_deviation(spec: SensorSpec, tau, axis: int = 0) -> np.ndarray:
 
 
 _TRIAD_FIELDS = {
-    "bias": ("angular rate", "acceleration"),
-    "instability": ("angular rate", "acceleration"),
-    "correlation_time": ("time", "time"),
-    "random_walk": ("angle random walk", "velocity random walk"),
-    "rate_random_walk": ("rate random walk", "acceleration random walk"),
-    "scale_factor": ("dimensionless", "dimensionless"),
-    "misalignment": ("angle", "angle"),
-    "g_sensitivity": ("g-sensitivity", "g-sensitivity"),
-    "g2_sensitivity": ("g2-sensitivity", "g2-sensitivity"),
+    f: tuple(registry.of_field(t, f).dimension for t in ("gyro", "accel")) for f in registry.FIELDS
 }
 
 
 #: The unit a datasheet gives each field in, per triad (gyro, accel).
 DATASHEET_UNITS = {
-    "bias": ("deg/h", "ug"),
-    "instability": ("deg/h", "ug"),
-    "correlation_time": ("s", "s"),
-    "random_walk": ("deg/sqrt(h)", "m/s/sqrt(h)"),
-    "rate_random_walk": ("deg/h/sqrt(h)", "ug/sqrt(h)"),
-    "scale_factor": ("ppm", "ppm"),
-    "misalignment": ("arcsec", "arcsec"),
-    "g_sensitivity": ("deg/h/g", "deg/h/g"),
-    "g2_sensitivity": ("deg/h/g^2", "deg/h/g^2"),
+    f: tuple(registry.of_field(t, f).unit for t in ("gyro", "accel")) for f in registry.FIELDS
 }
 
 

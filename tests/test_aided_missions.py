@@ -356,3 +356,38 @@ def test_an_aided_infeasibility_speaks_the_missions_units(tmp_path):
     assert re.match(r"infeasible: at t = 5 min the bound is 0\.5\d* m, but the fixed", why), why
     assert "GNSS position noise = as in the mission: " in why
     assert "nmi" not in why and "(SI)" not in why and "m/s/sqrt(h)" not in why
+
+
+def test_a_new_aid_is_one_class_and_a_mission_file_names_it(tmp_path, monkeypatch):
+    """The recipe of docs/architecture.md: an aid is one measurement model (its rows, its
+    file type); nothing else is edited. A fix of north position alone bounds the north error
+    near its sigma while the east error drifts free-inertially, as without aids."""
+    import dataclasses
+
+    import jax.numpy as jnp
+
+    from inspro._assembly import N_FULL, POSITION_N
+    from inspro.aided import measurements as meas
+
+    monkeypatch.setattr(meas, "_FILE_TYPES", dict(meas.file_types()))  # the test's own
+
+    @dataclasses.dataclass(frozen=True)
+    class NorthFix(meas.Measurement):
+        default_name = "north fix noise"
+        file_type = "north-fix"
+        sigma_dimension = "length"
+
+        def row_count(self, vertical):
+            return 1
+
+        def rows(self, env, earth, vertical):
+            return jnp.zeros((1, N_FULL)).at[0, POSITION_N].set(1.0)
+
+    text = MISSION.split("[[aid]]")[0] + '[[aid]]\ntype = "north-fix"\nsigma = "2 m"\n'
+    m = aided.load_mission(write(tmp_path, text))
+    assert [type(a) for a in m.aids] == [NorthFix]
+    run = aided.aided_covariance(m.scenario, m.aiding)
+    free = aided.aided_covariance(m.scenario, aided.Aiding())
+    sn, se = np.sqrt(run.P[-1, 0, 0]), np.sqrt(run.P[-1, 1, 1])
+    assert sn < 2.0 < se, (sn, se)  # north held below one fix's sigma, east not
+    assert se > 0.5 * np.sqrt(free.P[-1, 1, 1]), (se, np.sqrt(free.P[-1, 1, 1]))

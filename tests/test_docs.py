@@ -21,7 +21,7 @@ README = (ROOT / "README.md").read_text()
 #: The public modules; each has a page under docs/api/ (``::: module``).
 MODULES = (
     "inspro", "inspro.scenario", "inspro.units", "inspro.earth", "inspro.schuler", "inspro.local_level",
-    "inspro.sensors", "inspro.allan", "inspro.formats", "inspro.covariance",
+    "inspro.sensors", "inspro.sources", "inspro.allan", "inspro.formats", "inspro.covariance",
     "inspro.montecarlo", "inspro.aided", "inspro.aided.measurements", "inspro.budget",
     "inspro.catalog", "inspro.plots", "inspro.report", "inspro.progress", "inspro.explore",
 )  # fmt: skip

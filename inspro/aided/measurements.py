@@ -29,6 +29,8 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import NamedTuple
 
 import jax
@@ -60,6 +62,7 @@ __all__ = [
     "NonHolonomic",
     "Odometer",
     "ZeroVelocity",
+    "file_types",
 ]
 
 
@@ -100,6 +103,16 @@ def _windows(value, name: str, *, disjoint: bool = False) -> tuple[tuple[float, 
                 f"interval ({a0:g}, {max(b0, b1):g}) s"
             )
     return tuple(out)
+
+
+#: The mission-file aids by their ``type``, as the classes are defined.
+_FILE_TYPES: dict[str, type] = {}
+
+
+def file_types() -> Mapping[str, type]:
+    """``{type: class}`` of every aid a mission file can name (``"gnss-position"``, ...): a
+    read-only view, live (a measurement model defined later is in it)."""
+    return MappingProxyType(_FILE_TYPES)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -143,6 +156,17 @@ class Measurement:
             object.__setattr__(self, "name", self.default_name)
 
     default_name = "measurement"
+    #: How a mission file's ``[[aid]]`` table gives it: its ``type`` ("": not in files), the
+    #: dimension of its ``sigma`` and its own fields with their dimensions. A subclass that
+    #: names a ``file_type`` is a mission-file aid (:func:`file_types`).
+    file_type = ""
+    sigma_dimension = "length"
+    file_fields: tuple[tuple[str, str], ...] = ()
+
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        if cls.__dict__.get("file_type"):
+            _FILE_TYPES[cls.file_type] = cls
 
     def row_count(self, vertical: str) -> int:
         raise NotImplementedError
@@ -255,6 +279,9 @@ class GNSSPosition(Measurement):
     lever_arm: tuple = (0.0, 0.0, 0.0)
     lever_arm_sigma: float | tuple = 0.0
     default_name = "GNSS position noise"
+    file_type = "gnss-position"
+    sigma_dimension = "length"
+    file_fields = (("lever_arm", "length"), ("lever_arm_sigma", "length"))
 
     def __post_init__(self):
         _checked_lever_arm(self)
@@ -297,6 +324,9 @@ class GNSSVelocity(Measurement):
     lever_arm: tuple = (0.0, 0.0, 0.0)
     lever_arm_sigma: float | tuple = 0.0
     default_name = "GNSS velocity noise"
+    file_type = "gnss-velocity"
+    sigma_dimension = "velocity"
+    file_fields = (("lever_arm", "length"), ("lever_arm_sigma", "length"))
 
     def __post_init__(self):
         _checked_lever_arm(self)
@@ -330,6 +360,8 @@ class ZeroVelocity(Measurement):
     sigma [m/s]; give the stance ``windows``."""
 
     default_name = "ZUPT noise"
+    file_type = "zupt"
+    sigma_dimension = "velocity"
 
     def row_count(self, vertical: str) -> int:
         return 2 if vertical == "none" else 3
@@ -351,6 +383,9 @@ class NonHolonomic(Measurement):
 
     mounting_sigma: float | tuple = 0.0
     default_name = "non-holonomic constraint noise"
+    file_type = "nhc"
+    sigma_dimension = "velocity"
+    file_fields = (("mounting_sigma", "angle"),)
 
     def __post_init__(self):
         sig = np.broadcast_to(np.asarray(self.mounting_sigma, dtype=float), (3,))
@@ -395,6 +430,8 @@ class Heading(Measurement):
     """Heading (magnetometer, dual-antenna GNSS): the heading error, sigma [rad]."""
 
     default_name = "heading noise"
+    file_type = "heading"
+    sigma_dimension = "angle"
 
     def row_count(self, vertical: str) -> int:
         return 1
@@ -423,6 +460,13 @@ class Odometer(Measurement):
     lever_arm: tuple = (0.0, 0.0, 0.0)
     lever_arm_sigma: float | tuple = 0.0
     default_name = "odometer noise"
+    file_type = "odometer"
+    sigma_dimension = "velocity"
+    file_fields = (
+        ("scale_factor", "dimensionless"),
+        ("lever_arm", "length"),
+        ("lever_arm_sigma", "length"),
+    )
 
     def __post_init__(self):
         if not (math.isfinite(self.scale_factor) and self.scale_factor >= 0):
@@ -469,6 +513,9 @@ class BaroAltitude(Measurement):
     bias: float = 0.0
     bias_time: float = math.inf
     default_name = "baro noise"
+    file_type = "baro"
+    sigma_dimension = "length"
+    file_fields = (("bias", "length"), ("bias_time", "time"))
 
     def __post_init__(self):
         if not (math.isfinite(self.bias) and self.bias >= 0):

@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import sensors, units
+from .. import sources as registry
 from .._cost import parse_source
 from .._files import check_keys, parse_value, read_toml
 from .._uncertainty import InitialUncertainty
@@ -76,27 +77,6 @@ _TRAJ_KEYS = (
 )  # fmt: skip
 _LEG_KEYS = ("duration", "speed", "turn", "climb")
 _AID_COMMON = ("type", "sigma", "rate", "outages", "windows", "period", "stance", "name")
-_AID_TYPES = {
-    "gnss-position": (meas.GNSSPosition, "length", ("lever_arm", "lever_arm_sigma")),
-    "gnss-velocity": (meas.GNSSVelocity, "velocity", ("lever_arm", "lever_arm_sigma")),
-    "zupt": (meas.ZeroVelocity, "velocity", ()),
-    "nhc": (meas.NonHolonomic, "velocity", ("mounting_sigma",)),
-    "odometer": (
-        meas.Odometer,
-        "velocity",
-        ("scale_factor", "lever_arm", "lever_arm_sigma"),
-    ),
-    "baro": (meas.BaroAltitude, "length", ("bias", "bias_time")),
-    "heading": (meas.Heading, "angle", ()),
-}
-_EXTRA_DIMENSIONS = {
-    "lever_arm": "length",
-    "lever_arm_sigma": "length",
-    "mounting_sigma": "angle",
-    "scale_factor": "dimensionless",
-    "bias": "length",
-    "bias_time": "time",
-}
 _CSV_COLUMNS = (
     "time_s", "latitude_deg", "longitude_deg", "altitude_m", "v_north_m_s", "v_east_m_s",
     "v_down_m_s", "roll_deg", "pitch_deg", "heading_deg",
@@ -104,27 +84,13 @@ _CSV_COLUMNS = (
 _STATISTICS = ("R95", "DRMS", "CEP50")
 
 #: IMU fields an aided budget allocates: name -> (triad, SensorSpec field, dimension, the
-#: covariance's source group). One spec per triad (all three axes).
+#: covariance's source group). One spec per triad (all three axes). From the registry
+#: (:data:`inspro.sources.IMU`).
 AIDED_SOURCES = {
-    "gyro_bias": ("gyro", "bias", "angular rate", "gyro turn-on bias"),
-    "gyro_instability": ("gyro", "instability", "angular rate", "gyro bias instability"),
-    "arw": ("gyro", "random_walk", "angle random walk", "gyro random walk"),
-    "gyro_rrw": ("gyro", "rate_random_walk", "rate random walk", "gyro rate random walk"),
-    "gyro_scale_factor": ("gyro", "scale_factor", "dimensionless", "gyro scale factor"),
-    "gyro_misalignment": ("gyro", "misalignment", "angle", "gyro misalignment"),
-    "gyro_g_sensitivity": ("gyro", "g_sensitivity", "g-sensitivity", "gyro g-sensitivity"),
-    "gyro_g2_sensitivity": (
-        "gyro", "g2_sensitivity", "g2-sensitivity", "gyro g^2-sensitivity",
-    ),
-    "accel_bias": ("accel", "bias", "acceleration", "accel turn-on bias"),
-    "accel_instability": ("accel", "instability", "acceleration", "accel bias instability"),
-    "vrw": ("accel", "random_walk", "velocity random walk", "accel random walk"),
-    "accel_rrw": (
-        "accel", "rate_random_walk", "acceleration random walk", "accel rate random walk",
-    ),
-    "accel_scale_factor": ("accel", "scale_factor", "dimensionless", "accel scale factor"),
-    "accel_misalignment": ("accel", "misalignment", "angle", "accel misalignment"),
-}  # fmt: skip
+    s.key: (s.triad, s.field, s.dimension, s.label)
+    for s in registry.IMU
+    if registry.AIDED in s.models
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -262,7 +228,16 @@ def _windows(raw, where: str) -> tuple:
 def aid_sigma_dimension(aid: meas.Measurement) -> str:
     """The dimension of an aid's sigma in a mission file (``"length"``, ``"velocity"``,
     ``"angle"``)."""
-    return next(dim for cls, dim, _extra in _AID_TYPES.values() if type(aid) is cls)
+    return type(aid).sigma_dimension
+
+
+#: The unit an aid's sigma is shown in, by its dimension.
+_SHOWN = {"length": "m", "velocity": "m/s", "angle": "deg"}
+
+
+def aid_sigma_unit(aid: meas.Measurement) -> str:
+    """The unit an aid's sigma is shown in (``"m"``, ``"m/s"``, ``"deg"``)."""
+    return _SHOWN[aid_sigma_dimension(aid)]
 
 
 def imu_of_table(table, where: str, base: Path) -> sensors.IMUSpec:
@@ -395,12 +370,13 @@ def _trajectory_csv(path: Path, where: str) -> Trajectory:
 
 def _aid(table, where: str, horizon: float):
     if "type" not in table:
-        raise ValueError(f"{where}: needs 'type' ({', '.join(_AID_TYPES)})")
-    kind = table["type"]
-    if kind not in _AID_TYPES:
-        raise ValueError(f"{where}.type = {kind!r}; expected one of {', '.join(_AID_TYPES)}")
-    cls, sigma_dim, extras = _AID_TYPES[kind]
-    check_keys(table, _AID_COMMON + extras, where)
+        raise ValueError(f"{where}: needs 'type' ({', '.join(meas.file_types())})")
+    kind, types = table["type"], meas.file_types()  # each measurement model's file_type
+    if kind not in types:
+        raise ValueError(f"{where}.type = {kind!r}; expected one of {', '.join(types)}")
+    cls = types[kind]
+    sigma_dim, dims = cls.sigma_dimension, dict(cls.file_fields)
+    check_keys(table, _AID_COMMON + tuple(dims), where)
     kw: dict = {}
     if "sigma" in table:
         kw["sigma"] = parse_value(table, "sigma", sigma_dim, where)
@@ -428,9 +404,9 @@ def _aid(table, where: str, horizon: float):
         kw["windows"] = _periodic(table, where, horizon)
     if "name" in table:
         kw["name"] = str(table["name"])
-    for key in extras:
+    for key, dim in dims.items():
         if key in table:
-            v = _triple(table, key, _EXTRA_DIMENSIONS[key], where)
+            v = _triple(table, key, dim, where)
             kw[key] = tuple(v) if key == "lever_arm" and np.ndim(v) else v
     try:
         return cls(**kw)
@@ -507,7 +483,7 @@ def load_mission(path) -> AidedMission:
             'of aid names, e.g. measurement_sigma = { "GNSS position noise" = "3 m" }'
         )
     for name, value in f.get("measurement_sigma", {}).items():
-        kinds = {a.name: _AID_TYPES[t["type"]][1] for a, t in zip(aids, aids_raw, strict=True)}
+        kinds = {a.name: type(a).sigma_dimension for a in aids}
         if name not in kinds:
             raise ValueError(
                 f"{where}: filter.measurement_sigma: no aid is named {name!r} ({', '.join(kinds)})"
@@ -575,9 +551,7 @@ def describe_aid(aid) -> str:
     """One line per aid in engineering units: ``GNSS position noise: 2 m at 1 Hz, outages
     600-660 s``."""
     sig = np.atleast_1d(np.asarray(aid.sigma, dtype=float))
-    unit = {
-        meas.GNSSPosition: "m", meas.BaroAltitude: "m", meas.Heading: "deg",
-    }.get(type(aid), "m/s")  # fmt: skip
+    unit = aid_sigma_unit(aid)
     scale = units.DEG if unit == "deg" else 1.0
     text = "/".join(f"{v / scale:.3g}" for v in sig) + f" {unit} at {aid.rate:g} Hz"
     if aid.outages:

@@ -41,6 +41,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import _assembly, _linear, local_level
+from .. import sources as registry
 from .._config import DTYPE
 from .._uncertainty import InitialUncertainty
 from ..local_level import Motion
@@ -56,25 +57,11 @@ __all__ = ["KNOBS", "PRIORS", "FilterTuning", "TruthResult", "imu_knob", "tune_f
 
 #: The IMU knobs of a tuning: name -> (triad, SensorSpec field, SI unit). Aids are knobs by
 #: their measurement names (the unit of their sigma).
-KNOBS = {
-    "arw": ("gyro", "random_walk", "rad/s^0.5"),
-    "vrw": ("accel", "random_walk", "m/s^1.5"),
-    "gyro_bias": ("gyro", "bias", "rad/s"),
-    "accel_bias": ("accel", "bias", "m/s^2"),
-    "gyro_instability": ("gyro", "instability", "rad/s"),
-    "accel_instability": ("accel", "instability", "m/s^2"),
-    "gyro_rate_random_walk": ("gyro", "rate_random_walk", "rad/s^1.5"),
-    "accel_rate_random_walk": ("accel", "rate_random_walk", "m/s^2.5"),
-}
+KNOBS = {s.knob: (s.triad, s.field, s.si_unit) for s in registry.IMU if s.knob}
 
 
 #: The filter's initial-uncertainty knobs: name -> (InitialUncertainty field, axes, SI unit).
-PRIORS = {
-    "initial_tilt": ("attitude", (0, 1), "rad"),
-    "initial_heading": ("attitude", (2,), "rad"),
-    "initial_velocity": ("velocity", (0, 1, 2), "m/s"),
-    "initial_position": ("position", (0, 1, 2), "m"),
-}
+PRIORS = {p.key: (p.field, p.axes, p.si_unit) for p in registry.PRIORS}
 
 _AXES = {"_x": 0, "_y": 1, "_z": 2}
 

@@ -27,6 +27,7 @@ import dataclasses
 import math
 from pathlib import Path
 
+from .. import sources as registry
 from .._files import check_keys, dump_toml, parse_value, read_toml
 from .mission import AidedMission, aid_sigma_dimension, imu_of_table, load_mission, rebase_files
 from .tune import KNOBS, PRIORS, FilterTuning, tune_filter
@@ -36,18 +37,8 @@ __all__ = ["TunePlan", "load_tune", "tune_mission", "tuned_mission_text"]
 _STATISTICS = {"r95": "r95", "drms": "drms", "cep50": "cep50", "95%": "r95"}
 #: The dimension (units.parse) of each IMU knob's bounds.
 _DIMENSIONS = {
-    "arw": "angle random walk",
-    "vrw": "velocity random walk",
-    "gyro_bias": "angular rate",
-    "accel_bias": "acceleration",
-    "gyro_instability": "angular rate",
-    "accel_instability": "acceleration",
-    "gyro_rate_random_walk": "rate random walk",
-    "accel_rate_random_walk": "acceleration random walk",
-    "initial_tilt": "angle",
-    "initial_heading": "angle",
-    "initial_velocity": "velocity",
-    "initial_position": "length",
+    **{s.knob: s.dimension for s in registry.IMU if s.knob},
+    **{p.key: p.dimension for p in registry.PRIORS},
 }
 
 
@@ -194,14 +185,6 @@ def tuned_mission_text(path, tuning: FilterTuning, out) -> str:
 
 #: SI units of each IMUSpec field in a file, per triad (what units.parse reads back).
 _SI_UNITS = {
-    "bias": ("rad/s", "m/s^2"),
-    "instability": ("rad/s", "m/s^2"),
-    "correlation_time": ("s", "s"),
-    "random_walk": ("rad/s^0.5", "m/s^1.5"),
-    "rate_random_walk": ("rad/s^1.5", "m/s^2.5"),
-    "scale_factor": ("", ""),
-    "misalignment": ("rad", "rad"),
-    "g_sensitivity": ("rad/s/(m/s^2)", "rad/s/(m/s^2)"),
-    "g2_sensitivity": ("rad/s/(m/s^2)^2", "rad/s/(m/s^2)^2"),
+    f: tuple(registry.of_field(t, f).si_unit for t in ("gyro", "accel")) for f in registry.FIELDS
 }
 _SI_OF_DIMENSION = {"length": "m", "velocity": "m/s", "angle": "rad"}

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .. import sources as registry
 from .allocate import Allocation, Allocator
 from .specs import STATISTICS_RADIAL, Requirement, SourceBudget
 
@@ -38,6 +39,8 @@ __all__ = ["AidedBudget", "GradeChoice", "allocate_aided", "choose_grades"]
 _K = {"R95": STATISTICS_RADIAL["95%"], "DRMS": 1.0, "CEP50": STATISTICS_RADIAL["CEP50"]}
 #: Constraint times per requirement at most (subsampled uniformly; the re-check sees all).
 MAX_CONSTRAINT_TIMES = 400
+#: The IMU sources an aided budget allocates (the registry's).
+_AIDED = {s.key: s for s in registry.IMU if registry.AIDED in s.models}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,11 +74,9 @@ class AidedBudget:
 
 def _imu_with(imu, specs: dict):
     """``imu`` with each allocated source's field set on all three axes."""
-    from ..aided.mission import AIDED_SOURCES
-
     for name, value in specs.items():
-        if name in AIDED_SOURCES:
-            triad, field, _dim, _group = AIDED_SOURCES[name]
+        if name in _AIDED:
+            triad, field = _AIDED[name].triad, _AIDED[name].field
             sensor = dataclasses.replace(getattr(imu, triad), **{field: float(value)})
             imu = dataclasses.replace(imu, **{triad: sensor})
     return imu
@@ -131,7 +132,7 @@ def allocate_aided(
         tolerance: relative change of every spec below which the iteration has settled.
         progress: an :class:`inspro.progress.ProgressMeter` (one step per analysis).
     """
-    from ..aided.mission import AIDED_SOURCES, check_requirements
+    from ..aided.mission import check_requirements
     from ..progress import as_meter
 
     if not mission.sources:
@@ -139,8 +140,8 @@ def allocate_aided(
     if not mission.requirements:
         raise ValueError("the mission has no [[requirement]]: nothing to allocate against")
     for name in mission.sources:
-        if name not in AIDED_SOURCES:
-            raise ValueError(f"unknown source {name!r}; expected one of {', '.join(AIDED_SOURCES)}")
+        if name not in _AIDED:
+            raise ValueError(f"unknown source {name!r}; expected one of {', '.join(_AIDED)}")
     meter = as_meter(progress)
     meter.start(max_iterations + 1, "aided budget")
     references = {
@@ -212,14 +213,12 @@ def _redesign(mission, specs: dict, max_iterations: int, tolerance: float, meter
 def _own_specs(mission) -> dict:
     """Each budgeted source at the mission IMU's own value (the largest axis), within the
     source's limits; fixed sources at their fixed value."""
-    from ..aided.mission import AIDED_SOURCES
-
     out = {}
     for name, sb in mission.sources.items():
         if sb.fixed is not None:
             out[name] = sb.fixed
             continue
-        triad, field, _dim, _group = AIDED_SOURCES[name]
+        triad, field = _AIDED[name].triad, _AIDED[name].field
         value = float(np.max(np.abs(getattr(mission.imu, triad).axes(field))))
         lo, hi = sb.limits
         out[name] = min(max(value, lo), hi)
@@ -253,12 +252,10 @@ def _towards_limits(sources: dict, before: dict, now: dict, new: dict) -> dict:
 
 def _solve(mission, run, times, requirement, specs) -> Allocation:
     """One allocation on the rows of ``run`` (the filter designed for ``specs``)."""
-    from ..aided.mission import AIDED_SOURCES
-
     rows = _rows(run, times)
     sens, sources = {}, {}
     for name, sb in mission.sources.items():
-        row = rows.pop(AIDED_SOURCES[name][3], np.zeros(len(times)))
+        row = rows.pop(_AIDED[name].label, np.zeros(len(times)))
         sens[name] = row / specs[name] if specs[name] > 0 else row
         sources[name] = sb
     for group, row in rows.items():  # the rest consume the budget as they are

@@ -11,6 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import local_level, schuler
+from .. import sources as registry
 from .._config import DTYPE
 from ..earth import Earth
 from .specs import Mission, Requirement, budget_sources
@@ -86,14 +87,7 @@ _rows_single_jit = jax.jit(_rows_single_channel, static_argnames=("alignment",))
 #: 3D meaning of each budget source: the INSErrors field and the axes one spec applies to
 #: (body = NED for the level, north-pointing vehicle). A spec is per axis: "eps_g" is the
 #: sigma (or bound) of each level gyro, "psi0" of each initial tilt.
-SOURCES_3D = {
-    "psi0": ("attitude0", (0, 1)),
-    "eps_a": ("accel_bias", (0, 1)),
-    "eps_g": ("gyro_bias", (0, 1)),
-    "eps_gz": ("gyro_bias", (2,)),
-    "v0": ("velocity0", (0, 1)),
-    "psi_z0": ("attitude0", (2,)),
-}
+SOURCES_3D = {c.key: (c.field_3d, c.axes_3d) for c in registry.CHANNEL}
 _FIELD_OFFSET = {"gyro_bias": 0, "accel_bias": 3, "attitude0": 6, "velocity0": 9}
 
 
@@ -141,14 +135,9 @@ _rows_jit = jax.jit(
 
 #: Covariance source groups with a single spec each, and the SensorSpec field that scales them.
 NOISE_GROUPS = {
-    "gyro random walk": ("gyro", "random_walk"),
-    "accel random walk": ("accel", "random_walk"),
-    "gyro rate random walk": ("gyro", "rate_random_walk"),
-    "accel rate random walk": ("accel", "rate_random_walk"),
-    "gyro bias instability": ("gyro", "instability"),
-    "accel bias instability": ("accel", "instability"),
-    "gyro turn-on bias": ("gyro", "bias"),
-    "accel turn-on bias": ("accel", "bias"),
+    registry.of_field(t, f).label: (t, f)
+    for f in ("random_walk", "rate_random_walk", "instability", "bias")
+    for t in ("gyro", "accel")
 }
 
 

@@ -11,8 +11,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import schuler, units
+from .. import sources as registry
 from .._cost import SourceBudget as SourceBudget
-from ..aided.mission import AIDED_SOURCES
 from ..earth import WGS84, Earth
 
 #: Gaussian factor k of each statistic for a 1-D zero-mean normal error (None: worst case).
@@ -187,29 +187,16 @@ class Mission:
 #: the covariance analysis): name -> (triad, SensorSpec field, dimension, covariance group),
 #: the noise entries of the aided budget's table.
 NOISE_SOURCES = {
-    name: AIDED_SOURCES[name]
+    name: (s.triad, s.field, s.dimension, s.label)
     for name in ("arw", "vrw", "gyro_instability", "accel_instability", "gyro_rrw", "accel_rrw")
+    for s in [registry.by_key(name)]
 }
 
-_NOISE_UNITS = {
-    "random_walk": ("deg/sqrt(h)", "m/s/sqrt(h)"),
-    "instability": ("deg/h", "ug"),
-    "rate_random_walk": ("deg/h/sqrt(h)", "ug/sqrt(h)"),
-    "bias": ("deg/h", "ug"),
-}
-
-#: The datasheet unit of every spec a budget prints: the single-channel sources, the noise
-#: terms (by their budget names and by their covariance groups' names).
+#: The datasheet unit of every spec a budget prints: the single-channel sources, the IMU
+#: sources by their budget names and by their covariance groups' names.
 SPEC_UNITS = dict(schuler.DISPLAY_UNITS)
-for _name, (_triad, _field, _dim, _group) in NOISE_SOURCES.items():
-    SPEC_UNITS[_name] = SPEC_UNITS[_group] = _NOISE_UNITS[_field][_triad == "accel"]
-SPEC_UNITS["gyro turn-on bias"], SPEC_UNITS["accel turn-on bias"] = _NOISE_UNITS["bias"]
-SPEC_UNITS["gyro_bias"], SPEC_UNITS["accel_bias"] = _NOISE_UNITS["bias"]
-for _triad in ("gyro", "accel"):  # the aided budget's names, and the covariance groups'
-    SPEC_UNITS[f"{_triad}_scale_factor"] = SPEC_UNITS[f"{_triad} scale factor"] = "ppm"
-    SPEC_UNITS[f"{_triad}_misalignment"] = SPEC_UNITS[f"{_triad} misalignment"] = "arcsec"
-SPEC_UNITS["gyro_g_sensitivity"] = SPEC_UNITS["gyro g-sensitivity"] = "deg/h/g"
-SPEC_UNITS["gyro_g2_sensitivity"] = SPEC_UNITS["gyro g^2-sensitivity"] = "deg/h/g^2"
+for _s in registry.IMU:
+    SPEC_UNITS[_s.key] = SPEC_UNITS[_s.label] = _s.unit
 
 
 def display_spec(source: str, value: float) -> str:

@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 from .. import catalog as catalog_module
+from .. import sources as registry
 from .. import units
 from .._cost import COST_KEYS, parse_source
 from .._files import check_keys, parse_toml, parse_value, read_toml
@@ -18,14 +19,7 @@ _REQUIREMENT_KEYS = ("statistic", "bound", "rate", "grace", "profile")
 _SOURCE_KEYS = (*COST_KEYS, "tie", "correlation_time")
 _CATALOG_KEYS = ("file", "slots")
 
-SOURCE_DIMENSION = {
-    "psi0": "angle",
-    "eps_a": "acceleration",
-    "eps_g": "angular rate",
-    "eps_gz": "angular rate",
-    "v0": "velocity",
-    "psi_z0": "angle",
-}
+SOURCE_DIMENSION = {c.key: c.dimension for c in registry.CHANNEL}
 
 #: The built-in study of ``inspro budget`` with no file (same as examples/cruise-4h.toml):
 #: on the 3D model, so the requirement bounds the horizontal (radial) error; the single

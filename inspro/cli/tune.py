@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .. import sensors, units
+from .. import sources as registry
+from .. import units
 from .._io import write_atomic, write_csv
 from .common import (
     LENGTH_UNITS,
@@ -21,20 +22,9 @@ from .common import (
 
 #: How each IMU knob is shown (its datasheet unit); an aid's sigma in its SI unit.
 _SHOWN = {
-    "arw": sensors.DATASHEET_UNITS["random_walk"][0],
-    "vrw": sensors.DATASHEET_UNITS["random_walk"][1],
-    "gyro_bias": sensors.DATASHEET_UNITS["bias"][0],
-    "accel_bias": sensors.DATASHEET_UNITS["bias"][1],
-    "gyro_instability": sensors.DATASHEET_UNITS["instability"][0],
-    "accel_instability": sensors.DATASHEET_UNITS["instability"][1],
-    "gyro_rate_random_walk": sensors.DATASHEET_UNITS["rate_random_walk"][0],
-    "accel_rate_random_walk": sensors.DATASHEET_UNITS["rate_random_walk"][1],
-    "initial_tilt": "deg",
-    "initial_heading": "deg",
-    "initial_velocity": "m/s",
-    "initial_position": "m",
+    **{s.knob: s.unit for s in registry.IMU if s.knob},
+    **{p.key: p.unit for p in registry.PRIORS},
 }
-_AID_UNITS = {"length": "m", "velocity": "m/s", "angle": "deg"}
 
 
 def add_parser(sub) -> None:
@@ -62,10 +52,9 @@ def _unit_of(name: str, mission) -> str:
     base = name[:-2] if name[-2:] in ("_x", "_y", "_z") else name
     if base in _SHOWN:
         return _SHOWN[base]
-    from ..aided.mission import aid_sigma_dimension
+    from ..aided.mission import aid_sigma_unit
 
-    aid = next(mz for mz in mission.aids if mz.name == name)
-    return _AID_UNITS[aid_sigma_dimension(aid)]
+    return aid_sigma_unit(next(mz for mz in mission.aids if mz.name == name))
 
 
 def _run_tune(args) -> int:

@@ -23,6 +23,7 @@ from typing import NamedTuple
 import jax.numpy as jnp
 import numpy as np
 
+from .. import sources as registry
 from .._linear import gauss_markov_psd, skew
 from ..earth import Earth
 from .dynamics import STATE_INDEX, STATE_NAMES, Vertical, dcm, rates, scales, system_matrix
@@ -32,16 +33,7 @@ PROCESSES = (
     "bias", "instability", "rate_random_walk", "scale_factor", "misalignment", "g_sensitivity",
     "g2_sensitivity",
 )  # fmt: skip
-LABELS = {
-    "bias": "turn-on bias",
-    "instability": "bias instability",
-    "random_walk": "random walk",
-    "rate_random_walk": "rate random walk",
-    "scale_factor": "scale factor",
-    "misalignment": "misalignment",
-    "g_sensitivity": "g-sensitivity",
-    "g2_sensitivity": "g^2-sensitivity",
-}
+LABELS = {s.field: s.label.split(" ", 1)[1] for s in registry.IMU if s.triad == "gyro"}
 
 
 class SensorState(NamedTuple):
