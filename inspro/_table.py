@@ -46,13 +46,19 @@ class Table:
         return "\n".join(aligned(heads, rows))
 
 
-def aligned(heads: list[str], rows: list[list[str]]) -> list[str]:
-    """Left-aligned text columns under a rule of dashes (trailing blanks stripped)."""
+def aligned(heads: list[str], rows: list[list[str]], right_from: int | None = None) -> list[str]:
+    """Text columns under a rule of dashes, trailing blanks stripped: the one text-table
+    writer. Columns left-aligned, those from index ``right_from`` on right-aligned (numbers).
+    """
     width = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(heads)]
-    lines = ["  ".join(h.ljust(w) for h, w in zip(heads, width, strict=True))]
-    lines.append("  ".join("-" * w for w in width))
-    lines += ["  ".join(c.ljust(w) for c, w in zip(r, width, strict=True)) for r in rows]
-    return [line.rstrip() for line in lines]
+    cut = len(heads) if right_from is None else right_from
+
+    def line(cells):
+        a = [c.ljust(w) for c, w in zip(cells[:cut], width[:cut], strict=True)]
+        b = [c.rjust(w) for c, w in zip(cells[cut:], width[cut:], strict=True)]
+        return "  ".join(a + b).rstrip()
+
+    return [line(heads), "  ".join("-" * w for w in width), *(line(r) for r in rows)]
 
 
 def fmt(name: str, v: float) -> str:

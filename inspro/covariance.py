@@ -453,7 +453,7 @@ class GradeTable:
     def text(self, length_unit: str = "m") -> str:
         """The table as aligned text, lengths in ``length_unit`` (``"m"``, ``"km"``, ``"nmi"``)."""
         scale = {"m": 1.0, "km": 1e3, "nmi": units.NMI}[length_unit]
-        heads = ["grade", *(f"R95 at {_fmt_t(t)} [{length_unit}]" for t in self.times)]
+        heads = ["grade", *(f"R95 at {units.show_time(t)} [{length_unit}]" for t in self.times)]
         heads.append(f"time to R95 = {self.radius / scale:.4g} {length_unit}")
         rows = []
         for i, g in enumerate(self.grades):
@@ -462,7 +462,7 @@ class GradeTable:
                 f"{v / scale:.4g}" if ok else "nonlinear*"
                 for v, ok in zip(self.r95[i], self.linear[i], strict=True)
             ]
-            when = _fmt_t(reach) if math.isfinite(reach) else f"> {_fmt_t(self.horizon)}"
+            when = units.show_time(reach) if math.isfinite(reach) else f"> {units.show_time(self.horizon)}"
             rows.append([g, *cells, when])
         from ._table import aligned
 
@@ -474,14 +474,6 @@ class GradeTable:
                 "error model no longer holds there (treat it as indicative)"
             )
         return "\n".join(out)
-
-
-def _fmt_t(seconds: float) -> str:
-    if seconds < 120:
-        return f"{seconds:.3g} s"
-    if seconds < 2 * 3600:
-        return f"{seconds / 60:.3g} min"
-    return f"{seconds / 3600:.3g} h"
 
 
 def grade_table(

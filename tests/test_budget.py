@@ -624,3 +624,38 @@ def test_the_dense_re_checks_uniform_path_equals_the_per_interval_one():
     np.testing.assert_allclose(b, a, rtol=1e-11, atol=1e-12 * np.abs(a).max())
     with pytest.raises(ValueError, match="uniform=1 must be an integer >= 2"):
         local_level.stationary_response(local_level.INSErrors(), (0.0, 1.0), 0.5, uniform=1)
+
+
+def test_the_shares_of_an_allocation_add_to_one_at_its_tightest_time(solved):
+    """Variance shares (statistical) of the error at the tightest constraint add to 1 and are
+    the contributions' squares over the error's; the worst-case shares are the linear ones."""
+    i = solved.tightest_index()
+    shares = solved.shares()
+    assert solved.tightest_time == solved.times[i]
+    assert math.isclose(sum(shares.values()), 1.0, rel_tol=1e-9)
+    for s, c in solved.contributions.items():
+        assert shares[s] == pytest.approx((c[i] / solved.achieved[i]) ** 2, rel=1e-12)
+    worst = budget.Allocator(MISSION, Requirement(bound=5 * units.NMI, statistic="worst-case"),
+                             sources()).solve()  # fmt: skip
+    assert math.isclose(sum(worst.shares().values()), 1.0, rel_tol=1e-9)
+
+
+def test_the_allocator_knows_no_physics():
+    """The allocation takes rows from a forward model (budget/forward.py) and imports no
+    model or analysis: a new model is a new forward model, not a branch in the allocator."""
+    import ast
+    from pathlib import Path
+
+    src = (Path(budget.__file__).parent / "allocate.py").read_text()
+    imported = {
+        n.module or ""
+        for n in ast.walk(ast.parse(src))
+        if isinstance(n, ast.ImportFrom) and n.level
+    }  # fmt: skip
+    assert not imported & {"schuler", "local_level", "covariance", "rows", "aided"}, imported
+    rows = budget.forward.MissionRows(MISSION, RATE, sources())
+    a, b = (
+        budget.Allocator(rows, RATE, sources()).solve(),
+        budget.Allocator(MISSION, RATE, sources()).solve(),
+    )
+    assert a.cost == pytest.approx(b.cost, rel=1e-12)

@@ -14,18 +14,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import schuler
-from .._config import DTYPE
 from . import diagnosis, optimality
-from .rows import combine_tied, noise_rows, rows_at, sensitivity_rows
+from .forward import GivenRows, MissionRows
 from .specs import (
-    NOISE_SOURCES,
     STATISTICS,
     STATISTICS_RADIAL,
     Mission,
     Requirement,
-    SourceBudget,
-    budget_sources,
     display_spec,
 )
 
@@ -101,44 +96,20 @@ class Allocation:
         ratio = self.achieved / self.bound
         return int(np.flatnonzero(ratio >= np.max(ratio) - tol)[-1])
 
+    @property
+    def tightest_time(self) -> float:
+        """The constraint time [s] of :meth:`tightest_index`."""
+        return float(self.times[self.tightest_index()])
 
-def _check_sources(mission: Mission, sources: dict, statistical: bool) -> None:
-    if not isinstance(sources, dict) or not sources:
-        raise ValueError("sources must be a non-empty dict {source name: SourceBudget}")
-    valid = mission.sources
-    tied: dict[str, str] = {}
-    for name, sb in sources.items():
-        if not isinstance(sb, SourceBudget):
-            raise ValueError(f"sources[{name!r}] must be a SourceBudget, got {type(sb).__name__}")
-        if sb.tie is not None:
-            for m in sb.tie:
-                if m not in valid:
-                    raise ValueError(
-                        f"sources[{name!r}].tie names {m!r}; expected sources of the mission "
-                        f"({', '.join(valid)})"
-                    )
-                if m in sources or m in tied:
-                    where = "has its own entry" if m in sources else f"is tied in {tied[m]!r}"
-                    raise ValueError(f"sources[{name!r}].tie: {m!r} {where} already")
-                tied[m] = name
-            continue
-        if name in NOISE_SOURCES:
-            if not statistical:
-                raise ValueError(
-                    f"sources[{name!r}]: a noise term needs a statistical requirement (1-sigma, "
-                    "95%, CEP50); its worst case is unbounded"
-                )
-            continue
-        if name not in valid:
-            extra = ""
-            if name in schuler.SOURCES:
-                extra = f" (alignment={mission.alignment!r} determines it)"
-            raise ValueError(
-                f"unknown source {name!r}{extra}; expected one of {', '.join(valid)}, a noise "
-                f"term ({', '.join(NOISE_SOURCES)}) or a part with tie = [...]"
-            )
-    if all(sb.fixed is not None for sb in sources.values()):
-        raise ValueError("every source is fixed: there is nothing to allocate")
+    def shares(self, index: int | None = None) -> dict:
+        """``{source: share}`` of the error at constraint ``index`` (default: the tightest):
+        worst case, each contribution / the error (they add to 1); statistical, of the
+        variance (contribution^2 / error^2, adding to 1)."""
+        i = self.tightest_index() if index is None else index
+        total = self.achieved[i]
+        if self.statistic == "worst-case":
+            return {s: float(c[i] / total) for s, c in self.contributions.items()}
+        return {s: float(c[i] ** 2 / total**2) for s, c in self.contributions.items()}
 
 
 def margin_of(bound, achieved) -> float:
@@ -170,45 +141,22 @@ class Allocator:
         True
     """
 
-    _length, _as_given = "nmi", ()  # the diagnosis's unit; rows shown as they stand
-    _grid_times: np.ndarray | None = None  # a mission's times before refinement
+    def __init__(self, mission: Mission | MissionRows, requirement: Requirement, sources: dict):
+        model = mission if isinstance(mission, MissionRows) else None
+        self._setup_model(model or MissionRows(mission, requirement, sources), requirement, sources)
 
-    def __init__(self, mission: Mission, requirement: Requirement, sources: dict):
-        _check_sources(mission, sources, requirement.k is not None)
-        t, s_budget = sensitivity_rows(
-            mission,
-            requirement,
-            jnp.asarray(mission.latitude, DTYPE),
-            jnp.asarray(mission.duration, DTYPE),
-        )
-        self.mission: Mission | None = mission
+    def _setup_model(self, model, requirement, sources) -> None:
+        """Take the forward model's rows at its constraint grid (:mod:`.forward`)."""
+        self._model = model
+        self.mission = getattr(model, "mission", None)
         self.requirement_statistical = requirement.k is not None
-        self._budget_names = budget_sources(mission.alignment)
-        self._ties = {n: sb.tie for n, sb in sources.items() if sb.tie is not None}
-        self._noise = {n: sb for n, sb in sources.items() if n in NOISE_SOURCES}
-        self._unit_of = {n: tie[0] for n, tie in self._ties.items()}
-        sens = self._mission_rows(np.asarray(t), np.asarray(s_budget))
-        self._grid_times = np.asarray(t)
-        self._setup(
-            np.asarray(t), sens, requirement, sources, radial=mission.model == "local-level"
-        )
-
-    def _mission_rows(self, times, s_budget) -> dict:
-        """``{name: (T,)}`` rows of every allocator entry from the mission's (T, n_budget)
-        sensitivities at ``times``: the noise terms' from the covariance analysis, the tied
-        parts' combined (:func:`~.rows.combine_tied`)."""
-        assert self.mission is not None
-        cols = {s: s_budget[:, i] for i, s in enumerate(self._budget_names)}
-        cols = {s: cols[s] for s in self.mission.sources}
-        if self._noise:
-            cols |= noise_rows(self.mission, self._noise, times)
-        return combine_tied(cols, self._ties, self.requirement_statistical)
+        self._setup(model.grid_times, model.grid_rows, requirement, sources, radial=model.radial)
 
     @property
     def differentiable(self) -> bool:
         """Whether :meth:`cost_derivative` applies (a mission, and no noise terms: their
         covariance rows are not traced through latitude and duration)."""
-        return self.mission is not None and not self._noise
+        return self._model.differentiable
 
     @classmethod
     def from_sensitivities(
@@ -255,19 +203,10 @@ class Allocator:
                 )
         if all(sb.fixed is not None for sb in sources.values()):
             raise ValueError("every source is fixed: there is nothing to allocate")
+        rows = {k: np.asarray(v, dtype=float) for k, v in sensitivities.items()}
         self = cls.__new__(cls)
-        self.mission = None
-        self._budget_names = tuple(sensitivities)
-        self._ties, self._noise, self._unit_of = {}, {}, {}
-        self._length, self._as_given = length, tuple(as_given)
-        self.requirement_statistical = requirement.k is not None
-        self._setup(
-            times,
-            {k: np.asarray(v, dtype=float) for k, v in sensitivities.items()},
-            requirement,
-            sources,
-            radial=radial,
-        )
+        model = GivenRows(times, rows, radial=radial, length=length, as_given=as_given)
+        self._setup_model(model, requirement, sources)
         return self
 
     def _setup(self, times, sens, requirement, sources, radial: bool = False):
@@ -333,21 +272,13 @@ class Allocator:
     def achieved_at(self, specs: dict, times) -> tuple[np.ndarray, dict]:
         """:meth:`achieved` at any times [s] of the mission (the forward model re-evaluated:
         the same rows, recomputed at ``times``). Needs a :class:`Mission`-based allocator."""
-        if self.mission is None:
-            raise ValueError(
-                "achieved_at needs a Mission (this allocator was built from sensitivities)"
-            )
-        times = np.asarray(times, dtype=float)
-        rows = np.asarray(
-            rows_at(self.mission, times, self.mission.latitude, statistical=self.statistical)
-        )
-        return self._combine(self._mission_rows(times, rows), specs)
+        return self._combine(self._model.at(times, pad=False), specs)
 
     def _show(self, name: str, value: float) -> str:
         """A spec in its datasheet unit (a tied part's: its sources')."""
-        if name in self._as_given:
+        if name in self._model.as_given:
             return "as in the mission"
-        return display_spec(self._unit_of.get(name, name), value)
+        return display_spec(self._model.unit_of.get(name, name), value)
 
     def _combine(self, sens: dict, specs: dict) -> tuple[np.ndarray, dict]:
         names = self.free + self.fixed
@@ -390,27 +321,8 @@ class Allocator:
     # --- the re-check ---------------------------------------------------------------------
 
     def _check_rows(self):
-        """(times, {source: rows}) of the dense re-check (computed once)."""
-        if self.mission is None:
-            return None
-        if getattr(self, "_check", None) is None:
-            t = np.linspace(float(self.times[0]), float(self.times[-1]), CHECK_POINTS)
-            assert self.mission is not None
-            rows = rows_at(self.mission, t, self.mission.latitude, statistical=self.statistical,
-                           uniform=True)  # fmt: skip
-            self._check = (t, self._mission_rows(t, np.asarray(rows)))
-        return self._check
-
-    def _rows_at(self, times) -> dict:
-        """Rows at ``times``, evaluated on a grid padded to a multiple of 64 times (so the
-        refinements reuse one compiled shape)."""
-        assert self.mission is not None
-        times = np.asarray(times, dtype=float)
-        padded = np.concatenate([times, np.full(-len(times) % 64, times[-1])])
-        rows = np.asarray(
-            rows_at(self.mission, padded, self.mission.latitude, statistical=self.statistical)
-        )[: len(times)]
-        return self._mission_rows(times, rows)
+        """(times, {source: rows}) of the dense re-check (None: rows given, not re-evaluated)."""
+        return self._model.dense(float(self.times[0]), float(self.times[-1]), CHECK_POINTS)
 
     def _ratio(self, sens, times, specs, bound_scale):
         err, _ = self._combine(sens, specs)
@@ -442,7 +354,7 @@ class Allocator:
             return False
         new = np.union1d(self.times, times)
         order = np.argsort(np.concatenate([self.times, times]), kind="stable")
-        extra = self._rows_at(times)
+        extra = self._model.at(times)
         sens = {}
         for s in self.sens:
             add = extra[s] if s in extra else np.zeros(len(times))
@@ -548,9 +460,9 @@ class Allocator:
         slack = np.asarray(rhs - w @ u)
         active = (slack < 1e-5) & (lam > 0)
         lam = np.where(active, lam, 0.0)
-        if self._grid_times is not None:  # the re-check may have put several times on a peak
+        if self._model.refines:  # the re-check may have put several times on a peak
             lam, active = optimality.merged_duals(
-                self.times, self._grid_times, u, w, slack, lam, active, self._program
+                self.times, self._model.grid_times, u, w, slack, lam, active, self._program
             )
         u, lam, active = optimality.newton_polished(u, w, rhs, lam, active, self._program)
         spec = self._ref * (np.sqrt(u) if self.statistical else u)
@@ -592,7 +504,7 @@ class Allocator:
         why = diagnosis.infeasible(
             float(t), float(bound[i]), {s: float(c[i]) for s, c in best_contrib.items()},
             float(best_err[i]), fixed_err, lambda s: self._show(s, best[s]), self.fixed,
-            self._length,
+            self._model.length,
         )  # fmt: skip
         return Allocation(
             feasible=False,
@@ -633,13 +545,10 @@ class Allocator:
         """
         if not allocation.feasible:
             raise ValueError("the allocation is infeasible: no derivative of its cost")
-        if self.mission is None:
-            raise ValueError(
-                "cost_derivative needs a Mission (this allocator was built from sensitivities)"
-            )
+        theta, rows_of = self._model.traced(self.times, self.requirement)  # needs a Mission
         if allocation._solution is None:
             raise ValueError("the allocation carries no dual solution (it was not made by solve)")
-        if self._noise:
+        if not self._model.differentiable:
             raise ValueError(
                 "cost_derivative is not available with noise terms (their covariance rows "
                 "are not differentiated through latitude and duration)"
@@ -651,31 +560,13 @@ class Allocator:
             bound[-1] / np.asarray(self.requirement.bound_at(self.times[-1]))
         )
 
-        # the mission's constraint times move with the duration as constraint_times() does;
-        # a time the re-check added is a peak of error / bound between them and stays where
-        # it is (envelope theorem over t: at a peak d g / d t = 0, and the re-solve at
-        # another duration finds the same peak)
-        mission = self.mission
-        first0 = float(self.times[0])
-        u = (self.times - first0) / (mission.duration - first0)
-        assert self._grid_times is not None  # set with the mission
-        peak = jnp.asarray(~np.isin(self.times, self._grid_times))
-        start = self.requirement.start(float(mission.duration))
-
         def g(theta):
-            lat, dur = theta[0], theta[1]
-            first = jnp.maximum(start, dur / mission.points)
-            moving = first + (dur - first) * jnp.asarray(u, DTYPE)
-            t = jnp.where(peak, jnp.asarray(self.times, DTYPE), moving)
-            sb = rows_at(mission, t, lat, statistical=self.statistical)
-            cols = {s: sb[:, i] for i, s in enumerate(self._budget_names)}
-            cols = combine_tied(cols, self._ties, self.statistical)
+            t, cols = rows_of(theta)  # the forward model's rows, moving with theta
             b = scale_b * self.requirement.bound_at(t)
             if self.statistical:
                 return sum(cols[s] ** 2 * specs[s] ** 2 for s in names) - (b / k) ** 2
             return sum(jnp.abs(cols[s]) * specs[s] for s in names) - b
 
-        theta = jnp.array([self.mission.latitude, self.mission.duration], DTYPE)
         jac = np.asarray(jax.jacfwd(g)(theta))  # (T, 2)
         # duals of the normalised rows -> duals of the un-normalised rows
         norm = (bound / k) ** 2 if self.statistical else bound

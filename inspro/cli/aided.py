@@ -291,9 +291,8 @@ def run_aided_budget(args, plot, csv) -> int:
         if not alloc.feasible:
             lines.append(alloc.diagnosis or "infeasible")
             return "\n".join(lines)
-        i = alloc.tightest_index()
-        total2 = alloc.achieved[i] ** 2
-        lines.append(f"allocation (share of the variance at {fmt_time(float(alloc.times[i]))})")
+        shares = alloc.shares()
+        lines.append(f"allocation (share of the variance at {fmt_time(alloc.tightest_time)})")
         lines += text_table(
             ["source", "spec", "cost", "share"],
             [
@@ -302,15 +301,15 @@ def run_aided_budget(args, plot, csv) -> int:
                     alloc.specs_display[s]
                     + (" (fixed)" if mission.sources[s].fixed is not None else ""),
                     f"{alloc.cost_by_source[s]:,.0f}",
-                    f"{100 * alloc.contributions[s][i] ** 2 / total2:.1f} %",
+                    f"{100 * shares[s]:.1f} %",
                 ]
                 for s in budgeted
             ],
             1,
         )
-        rest = sum(alloc.contributions[s][i] ** 2 for s in alloc.contributions if s not in budgeted)
+        rest = sum(f for s, f in shares.items() if s not in budgeted)
         lines += [
-            f"the rest (aids' noise, initial errors, IMU terms not budgeted): {100 * rest / total2:.1f} %",
+            f"the rest (aids' noise, initial errors, IMU terms not budgeted): {100 * rest:.1f} %",
             f"total cost: {alloc.cost:,.0f}",
             f"filter re-designed {result.iterations} time(s) for the specs: "
             + ("converged" if result.converged else "NOT converged (raise max_iterations)"),

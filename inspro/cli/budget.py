@@ -11,6 +11,7 @@ import numpy as np
 
 from .. import units
 from .._io import write_csv
+from .._table import aligned
 from .common import (
     UsageError,
     add_csv_flag,
@@ -287,10 +288,7 @@ def _budget_text(name, study, alloc, derivative, cat) -> str:
         return "\n".join(lines)
     i = alloc.tightest_index()
     tc = alloc.times[i]
-    if alloc.statistic == "worst-case":
-        shares = {s: c[i] / alloc.achieved[i] for s, c in alloc.contributions.items()}
-    else:
-        shares = {s: c[i] ** 2 / alloc.achieved[i] ** 2 for s, c in alloc.contributions.items()}
+    shares = alloc.shares(i)
     head = [
         "source",
         "spec",
@@ -311,10 +309,7 @@ def _budget_text(name, study, alloc, derivative, cat) -> str:
                 f"{alloc.contributions[s][i] / units.NMI:.4g}",
             ]
         )
-    widths = [max(len(x[k]) for x in [head, *rows]) for k in range(len(head))]
-    lines.append("  ".join(h.ljust(w) for h, w in zip(head, widths, strict=True)))
-    lines.append("  ".join("-" * w for w in widths))
-    lines.extend("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)) for row in rows)
+    lines += aligned(head, rows)
     lines += [
         "",
         f"total cost: {_money(alloc.cost)}",

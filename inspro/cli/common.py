@@ -8,6 +8,7 @@ import json
 import math
 
 from .. import units
+from .._table import aligned
 from ..earth import EARTHS
 
 LENGTH_UNITS = {"m": 1.0, "km": units.KM, "nmi": units.NMI}
@@ -252,14 +253,8 @@ def parse_marks(args, duration: float, default) -> tuple[list[float], list[str]]
 
 
 def text_table(heads, rows, left: int) -> list[str]:
-    widths = [max(len(r[k]) for r in [heads, *rows]) for k in range(len(heads))]
-
-    def line(cells):
-        a = [c.ljust(w) for c, w in zip(cells[:left], widths[:left], strict=True)]
-        b = [c.rjust(w) for c, w in zip(cells[left:], widths[left:], strict=True)]
-        return "  ".join(a + b).rstrip()
-
-    return [line(heads), "  ".join("-" * w for w in widths), *(line(r) for r in rows)]
+    """The CLI's tables: :func:`inspro._table.aligned`, the first ``left`` columns left."""
+    return aligned(heads, rows, right_from=left)
 
 
 def version() -> str:
