@@ -115,7 +115,7 @@ def test_the_big_concerns_are_packages_of_small_modules():
     sizes = {
         p.relative_to(PKG).as_posix(): len(p.read_text().splitlines()) for p in PKG.rglob("*.py")
     }
-    assert max(sizes.values()) <= 700, sorted(sizes.items(), key=lambda kv: -kv[1])[:3]
+    assert max(sizes.values()) <= 600, sorted(sizes.items(), key=lambda kv: -kv[1])[:3]
 
 
 def test_public_import_paths_are_kept():

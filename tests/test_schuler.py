@@ -391,10 +391,10 @@ def test_no_recompilation_on_second_call():
     e1 = ChannelErrors(**TYPICAL)
     e2 = ChannelErrors(**{s: 2 * v for s, v in TYPICAL.items()})
     schuler.propagate(e1, t, 0.1)
-    before = schuler._propagate_jit._cache_size()
+    before = schuler.channel._propagate_jit._cache_size()
     schuler.propagate(e2, t, 0.9)
     schuler.propagate(e1, t + 0.0, np.float64(0.2), Earth(radius=6.4e6))
-    assert schuler._propagate_jit._cache_size() == before
+    assert schuler.channel._propagate_jit._cache_size() == before
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,196 @@
+"""Figures of the aided analyses, the designs and tunings, and the Allan fit."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from .. import units
+from .style import LENGTH_UNITS, TIME_SCALE, source_color, time_axis
+
+
+def aided_errors(
+    run, requirements=(), *, length_unit: str = "m", title: str | None = None
+) -> Figure:
+    """The filtered INS through a mission: true R95 and DRMS beside the filter's own DRMS
+    (dashed), the outages shaded, each requirement's bound; below, each source's share of
+    the horizontal variance (stacked; they add to 1).
+
+    Args:
+        run: an :class:`inspro.aided.AidedCovariance` (with its per-source budget).
+        requirements: :class:`inspro.aided.mission.MissionRequirement` s to draw.
+    """
+    if length_unit not in LENGTH_UNITS:
+        raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(LENGTH_UNITS)}")
+    scale = LENGTH_UNITS[length_unit]
+    th, tunit = time_axis(run.t)
+    k = TIME_SCALE[tunit]
+    fig = Figure(figsize=(10.0, 7.0), layout="constrained")
+    ax1, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
+    for n, o in enumerate(run.outages):
+        for ax in (ax1, ax2):
+            ax.axvspan(
+                o.start / k,
+                o.end / k,
+                color="0.9",
+                zorder=0,
+                label="outage" if n == 0 and ax is ax1 else None,
+            )
+    ax1.plot(th, run.r95 / scale, color="C3", lw=1.4, label="R95 (true)")
+    ax1.plot(th, run.drms / scale, color="k", lw=1.4, label="DRMS (true)")
+    ax1.plot(th, run.drms_filter / scale, color="k", lw=1.0, ls="--", label="DRMS (filter's own)")
+    for req in requirements:
+        if req.kind == "rate":  # a bound that grows from its start on
+            on = req.mask(run.t, run.outages)
+            ax1.plot(th[on], req.bound_at(run.t[on]) / scale, color="C0", lw=1.0, ls=":",
+                     label=req.describe())  # fmt: skip
+        else:
+            ax1.axhline(req.bound / scale, color="C0", lw=1.0, ls=":", label=req.describe())
+    ax1.set_ylabel(f"horizontal error [{length_unit}]")
+    ax1.grid(alpha=0.3)
+    ax1.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    total = run.drms**2  # the horizontal variance [m^2]
+    variance = run.horizontal_variance
+    names = sorted(variance, key=lambda g: -float(np.max(variance[g])))
+    share = [variance[g] / np.maximum(total, 1e-300) for g in names]
+    ax2.stackplot(th, share, labels=names, colors=[source_color(g) for g in names], alpha=0.85)
+    ax2.set_ylim(0.0, 1.0)
+    handles, labels = ax2.get_legend_handles_labels()  # top of the legend = top of the stack
+    ax2.set_ylabel("share of horizontal variance")
+    ax2.set_xlabel(f"time [{tunit}]" + ("   (grey: outages)" if run.outages else ""))
+    ax2.grid(alpha=0.3)
+    ax2.legend(
+        handles[::-1], labels[::-1], fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0)
+    )
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def motion_design(design, *, length_unit: str = "m", title: str | None = None) -> Figure:
+    """A designed manoeuvre (:class:`inspro.aided.MotionDesign`): left, the path as given
+    and as designed (north over east, the outages thick); right, the minimised statistic
+    through the mission for both, the outages shaded."""
+    if length_unit not in LENGTH_UNITS:
+        raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(LENGTH_UNITS)}")
+    scale = LENGTH_UNITS[length_unit]
+    before, after = design.covariance_before, design.covariance_after
+    th, tunit = time_axis(before.t)
+    k = TIME_SCALE[tunit]
+    fig = Figure(figsize=(11.0, 4.8), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2, width_ratios=(1, 1.4))
+    out = np.zeros(before.t.shape, bool)
+    for o in before.outages:
+        out |= (before.t >= o.start) & (before.t <= o.end)
+    paths = (("as given", "0.55", design.given), ("designed", "C0", design.legs))
+    for label, color, legs in paths:
+        env = legs.environment(before.t)
+        east, north = np.asarray(env["east"]), np.asarray(env["north"])
+        ax1.plot(east, north, color=color, lw=1.2, label=label)
+        ax1.plot(np.where(out, east, np.nan), np.where(out, north, np.nan), color=color, lw=3.5)
+    ax1.plot([0.0], [0.0], "ko", ms=4, label="start")
+    ax1.set_aspect("equal", adjustable="datalim")
+    ax1.set_xlabel("east [m]   (thick: outages)")
+    ax1.set_ylabel("north [m]")
+    ax1.grid(alpha=0.3)
+    ax1.legend(fontsize=8)
+    for n, o in enumerate(before.outages):
+        ax2.axvspan(
+            o.start / k, o.end / k, color="0.9", zorder=0, label="outage" * (n == 0) or None
+        )
+    stat = design.statistic.upper()
+    ax2.plot(th, getattr(before, design.statistic) / scale, color="0.55", lw=1.4, label="as given")
+    ax2.plot(th, getattr(after, design.statistic) / scale, color="C0", lw=1.4, label="designed")
+    ax2.axvline(design.time / k, color="k", lw=0.8, ls=":", label="minimised here")
+    ax2.set_xlabel(f"time [{tunit}]")
+    ax2.set_ylabel(f"horizontal {stat} [{length_unit}]")
+    ax2.grid(alpha=0.3)
+    ax2.legend(fontsize=8, loc="upper left")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def filter_tuning(tuning, *, length_unit: str = "m", title: str | None = None) -> Figure:
+    """A tuned filter (:class:`inspro.aided.FilterTuning`), on the first truth: left, the true
+    horizontal DRMS (solid) and the filter's own (dashed), as given and tuned, the outages
+    shaded; right, their ratio true / filter with the consistency bound."""
+    if length_unit not in LENGTH_UNITS:
+        raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(LENGTH_UNITS)}")
+    scale = LENGTH_UNITS[length_unit]
+    before, after = tuning.covariance_before, tuning.covariance_after
+    th, tunit = time_axis(before.t)
+    k = TIME_SCALE[tunit]
+    fig = Figure(figsize=(11.0, 4.6), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    for ax in (ax1, ax2):
+        for n, o in enumerate(before.outages):
+            ax.axvspan(o.start / k, o.end / k, color="0.9", zorder=0,
+                       label="outage" * (n == 0) or None)  # fmt: skip
+    for label, color, c in (("given", "0.45", before), ("tuned", "C0", after)):
+        ax1.plot(th, c.drms / scale, color=color, lw=1.5, label=f"true, {label}")
+        ax1.plot(th, c.drms_filter / scale, color=color, lw=1.2, ls="--",
+                 label=f"filter's own, {label}")  # fmt: skip
+        ratio = c.drms[1:] / np.maximum(c.drms_filter[1:], 1e-300)
+        ax2.plot(th[1:], ratio, color=color, lw=1.4, label=label)
+    if tuning.consistency is not None:
+        ax2.axhline(1 + tuning.consistency, color="k", lw=0.9, ls=":", label="consistency bound")
+    ax1.axvline(tuning.time / k, color="k", lw=0.8, ls=":")
+    ax1.set_xlabel(f"time [{tunit}]   (dotted: where the objective is taken)")
+    ax1.set_ylabel(f"horizontal DRMS [{length_unit}]")
+    ax2.set_xlabel(f"time [{tunit}]")
+    ax2.set_ylabel("true / filter DRMS (> 1: overconfident)")
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper left")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def allan_fit(adev, fits, kinds, spec=None, *, confidence: float = 0.95) -> Figure:
+    """Allan deviation of a log, one panel per kind of sensor (gyros in deg/h, accelerometers
+    in ug): the estimates with their ``confidence`` intervals (bars), the fitted IEEE 952
+    model (dashed) and, when ``spec`` is given, the theoretical curve of the spec made from
+    the fit (thin; :func:`inspro.sensors.allan_deviation`, bias instability as Gauss-Markov).
+
+    Args:
+        adev: an :class:`inspro.allan.AllanDeviation`.
+        fits: ``{axis: NoiseFit}``.
+        kinds: ``{axis: "gyro" | "accel"}``.
+        spec: an :class:`inspro.sensors.IMUSpec` (axes named gx..gz, ax..az), optional.
+    """
+    from ..allan.spec import RATE_UNITS
+    from ..sensors import allan_deviation
+
+    groups = [k for k in ("gyro", "accel") if k in kinds.values()]
+    fig = Figure(figsize=(6.0 * len(groups) + 1.5, 4.8), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(groups)))
+    lo, hi = adev.interval(confidence)
+    dense = np.geomspace(adev.tau[0], adev.tau[-1], 200)
+    for ax, kind in zip(axes, groups, strict=True):
+        scale = units.to(1.0, RATE_UNITS[kind])
+        for n, (i, a) in enumerate((i, a) for i, a in enumerate(adev.axes) if kinds[a] == kind):
+            c = f"C{n}"
+            d = adev.deviation[i] * scale
+            err = np.stack([d - lo[i] * scale, hi[i] * scale - d])
+            ax.errorbar(adev.tau, d, yerr=err, fmt="o", ms=3, color=c, lw=0.8, label=a)
+            if a in fits:
+                ax.loglog(dense, fits[a].model(dense) * scale, color=c, ls="--", lw=1.0)
+            if spec is not None and a[-1:] in "xyz" and a[:1] in "ga":
+                sensor = spec.gyro if kind == "gyro" else spec.accel
+                curve = allan_deviation(sensor, dense, axis="xyz".index(a[-1]))
+                ax.loglog(dense, curve * scale, color=c, lw=0.6, alpha=0.7)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("averaging time tau [s]")
+        ax.set_ylabel(f"Allan deviation [{RATE_UNITS[kind]}]")
+        ax.set_title(f"{'gyros' if kind == 'gyro' else 'accelerometers'}")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8, loc="upper right")
+    fig.suptitle(
+        f"points: estimates with {100 * confidence:g} % intervals; dashed: IEEE 952 fit"
+        + ("; thin: the spec (Gauss-Markov instability)" if spec is not None else ""),
+        fontsize=9,
+    )
+    return fig
