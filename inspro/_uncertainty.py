@@ -16,7 +16,26 @@ from jax import lax
 
 from ._config import DTYPE
 
-__all__ = ["InitialUncertainty", "radial_quantile"]
+__all__ = ["RADIAL_STATISTICS", "InitialUncertainty", "radial_quantile", "statistic_name"]
+
+#: The horizontal statistics of the analyses, one spelling each (DRMS, CEP50, R95).
+RADIAL_STATISTICS = ("drms", "cep50", "r95")
+#: Every spelling the faces accept (mission files, the budget's requirement names), case
+#: aside, for its one name.
+_SPELLINGS = {"drms": "drms", "1-sigma": "drms", "cep50": "cep50", "r95": "r95", "95%": "r95"}
+
+
+def statistic_name(name, argument: str = "statistic", allowed=RADIAL_STATISTICS) -> str:
+    """The one spelling (``"drms"``, ``"cep50"``, ``"r95"``) of a statistic given in any
+    accepted one (``"R95"``, ``"95%"``, ``"DRMS"``, ``"1-sigma"``, ``"CEP50"``, any case);
+    a ValueError naming ``argument`` otherwise (or for a statistic not in ``allowed``)."""
+    canon = _SPELLINGS.get(str(name).strip().lower()) if isinstance(name, str) else None
+    if canon is None or canon not in allowed:
+        eq = "=" if argument.isidentifier() else " = "  # an argument, or a file's key
+        raise ValueError(
+            f"{argument}{eq}{name!r}; expected one of {', '.join(s.upper() for s in allowed)}"
+        )
+    return canon
 
 
 @dataclasses.dataclass(frozen=True)

@@ -462,7 +462,11 @@ class GradeTable:
                 f"{v / scale:.4g}" if ok else "nonlinear*"
                 for v, ok in zip(self.r95[i], self.linear[i], strict=True)
             ]
-            when = units.show_time(reach) if math.isfinite(reach) else f"> {units.show_time(self.horizon)}"
+            when = (
+                units.show_time(reach)
+                if math.isfinite(reach)
+                else f"> {units.show_time(self.horizon)}"
+            )
             rows.append([g, *cells, when])
         from ._table import aligned
 

@@ -38,3 +38,27 @@ def test_lookups_refuse_what_is_not_registered():
         sources.of_field("gyro", "drift")
     assert [c.key for c in sources.CHANNEL] == ["psi0", "eps_a", "eps_g", "eps_gz", "v0",
                                                 "psi_z0"]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("given", "name"),
+    [("R95", "r95"), ("95%", "r95"), ("r95", "r95"), ("DRMS", "drms"), ("1-sigma", "drms"),
+     ("CEP50", "cep50"), (" cep50 ", "cep50")],
+)  # fmt: skip
+def test_one_spelling_per_statistic_and_the_faces_spellings_accepted(given, name):
+    from inspro._uncertainty import statistic_name
+
+    assert statistic_name(given) == name
+
+
+def test_a_statistic_that_is_not_one_is_refused_with_its_argument_named():
+    from inspro import aided
+    from inspro._uncertainty import statistic_name
+
+    with pytest.raises(ValueError, match=r"\[tune\].statistic = 'R99'; expected one of DRMS"):
+        statistic_name("R99", "[tune].statistic")
+    with pytest.raises(ValueError, match="statistic='cep50'; expected one of DRMS, R95"):
+        statistic_name("cep50", allowed=("drms", "r95"))
+    imu = sensors.IMUSpec.from_datasheet(gyro_bias="1 deg/h")
+    cov = aided.aided_covariance(imu, 0.7, duration=10.0)
+    assert cov.spec_sensitivity(statistic="R95") == cov.spec_sensitivity(statistic="r95")

@@ -22,7 +22,7 @@ import numpy as np
 
 from .. import _assembly
 from .._config import DTYPE
-from .._uncertainty import radial_quantile
+from .._uncertainty import radial_quantile, statistic_name
 from ..local_level import Legs
 from ..local_level.motion import step_environment
 from ..scenario import Scenario
@@ -31,8 +31,6 @@ from . import lincov
 from .aiding import Aiding, scenario_and_aiding
 
 __all__ = ["MotionStatistic", "motion_statistic"]
-
-_STATISTICS = ("drms", "cep50", "r95")
 
 
 def motion_statistic(
@@ -78,8 +76,7 @@ def motion_statistic(
             f"motion must be an inspro.local_level.Legs (a closed-form path), got "
             f"{type(motion).__name__}: a sampled Trajectory cannot be differentiated"
         )
-    if statistic not in _STATISTICS:
-        raise ValueError(f"statistic={statistic!r}; expected one of {', '.join(_STATISTICS)}")
+    statistic = statistic_name(statistic)
     if over not in _OVER:
         raise ValueError(f"over={over!r}; expected one of {', '.join(_OVER)}")
     spans = list(aiding.outages)

@@ -28,7 +28,7 @@ import numpy as np
 
 from .. import _assembly
 from .._config import DTYPE
-from .._uncertainty import radial_quantile
+from .._uncertainty import radial_quantile, statistic_name
 from ..local_level import Motion
 from ..scenario import Scenario
 from ..sensors import IMUSpec
@@ -155,8 +155,7 @@ class AidedCovariance:
         statistic is a function of the s_g whose gradient at s = 1 ``jax.grad`` takes through
         the 2-D radial quantile: exact, no re-run. Multiply by a relative change (0.1 for a
         10 % better spec) for the statistic's change."""
-        if statistic not in ("drms", "cep50", "r95"):
-            raise ValueError(f"statistic={statistic!r}; expected 'drms', 'cep50' or 'r95'")
+        statistic = statistic_name(statistic)
         k = self._time_or_worst(time)
         names = list(self.contributions)
         h = _assembly.HORIZONTAL
@@ -174,8 +173,7 @@ class AidedCovariance:
     def time_to_exceed(self, radius: float, outage: Outage, statistic: str = "r95") -> float:
         """First time [s] after the outage began at which ``statistic`` (``"drms"``,
         ``"cep50"`` or ``"r95"``) exceeds ``radius`` [m]; inf if it stays below."""
-        if statistic not in ("drms", "cep50", "r95"):
-            raise ValueError(f"statistic={statistic!r}; expected 'drms', 'cep50' or 'r95'")
+        statistic = statistic_name(statistic)
         y = getattr(self, statistic)
         inside = (self.t >= outage.start) & (self.t <= outage.end) & (y > radius)
         idx = np.flatnonzero(inside)

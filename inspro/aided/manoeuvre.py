@@ -30,6 +30,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._config import DTYPE
+from .._uncertainty import statistic_name
 from ..local_level import Legs
 from ..progress import as_meter
 from ..scenario import Scenario
@@ -382,7 +383,6 @@ _FILE_FIELDS = {
     "turn": ("turn", "angle"),
     "climb": ("climb", "length"),
 }
-_STAT_NAMES = {"r95": "r95", "drms": "drms", "cep50": "cep50", "95%": "r95"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -460,9 +460,7 @@ def load_design(path):
             raise ValueError(f"{here}.leg = {leg!r} must be a leg number (1 for the first)")
         lo, hi = (parse_value(row, key, dim, here) for key in ("lower", "upper"))
         free.append((field, leg - 1, lo, hi))
-    stat = str(table.get("statistic", "R95"))
-    if stat.lower() not in _STAT_NAMES:
-        raise ValueError(f"{where}.statistic = {stat!r}; expected R95, DRMS or CEP50")
+    stat = statistic_name(table.get("statistic", "R95"), f"{where}.statistic")
     at = parse_value(table, "at", "time", where) if "at" in table else None
     ints = {}
     for key, default, least in (("starts", 3, 1), ("seed", 0, 0), ("max_iterations", 200, 1)):
@@ -486,9 +484,7 @@ def load_design(path):
     over = str(table.get("over", "end"))
     if over not in ("end", "rms", "worst"):
         raise ValueError(f"{where}.over = {over!r}; expected end, rms or worst")
-    plan = DesignPlan(
-        tuple(free), _STAT_NAMES[stat.lower()], at, **ints, limits=parsed or None, over=over
-    )
+    plan = DesignPlan(tuple(free), stat, at, **ints, limits=parsed or None, over=over)
     return mission, plan
 
 

@@ -43,7 +43,7 @@ import numpy as np
 from .. import _assembly, _linear, local_level
 from .. import sources as registry
 from .._config import DTYPE
-from .._uncertainty import InitialUncertainty
+from .._uncertainty import InitialUncertainty, statistic_name
 from ..local_level import Motion
 from ..progress import as_meter
 from ..scenario import Scenario
@@ -375,8 +375,7 @@ def tune_filter(
     import scipy.optimize  # SciPy's optimisers only when tuning (a command's start-up)
 
     scenario, aiding = scenario_and_aiding(scenario, aiding, front_door, "tune_filter")
-    if statistic not in ("drms", "cep50", "r95"):
-        raise ValueError(f"statistic={statistic!r}; expected one of drms, cep50, r95")
+    statistic = statistic_name(statistic)
     if over not in ("end", "rms", "worst"):
         raise ValueError(f"over={over!r}; expected one of end, rms, worst")
     if robust not in ("worst", "mean"):

@@ -29,12 +29,12 @@ from pathlib import Path
 
 from .. import sources as registry
 from .._files import check_keys, dump_toml, parse_value, read_toml
+from .._uncertainty import statistic_name
 from .mission import AidedMission, aid_sigma_dimension, imu_of_table, load_mission, rebase_files
 from .tune import KNOBS, PRIORS, FilterTuning, tune_filter
 
 __all__ = ["TunePlan", "load_tune", "tune_mission", "tuned_mission_text"]
 
-_STATISTICS = {"r95": "r95", "drms": "drms", "cep50": "cep50", "95%": "r95"}
 #: The dimension (units.parse) of each IMU knob's bounds.
 _DIMENSIONS = {
     **{s.knob: s.dimension for s in registry.IMU if s.knob},
@@ -98,9 +98,7 @@ def load_tune(path) -> tuple[AidedMission, TunePlan]:
         if name in knobs:
             raise ValueError(f"{here}.knob = {name!r} is given twice")
         knobs[name] = tuple(parse_value(row, key, dim, here) for key in ("lower", "upper"))
-    stat = str(table.get("statistic", "R95"))
-    if stat.lower() not in _STATISTICS:
-        raise ValueError(f"{where}.statistic = {stat!r}; expected R95, DRMS or CEP50")
+    stat = statistic_name(table.get("statistic", "R95"), f"{where}.statistic")
     over = str(table.get("over", "end"))
     if over not in ("end", "rms", "worst"):
         raise ValueError(f"{where}.over = {over!r}; expected end, rms or worst")
@@ -130,7 +128,7 @@ def load_tune(path) -> tuple[AidedMission, TunePlan]:
     base = Path(path).parent
     truths = tuple(imu_of_table(t, f"{where}.truths[{k}]", base) for k, t in enumerate(truths_raw))
     at = parse_value(table, "at", "time", where) if "at" in table else None
-    plan = TunePlan(knobs, _STATISTICS[stat.lower()], at, over, consistency, robust, truths, iters)
+    plan = TunePlan(knobs, stat, at, over, consistency, robust, truths, iters)
     return mission, plan
 
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import _assembly
 from .._config import DTYPE
-from .._uncertainty import radial_quantile
+from .._uncertainty import radial_quantile, statistic_name
 from ..local_level import Motion
 from ..scenario import Scenario
 from ..sensors import IMUSpec
@@ -36,8 +36,7 @@ def tuning_sensitivity(
     Riccati recursion and the true covariance it leaves. Arguments as
     :func:`aided_covariance` (``(scenario, aiding)`` or its keyword front door);
     ``statistic`` ``"drms"`` or ``"r95"``."""
-    if statistic not in ("drms", "r95"):
-        raise ValueError(f"statistic={statistic!r}; expected 'drms' or 'r95'")
+    statistic = statistic_name(statistic, allowed=("drms", "r95"))
     scenario, aiding = scenario_and_aiding(scenario, aiding, front_door, "tuning_sensitivity")
     run = prepare_run(scenario, aiding)
     k = round(time / run.step)
