@@ -31,13 +31,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Literal
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from . import _assembly, _checks, _linear, local_level, schuler, units
+from . import sources as registry
 from ._config import DTYPE, ensure_x64
 from ._uncertainty import InitialUncertainty as InitialUncertainty
 from ._uncertainty import radial_quantile as radial_quantile
@@ -62,7 +62,7 @@ __all__ = [
 ]
 
 #: The error models the stochastic analyses run on.
-Model = Literal["single-channel", "local-level"]
+Model = registry.Model
 
 
 @dataclasses.dataclass(frozen=True)
@@ -320,8 +320,8 @@ def covariance(
                          "(or a Trajectory) are needed, or give a Scenario")  # fmt: skip
     if not isinstance(imu, IMUSpec):
         raise ValueError(f"imu must be an inspro.sensors.IMUSpec, got {type(imu).__name__}")
-    if model not in ("single-channel", "local-level"):
-        raise ValueError(f"model={model!r}; expected 'single-channel' or 'local-level'")
+    if model not in registry.MODELS:
+        raise ValueError(f"model={model!r}; expected one of {', '.join(registry.MODELS)}")
     if vertical not in local_level.VERTICAL:
         raise ValueError(
             f"vertical={vertical!r}; expected one of {', '.join(local_level.VERTICAL)}"
@@ -577,7 +577,7 @@ def sweep(
     bad = [d for d in durs if not (math.isfinite(d) and d > 0)]
     if bad:
         raise ValueError(f"duration={bad[0]!r} s must be positive")
-    known = ("single-channel", "local-level")
+    known = registry.MODELS
     unknown = [m for m in models if m not in known]
     if unknown:
         raise ValueError(f"model={unknown[0]!r}; expected one of {', '.join(known)}")

@@ -24,6 +24,7 @@ import numpy as np
 
 from . import budget as budget_module
 from . import local_level, schuler, units
+from . import sources as registry
 
 __all__ = ["BudgetPanel", "DriftPanel", "budget_panel", "drift_panel"]
 
@@ -75,7 +76,7 @@ class DriftPanel:
             value=duration_h, min=0.25, max=24.0, step=0.25, description="duration [h]"
         )
         self.controls["model"] = w.Dropdown(
-            options=["single-channel", "local-level"], value=model, description="model"
+            options=list(registry.MODELS), value=model, description="model"
         )
         from matplotlib.figure import Figure
 
@@ -176,8 +177,8 @@ def drift_panel(
         >>> round(float(p.curves["eps_g"][-1]), 1)    # m: R eps (t - sin(w0 t) / w0) at 1 h
         2709.8
     """
-    if model not in ("single-channel", "local-level"):
-        raise ValueError(f"model={model!r}; expected 'single-channel' or 'local-level'")
+    if model not in registry.MODELS:
+        raise ValueError(f"model={model!r}; expected one of {', '.join(registry.MODELS)}")
     if not (math.isfinite(latitude_deg) and abs(latitude_deg) <= 85):
         raise ValueError(f"latitude_deg={latitude_deg!r} must be within [-85, 85] deg")
     if not (math.isfinite(duration_h) and 0.25 <= duration_h <= 24):

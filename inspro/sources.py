@@ -24,15 +24,17 @@ Examples:
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 __all__ = [
     "CHANNEL",
     "FIELDS",
     "IMU",
+    "MODELS",
     "PARAMETERS",
     "PRIORS",
     "ChannelSource",
+    "Model",
     "Prior",
     "Source",
     "by_key",
@@ -40,7 +42,10 @@ __all__ = [
     "of_field",
 ]
 
-#: The models a source can be carried by.
+#: The free-inertial error models, one spelling each (the single channel, the 3D model).
+Model = Literal["single-channel", "local-level"]
+MODELS: tuple[Model, ...] = ("single-channel", "local-level")
+#: The models a source can be carried by: the two free-inertial ones and the aided INS.
 SINGLE, LOCAL, AIDED = "single-channel", "local-level", "aided"
 _ALL = (SINGLE, LOCAL, AIDED)
 

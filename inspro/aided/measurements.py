@@ -106,10 +106,10 @@ def _windows(value, name: str, *, disjoint: bool = False) -> tuple[tuple[float, 
 
 
 #: The mission-file aids by their ``type``, as the classes are defined.
-_FILE_TYPES: dict[str, type] = {}
+_FILE_TYPES: dict[str, type[Measurement]] = {}
 
 
-def file_types() -> Mapping[str, type]:
+def file_types() -> Mapping[str, type[Measurement]]:
     """``{type: class}`` of every aid a mission file can name (``"gnss-position"``, ...): a
     read-only view, live (a measurement model defined later is in it)."""
     return MappingProxyType(_FILE_TYPES)

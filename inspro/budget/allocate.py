@@ -142,8 +142,9 @@ class Allocator:
     """
 
     def __init__(self, mission: Mission | MissionRows, requirement: Requirement, sources: dict):
-        model = mission if isinstance(mission, MissionRows) else None
-        self._setup_model(model or MissionRows(mission, requirement, sources), requirement, sources)
+        if not isinstance(mission, MissionRows):
+            mission = MissionRows(mission, requirement, sources)
+        self._setup_model(mission, requirement, sources)
 
     def _setup_model(self, model, requirement, sources) -> None:
         """Take the forward model's rows at its constraint grid (:mod:`.forward`)."""

@@ -116,7 +116,7 @@ class MissionRows:
         )
         self.grid_times = np.asarray(t)
         self.grid_rows = self._entries(self.grid_times, np.asarray(s_budget))
-        self._dense = None
+        self._dense: tuple | None = None
 
     @property
     def differentiable(self) -> bool:

@@ -38,9 +38,9 @@ Statistic = Literal["worst-case", "1-sigma", "95%", "CEP50"]
 #: Alignment of a budget's mission (see the package docstring).
 Alignment = Literal["given", "levelled", "self"]
 #: Error model of a budget's mission.
-ModelName = Literal["single-channel", "local-level"]
+ModelName = registry.Model
 ALIGNMENTS: tuple[Alignment, ...] = ("given", "levelled", "self")
-MODELS: tuple[ModelName, ...] = ("single-channel", "local-level")
+MODELS = registry.MODELS
 
 
 def budget_sources(alignment: str) -> tuple[str, ...]:

@@ -7,6 +7,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .. import sources as registry
 from .. import units
 from .._io import write_csv
 from ..earth import WGS84, Earth
@@ -119,7 +120,7 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--model",
         default="single-channel",
-        choices=("single-channel", "local-level"),
+        choices=registry.MODELS,
         help="single-channel Schuler model (the lecture notes) or the full 3D local-level "
         "model (north/east/down); the flags map onto 3D as psi0 -> tilt about east, eps_a -> "
         "north accelerometer, eps_g -> -east gyro, eps_gz -> -down gyro (level, heading north)",

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from .. import sources as registry
 from .. import units
 from .._io import write_csv
 from .common import (
@@ -80,7 +81,7 @@ def _stochastic_parser(sub, name: str, helptext: str, run) -> argparse.ArgumentP
     p.add_argument(
         "--model",
         default="local-level",
-        choices=("single-channel", "local-level"),
+        choices=registry.MODELS,
         help="error model [default local-level]",
     )
     p.add_argument(
