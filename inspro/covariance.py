@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import statistics
 
 import jax
 import jax.numpy as jnp
@@ -248,16 +249,7 @@ def _local_level_system(
 
 def _ppf_abs_normal(p: float) -> float:
     """k with P(|x| <= k sigma) = p (1-D)."""
-    from math import erf
-
-    lo, hi = 0.0, 10.0
-    for _ in range(100):
-        mid = 0.5 * (lo + hi)
-        if erf(mid / math.sqrt(2)) < p:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+    return statistics.NormalDist().inv_cdf(0.5 + 0.5 * p)
 
 
 # --- public entry point ---------------------------------------------------------------------

@@ -51,7 +51,18 @@ _ALL = (SINGLE, LOCAL, AIDED)
 
 
 class Source(NamedTuple):
-    """One IMU error source (or, in :data:`PARAMETERS`, a datasheet parameter)."""
+    """One IMU error source (or, in :data:`PARAMETERS`, a datasheet parameter).
+
+    Attributes:
+        key: the budget's source name and ``IMUSpec.from_datasheet``'s argument (``"arw"``).
+        triad: ``"gyro"`` or ``"accel"``.
+        field: the SensorSpec field (``"random_walk"``).
+        dimension: what ``inspro.units.parse`` reads its values as (``"angle random walk"``).
+        unit: the datasheet unit it is shown in (``"deg/sqrt(h)"``); si_unit: its SI unit.
+        label: its plain label, the name of its covariance source group (``"gyro random walk"``).
+        models: the models that carry it (``"single-channel"``, ``"local-level"``, ``"aided"``).
+        knob: its name as a filter-tuning knob (None: not a knob).
+    """
 
     key: str  # budget source name, from_datasheet argument: "gyro_bias"
     triad: str  # "gyro" or "accel"
@@ -111,7 +122,15 @@ FIELDS = (
 
 
 class ChannelSource(NamedTuple):
-    """One error source of the single-channel (Schuler) model and its 3D counterpart."""
+    """One error source of the single-channel (Schuler) model and its 3D counterpart.
+
+    Attributes:
+        key: ``"eps_g"``; label: ``"level gyro drift"``.
+        dimension, si_unit, unit: what its values are read as, its SI unit, the unit it is
+            shown in (``"deg/h"``).
+        field_3d, axes_3d: the ``inspro.local_level.INSErrors`` field and axes it is on the
+            3D model (eps_g: gyro_bias x, y).
+    """
 
     key: str  # "eps_g"
     label: str  # "level gyro drift"
@@ -138,7 +157,14 @@ CHANNEL: tuple[ChannelSource, ...] = (
 
 
 class Prior(NamedTuple):
-    """A filter's initial-uncertainty knob: some axes of an InitialUncertainty field."""
+    """A filter's initial-uncertainty knob: some axes of an InitialUncertainty field.
+
+    Attributes:
+        key: ``"initial_tilt"``; field: the InitialUncertainty field (``"attitude"``);
+            axes: its axes (0, 1).
+        dimension, si_unit, unit: what its bounds are read as, its SI unit, the unit it is
+            shown in.
+    """
 
     key: str  # "initial_tilt"
     field: str  # the inspro.covariance.InitialUncertainty field: "attitude"
