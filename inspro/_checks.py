@@ -18,6 +18,8 @@ from .earth import Earth
 #: error above this many degrees, a position error above this fraction of the Earth radius.
 ANGLE_LIMIT_DEG = 5.0
 POSITION_LIMIT = 0.01
+#: The runtime's own footprint (Python, NumPy, JAX, compiled programs) [bytes].
+_RUNTIME_BYTES = 0.6e9
 
 
 def concrete(x) -> np.ndarray | None:
@@ -91,3 +93,27 @@ def check_finite_leaves(tree, name: str) -> None:
 def check_earth(earth) -> None:
     if not isinstance(earth, Earth):
         raise ValueError(f"earth must be an inspro.Earth, got {type(earth).__name__}")
+
+
+def available_memory() -> float:
+    """Bytes a run may use: the available physical memory, or the address-space limit of
+    the process (``ulimit -v``) less the runtime's footprint, whichever is smaller."""
+    import os
+    import resource
+
+    avail = float("inf")
+    try:  # MemAvailable counts the page cache the kernel would give back
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    avail = float(line.split()[1]) * 1024.0
+                    break
+    except OSError:
+        try:
+            avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        except (ValueError, OSError, AttributeError):
+            pass
+    soft, _hard = resource.getrlimit(resource.RLIMIT_AS)
+    if soft != resource.RLIM_INFINITY:
+        avail = min(avail, soft - _RUNTIME_BYTES)
+    return max(avail, 0.0)

@@ -27,6 +27,7 @@ from .run import environment as environment
 from .run import merged as merged
 from .run import outage_windows as outage_windows
 from .run import prepare_run as prepare_run
+from .run import run_bytes as run_bytes
 from .run import run_jit as run_jit
 from .run import run_steps as run_steps
 from .run import schedule as schedule
@@ -55,7 +56,7 @@ __all__ = [
     "merged",
     "outage_windows",
     "prepare_run",
-    "run_jit",
+    "run_bytes", "run_jit",
     "run_steps",
     "schedule",
     "solve",

@@ -291,6 +291,29 @@ def bias_model(imu: IMUSpec):
     return np.array(p0), np.array(decay), np.array(q)
 
 
+def run_bytes(steps: int, groups: int, n_nav: int, m: int) -> float:
+    """An upper estimate of the memory [bytes] a run of ``steps`` keeps: at every step each
+    source group's navigation covariance (the budget), the filter's, their copies in the
+    result, the step's inputs. Measured: 6.6 kB a step for 8 groups of 7 navigation states
+    (a 2 h and an 8 h run of one mission); this gives 13 kB."""
+    return (steps + 1) * 8.0 * (2.5 * (groups + 1) * n_nav**2 + 2.0 * m**2 + 200.0)
+
+
+def _check_memory(scenario: Scenario, truth, measurements) -> None:
+    """Refuse, before anything is allocated, a run that would not fit in memory."""
+    states = [st for mz in measurements for st in mz.aid_states(scenario.earth)]
+    groups = len(truth.groups) + len({st.label for st in states}) + len(measurements)
+    need = run_bytes(scenario.steps, groups, truth.n_nav, truth.n_nav + 6 + len(states))
+    have = _checks.available_memory()
+    if need > have:
+        raise ValueError(
+            f"duration {scenario.duration:g} s at step {scenario.step:g} s is {scenario.steps:,} "
+            f"steps: the run would keep about {need / 1e9:.3g} GB ({groups} source groups at "
+            f"every step); about {have / 1e9:.3g} GB is available: take a longer step or a "
+            "shorter mission"
+        )
+
+
 def prepare_run(scenario: Scenario, measurements: tuple = (), assumed=None) -> Prepared:
     """The run of a checked scenario (shared by the covariances, the Monte Carlos and the
     gradients): with no ``measurements``, the free-inertial INS on its motion; with aids,
@@ -300,9 +323,10 @@ def prepare_run(scenario: Scenario, measurements: tuple = (), assumed=None) -> P
     ensure_x64()
     imu, earth, vertical, step = scenario.imu, scenario.earth, scenario.vertical, scenario.step
     measurements = tuple(measurements)
-    t = scenario.times
     init = scenario.initial
     truth = local_level.augmented_model(imu, init, vertical, earth)
+    _check_memory(scenario, truth, measurements)
+    t = scenario.times
     f_imu = getattr(assumed, "imu", None) or imu
     f_init = getattr(assumed, "initial", None) or init
     aid = [st for mz in measurements for st in mz.aid_states(earth)]

@@ -414,6 +414,10 @@ def _aid(table, where: str, horizon: float):
         raise ValueError(f"{where}: {err}") from None
 
 
+#: The most windows a periodic aid may have (a stride a second for 27 h).
+_MAX_WINDOWS = 100_000
+
+
 def _periodic(table, where: str, horizon: float) -> tuple:
     """Windows repeating every ``period``: ``stance = [start, end]`` within each (a foot's
     stance phase in every stride), up to ``horizon`` [s] (the mission's end)."""
@@ -421,8 +425,13 @@ def _periodic(table, where: str, horizon: float) -> tuple:
     ((a, b),) = _windows([table["stance"]], f"{where}.stance")
     if not (period > 0 and b <= period):
         raise ValueError(f"{where}: stance {table['stance']!r} must lie within the period")
-    count = int(horizon // period) + 1
-    return tuple((k * period + a, k * period + b) for k in range(count))
+    count = horizon / period + 1
+    if count > _MAX_WINDOWS:
+        raise ValueError(
+            f"{where}: period {period:g} s over the mission's {horizon:g} s makes {count:.3g} "
+            f"windows (at most {_MAX_WINDOWS:,}): lengthen the period"
+        )
+    return tuple((k * period + a, k * period + b) for k in range(int(count)))
 
 
 def _requirement(table, where: str) -> MissionRequirement:

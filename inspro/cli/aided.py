@@ -16,6 +16,7 @@ from .common import (
     fmt_time,
     plot_path,
     text_table,
+    warn_if_nonlinear,
 )
 
 
@@ -46,6 +47,13 @@ def add_parser(sub) -> None:
     p.set_defaults(run=_run_aided)
 
 
+def _warn_if_nonlinear(mission, run, command: str = "aided") -> None:
+    """The linear-regime warnings of the free-inertial commands, for an aided run: the
+    largest R95 and the largest initial attitude sigma (the priors the filter starts from)."""
+    attitude = float(np.max(mission.scenario.initial.axes("attitude")))
+    warn_if_nonlinear(command, float(np.max(run.r95)), attitude)
+
+
 def _run_aided(args) -> int:
     from .. import sensors
     from ..aided import mission as missions
@@ -58,6 +66,7 @@ def _run_aided(args) -> int:
     run = mission.run()
     checks = missions.check_requirements(mission, run)
     ensure_finite([run.drms, run.r95, run.drms_filter])
+    _warn_if_nonlinear(mission, run)
     scale = LENGTH_UNITS[args.unit]
     if plot is not None:
         from .. import plots
@@ -206,16 +215,18 @@ def _run_aided(args) -> int:
 
 
 def is_aided_mission(path) -> bool:
-    """Whether a budget file is an aided mission (it has [[aid]] entries) rather than a
-    free-inertial study."""
+    """Whether a budget file is an aided mission rather than a free-inertial study: it has
+    [[aid]] entries, or a table only missions have ([trajectory], [imu], [initial],
+    [filter]: then the mission reader names what is wrong, e.g. an [[aids]] typo)."""
     if path is None:
         return False
     from .._files import read_toml
 
     try:
-        return "aid" in read_toml(path, "study")
+        tables = read_toml(path, "study")
     except ValueError:
         return False  # the study loader reports the file's problem
+    return bool({"aid", "trajectory", "imu", "initial", "filter"} & set(tables))
 
 
 def run_aided_budget(args, plot, csv) -> int:
@@ -232,6 +243,7 @@ def run_aided_budget(args, plot, csv) -> int:
         raise UsageError(str(err)) from None
     alloc, run = result.allocation, result.run
     ensure_finite([run.drms, run.r95])
+    _warn_if_nonlinear(mission, run, "budget")
     if plot is not None:
         from .. import plots
         from .._io import save_figure

@@ -81,7 +81,11 @@ def ensure_finite(result) -> None:
         )
 
 
-from .._checks import ANGLE_LIMIT_DEG, POSITION_LIMIT  # noqa: E402  (the linear regime)
+from .._checks import (  # noqa: E402  (the linear regime; the memory a run may use)
+    ANGLE_LIMIT_DEG,
+    POSITION_LIMIT,
+    available_memory,
+)
 
 
 def warn_if_nonlinear(command: str, position_m: float, angle_rad: float = 0.0) -> None:
@@ -111,31 +115,6 @@ def warn_if_nonlinear(command: str, position_m: float, angle_rad: float = 0.0) -
 #: margin (``drift`` single channel / 3D, ``covariance`` and ``montecarlo``), per
 #: constraint time of a budget, and the runtime's own footprint.
 BYTES_PER_TIME = {"drift": 800, "drift-3d": 5000, "covariance": 8000, "budget": 20000}
-_RUNTIME_BYTES = 0.6e9
-
-
-def available_memory() -> float:
-    """Bytes a run may use: the available physical memory, or the address-space limit of
-    the process (``ulimit -v``) less the runtime's footprint, whichever is smaller."""
-    import os
-    import resource
-
-    avail = float("inf")
-    try:  # MemAvailable counts the page cache the kernel would give back
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    avail = float(line.split()[1]) * 1024.0
-                    break
-    except OSError:
-        try:
-            avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-        except (ValueError, OSError, AttributeError):
-            pass
-    soft, _hard = resource.getrlimit(resource.RLIMIT_AS)
-    if soft != resource.RLIM_INFINITY:
-        avail = min(avail, soft - _RUNTIME_BYTES)
-    return max(avail, 0.0)
 
 
 def check_memory(kind: str, count: float, what: str, fix: str) -> None:
