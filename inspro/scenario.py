@@ -153,6 +153,11 @@ class Scenario:
         return round(float(self.duration) / self.step)  # type: ignore[arg-type]
 
     @property
+    def end(self) -> float:
+        """The last time of the grid [s] (``times[-1]``, without building the grid)."""
+        return self.steps * self.step
+
+    @property
     def times(self) -> np.ndarray:
         """The time grid [s]: 0, step, ..., duration."""
         return self.step * np.arange(self.steps + 1)

@@ -89,7 +89,7 @@ class Aiding:
                 f"vertical={scenario.vertical!r}: an aided analysis takes 'none' (altitude "
                 "aided) or 'free' (with a BaroAltitude aid for a damped height)"
             )
-        end = float(scenario.times[-1])
+        end = scenario.end
         for mz in self.measurements:
             what = f"{type(mz).__name__} {mz.name!r}"
             if mz.rate > 1.0 / scenario.step * (1 + 1e-9):

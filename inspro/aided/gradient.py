@@ -85,9 +85,7 @@ def motion_statistic(
             raise ValueError(f"over={over!r} needs an outage: the aids have none")
         time = spans[-1][1]
     if time is not None:  # the run stops there: later steps cannot change the statistic
-        scenario = scenario.replace(
-            duration=on_grid(time, scenario.step, float(scenario.times[-1]))
-        )
+        scenario = scenario.replace(duration=on_grid(time, scenario.step, scenario.end))
     run = _assembly.merged(lincov.prepare_run(scenario, aiding))
     spec = run.spec._replace(constant=False)  # the motion varies, even from rest
     ks, reduce = statistic_indices(run.t, spans, over, run.step)

@@ -396,8 +396,8 @@ def tune_filter(
     names, units, lower, upper, x0, given = _knob_plan(knobs, aiding, f_imu, f_init, start)
     spans = list(aiding.outages)
     if time is None:
-        time = spans[-1][1] if spans else float(scenario.times[-1])
-    scenario = scenario.replace(duration=on_grid(time, scenario.step, float(scenario.times[-1])))
+        time = spans[-1][1] if spans else scenario.end
+    scenario = scenario.replace(duration=on_grid(time, scenario.step, scenario.end))
     # the runs, prepared at the start's tuning (which fixes each bias state's model)
     start_filter = _tuned_filter(filt, f_imu, f_init, names, x0)
     runs = [
