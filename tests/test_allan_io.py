@@ -135,6 +135,37 @@ def test_a_byte_order_mark_is_not_part_of_the_first_name(tmp_path, log_rates):
         allan.parse_rate("fast")
 
 
+def _allan_cli(*argv):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = cli.main(["allan", *map(str, argv)])
+    return code, out.getvalue(), err.getvalue()
+
+
+def test_one_axis_a_constant_axis_a_wrong_rate_and_a_skipped_first_column(tmp_path, log_rates):
+    """A one-axis log is fitted (a spec is refused only when one is asked for); a constant
+    signal and a rate that disagrees with the time column are named as such (both said '0
+    usable averaging times'); '--columns -,gx' skips the first column (argparse took '-,gx'
+    for an option)."""
+    t = np.arange(log_rates.shape[0]) / RATE
+    one = tmp_path / "one.csv"
+    _write_csv(one, np.column_stack([t, log_rates[:, 0]]), ["t", "gx [rad/s]"])
+    code, out, err = _allan_cli(one)
+    assert code == 0 and "gx" in out and err == "", err
+    code, out, err = _allan_cli(one, "--imu-out", tmp_path / "x.toml")
+    assert code == 2 and "a spec needs all three axes of a triad" in err
+    assert not (tmp_path / "x.toml").exists()
+    flat = tmp_path / "flat.csv"
+    _write_csv(flat, np.column_stack([t, np.full_like(t, 0.1)]), ["t", "gx [rad/s]"])
+    code, _, err = _allan_cli(flat)
+    assert code == 2 and "gx: the signal is constant" in err, err
+    code, _, err = _allan_cli(one, "--rate", "200Hz")
+    assert code == 2 and "the rate 200 Hz disagrees with the time column" in err, err
+    code, out, err = _allan_cli(one, "--columns", "-,gx", "--rate", f"{RATE:g}Hz", "--units",
+                                "gyro=rad/s")  # fmt: skip
+    assert code == 0 and "axes gx" in out, err
+
+
 # --- formats ---------------------------------------------------------------------------
 def _full_spec():
     g = sensors.IMUSpec.from_datasheet(
@@ -385,5 +416,5 @@ def test_cli_gaps_give_null_estimates_and_unnamed_axes_no_spec(tmp_path):
     assert data["axes"]["gx"]["deviation"][-1] is None
     assert data["axes"]["wheel"]["deviation"][-1] > 0 and data["imu"] is None
     code, out, err = _run([*base, "--imu-out", tmp_path / "imu.toml"])
-    assert code == 2 and "a spec needs the axes named gx" in err
+    assert code == 2 and "a spec needs all three axes of a triad, named gx" in err
     assert not (tmp_path / "imu.toml").exists()

@@ -383,6 +383,12 @@ def fit(
     points = used + 2 * m
     alphas = np.array([t[2] for t in TERMS])
     keep &= edf(points, m, 0) >= min_edf
+    if not np.any(np.isfinite(dev) & (dev > 0)):
+        raise ValueError(
+            f"axis {adev.axes[a]}: the signal is constant (zero Allan deviation at every "
+            "averaging time): nothing to fit (a stuck or saturated sensor, or a column of "
+            "a constant?)"
+        )
     if keep.sum() < free.sum():
         raise ValueError(
             f"axis {adev.axes[a]}: {int(keep.sum())} usable averaging times for "

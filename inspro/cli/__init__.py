@@ -55,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     command = "?"
     try:
         try:
-            args = parser.parse_args(argv)
+            args = parser.parse_args(_joined_dash_values(sys.argv[1:] if argv is None else argv))
         except SystemExit as exit_:  # --help, --version or a usage error (already printed)
             return int(exit_.code or 0)
         if args.command is None:
@@ -75,6 +75,22 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"inspro {command}: interrupted", file=sys.stderr)
         return 130
+
+
+#: Options whose value may begin with '-' (a column list that skips its first column).
+_DASH_VALUES = ("--columns",)
+
+
+def _joined_dash_values(argv: list[str]) -> list[str]:
+    """``--columns -,gx`` as ``--columns=-,gx``: argparse takes a value that begins with '-'
+    for an option and reports 'expected one argument'."""
+    out: list[str] = []
+    for a in argv:
+        if out and out[-1] in _DASH_VALUES and a.startswith("-") and (a == "-" or "," in a):
+            out[-1] = f"{out[-1]}={a}"
+        else:
+            out.append(a)
+    return out
 
 
 def _use_compilation_cache() -> None:

@@ -135,8 +135,9 @@ def _run_allan(args) -> int:
                              ("--matlab-out", matlab_out)) if p is not None]  # fmt: skip
     if imu is None and wanted:
         raise UsageError(
-            f"{wanted[0]}: a spec needs the axes named gx, gy, gz, ax, ay, az (this log has "
-            f"{', '.join(log.axes)}); name them with --columns"
+            f"{wanted[0]}: a spec needs all three axes of a triad, named gx, gy, gz (gyros) or "
+            f"ax, ay, az (accelerometers); this log has {', '.join(log.axes)} (name them with "
+            "--columns)"
         )
     notes = spec.notes(fits, args.confidence) + [
         f"{a}: the correlated reweighting did not settle (a random walk or ramp governs many "
@@ -255,6 +256,9 @@ def _spec_or_none(spec, fits):
     named = [a for a in fits if a in spec.GYRO_AXES + spec.ACCEL_AXES]
     if len(named) != len(fits):
         return None  # axes not named gx..az: no IMU spec, the fits only
+    for triad in (spec.GYRO_AXES, spec.ACCEL_AXES):
+        if 0 < len(set(triad) & set(fits)) < 3:
+            return None  # a triad in part (one gyro): its fits, no spec unless asked
     try:
         return spec.imu_spec(fits)
     except ValueError as err:
