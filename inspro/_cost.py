@@ -91,6 +91,12 @@ def parse_source(body: dict, dim: str, here: str, where: str, extra: dict | None
         raise ValueError(
             f"{where}: [{here}] has 'fixed' and {others}: a fixed spec has no cost model"
         )
+    for key in ("fixed", "reference", "lower", "upper"):  # the user's text, not its SI value
+        if key in body and not parse_value(body, key, dim, here) >= (
+            0.0 if key == "fixed" else 1e-300
+        ):
+            need = ">= 0" if key == "fixed" else "> 0"
+            raise ValueError(f"{where}: [{here}] {key} = {body[key]!r} must be {need}")
     if "fixed" in body:
         return SourceBudget(fixed=parse_value(body, "fixed", dim, here), **extra)
     for key in ("reference", "cost"):

@@ -93,8 +93,9 @@ class SensorSpec:
             if v.shape not in ((), (3,)):
                 raise ValueError(f"{f.name} must be a scalar or a (3,) array, got shape {v.shape}")
             if not np.all(np.isfinite(v)) or np.any(v < 0):
+                what = "a time [s]" if f.name == "correlation_time" else "a 1-sigma value, SI"
                 raise ValueError(
-                    f"{f.name}={getattr(self, f.name)!r} must be finite and >= 0 (a sigma)"
+                    f"{f.name}={getattr(self, f.name)!r} must be finite and >= 0 ({what})"
                 )
         if np.any(np.asarray(self.correlation_time) <= 0):
             raise ValueError(f"correlation_time={self.correlation_time!r} s must be > 0")
@@ -369,6 +370,11 @@ def imu_from_table(raw: dict, path: str) -> IMUSpec:
                     kw[name] = units.parse(str(value), dim)
             except ValueError as err:
                 raise ValueError(f"{path}: {triad}.{name}: {err}") from None
+            if np.any(np.asarray(kw[name]) < 0) or (
+                name == "correlation_time" and np.any(np.asarray(kw[name]) <= 0)
+            ):  # the user's text, not its SI value
+                need = "> 0 (a time)" if name == "correlation_time" else ">= 0 (a 1-sigma value)"
+                raise ValueError(f"{path}: [{triad}] {name} = {value!r} must be {need}")
         try:
             triads[triad] = SensorSpec(**kw)
         except ValueError as err:  # a value out of range: the place named as for the others
