@@ -120,6 +120,15 @@ DIMENSIONS: dict[str, _Dim] = {
     "g2-sensitivity": _dim(angle=1, time=3, length=-2),  # rad/s per (m/s^2)^2 (deg/h/g^2)
 }
 
+#: A unit of each named dimension, for the hint of a value given without one.
+_EXAMPLE_UNITS = {
+    "length": "m", "time": "s", "angle": "deg", "velocity": "m/s", "acceleration": "ug",
+    "angular rate": "deg/h", "frequency": "Hz", "angle random walk": "deg/sqrt(h)",
+    "velocity random walk": "m/s/sqrt(h)", "rate random walk": "deg/h/sqrt(h)",
+    "acceleration random walk": "ug/sqrt(h)", "g-sensitivity": "deg/h/g",
+    "g2-sensitivity": "deg/h/g^2",
+}  # fmt: skip
+
 _UNITS: dict[str, tuple[float, _Dim]] = {
     # length
     "m": (1.0, _dim(length=1)),
@@ -363,9 +372,7 @@ def parse(text: str, expected: str | None = None, *, default_unit: str | None = 
                 f"{100 * number:g} %"
             )
         elif want not in (None, _NONE):
-            example = {"angular rate": "deg/h", "acceleration": "ug", "angle": "arcsec"}.get(
-                _describe(want), "a unit"
-            )
+            example = _EXAMPLE_UNITS.get(_describe(want), "SI units")
             raise ValueError(
                 f"{text!r} has no unit; expected a value of dimension {_describe(want)} "
                 f"(e.g. '{number:g} {example}')"

@@ -113,3 +113,17 @@ def test_ambiguous_units_are_refused_with_what_to_write(text, expected, says):
 
 def test_aviation_knots():
     assert units.parse("250 kt", "velocity") == pytest.approx(250 * 1852 / 3600, rel=1e-15)
+
+
+def test_a_bare_number_gets_a_hint_in_a_unit_of_its_own_dimension():
+    """The hint of a value without a unit is a value of the dimension wanted (a duration's
+    hint said '300 a unit'); each hint parses as that dimension."""
+    import re
+
+    for name in units.DIMENSIONS:
+        if name == "dimensionless":
+            continue
+        with pytest.raises(ValueError, match="has no unit") as err:
+            units.parse("3", name)
+        example = re.search(r"\(e\.g\. '(.+)'\)$", str(err.value)).group(1)
+        assert units.parse(example, name) > 0, (name, example)
