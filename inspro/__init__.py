@@ -5,12 +5,17 @@ is an attribute; the heavier ones (the analyses, the budget layer with cvxpy, th
 matplotlib) are loaded on first use.
 """
 
+import itertools as _itertools
 import os as _os
 import sys as _sys
 
-if _os.path.basename((getattr(_sys, "argv", None) or [""])[0]) == "inspro":
-    # The `inspro` command: a Ctrl-C while the libraries load (before the command's own
-    # handling starts) ends it with one line and status 130, not a traceback.
+if _os.path.basename((getattr(_sys, "argv", None) or [""])[0]) == "inspro" or any(
+    a == "-m" and b in ("inspro", "inspro.cli")
+    for a, b in _itertools.pairwise(getattr(_sys, "orig_argv", ()))
+):
+    # The `inspro` command (or `python -m inspro.cli`): a Ctrl-C while the libraries load
+    # (before the command's own handling starts) ends it with one line and status 130, not
+    # a traceback.
     import signal as _signal
 
     def _interrupted_while_loading(_signum, _frame):

@@ -37,3 +37,23 @@ def test_ctrl_c_is_one_line_status_130_and_no_partial_file(delay, argv, tmp_path
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].endswith("interrupted"), lines
     assert list(tmp_path.iterdir()) == []  # neither the plot nor a temporary
+
+
+@pytest.mark.parametrize("delay", [0.5, 3.0])
+def test_python_m_inspro_cli_is_interrupted_the_same_way(delay, tmp_path):
+    """``python -m inspro.cli`` too: at 0.5 s the libraries are loading (it printed
+    'Exception ignored ... KeyboardInterrupt', the run went on and exited 0), at 3 s the
+    command runs."""
+    argv = ["budget", str(ROOT / "examples" / "ship-24h.toml"), "--pareto", "300"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "inspro.cli", *argv, "--plot", str(tmp_path / "out.png")],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+    )  # fmt: skip
+    time.sleep(delay)
+    assert proc.poll() is None, "the command ended before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    _out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, (proc.returncode, err[-2000:])
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].endswith("interrupted"), lines
+    assert list(tmp_path.iterdir()) == []
