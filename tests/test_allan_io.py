@@ -113,6 +113,13 @@ def test_bad_log_files(tmp_path):
                         ("t.npy", "cannot read it as a .npy array")):  # fmt: skip
         with pytest.raises(ValueError, match=f"{name}: {match}"):
             allan.read_log(tmp_path / name, rate_hz=1.0, columns=["gx"], units={"gx": "deg/s"})
+    # a gap of 1e9 s between two stretches of samples: 2.2 TiB of NaN (a MemoryError)
+    t = np.concatenate([np.arange(100) * 0.01, 1e9 + np.arange(100) * 0.01])
+    _write_csv(tmp_path / "g.csv", np.column_stack([t, np.ones(200)]), ["t", "gx [rad/s]"])
+    with pytest.raises(
+        ValueError, match=r"g.csv: the time column spans .* the gap after t = 0.99 s"
+    ):
+        allan.read_log(tmp_path / "g.csv")
     # a complex or boolean array would lose its imaginary part or read as 0 / 1 deg/s
     for name, arr in (("c.npy", np.ones((50, 1), complex)), ("b.npy", np.ones((50, 1), bool))):
         np.save(tmp_path / name, arr)

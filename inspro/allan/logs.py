@@ -241,6 +241,14 @@ def read_log(
         raise ValueError(f"{p}: no time column; give the sample rate (e.g. --rate 100Hz)")
     out_units, incr = [], []
     rows = int(index[-1]) + 1 if index is not None else n
+    if rows > max(4 * n, n + 1_000_000):  # the gaps would be most of the log
+        assert index is not None
+        k = int(np.argmax(np.diff(index)))
+        raise ValueError(
+            f"{p}: the time column spans {rows:,} sample intervals for {n:,} samples: the gap "
+            f"after t = {float(t[k]):g} s ({float(t[k + 1] - t[k]):g} s) would be most of the "
+            "log; split the log there"
+        )
     data = np.full((rows, len(data_idx)), np.nan)
     for j, i in enumerate(data_idx):
         name = names[i]
