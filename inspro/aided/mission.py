@@ -309,6 +309,11 @@ def _trajectory(table, where: str, base: Path, earth: Earth = WGS84):
             f"{where}.legs = {table['legs']!r} must be a list of tables, e.g. legs = "
             '[{duration = "10 s", speed = "5 m/s"}, {duration = "5 s", turn = "90 deg"}]'
         )
+    if len(table["legs"]) * repeat > _MAX_LEGS:
+        raise ValueError(
+            f"{where}: {len(table['legs'])} legs x repeat = {repeat!r} makes "
+            f"{len(table['legs']) * repeat:,} legs (at most {_MAX_LEGS:,}): repeat fewer times"
+        )
     for k, leg in enumerate(table["legs"] * repeat):
         here = f"{where}.legs[{k}]"
         check_keys(leg, _LEG_KEYS, here)
@@ -414,8 +419,9 @@ def _aid(table, where: str, horizon: float):
         raise ValueError(f"{where}: {err}") from None
 
 
-#: The most windows a periodic aid may have (a stride a second for 27 h).
-_MAX_WINDOWS = 100_000
+#: The most windows a periodic aid may have (a stride a second for 27 h), the most legs a
+#: trajectory may have (after its repeat).
+_MAX_WINDOWS = _MAX_LEGS = 100_000
 
 
 def _periodic(table, where: str, horizon: float) -> tuple:
