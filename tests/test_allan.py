@@ -347,6 +347,10 @@ def test_float32_input_is_computed_in_float64():
         (lambda: allan.deviation(np.ones(10), 1.0, axes=("a", "b")), "axes="),
         (lambda: allan.deviation(np.full(10, np.nan), 1.0), "no valid sample"),
         (lambda: allan.tau_grid(100, per_octave=0), "per_octave=0"),
+        (
+            lambda: allan.tau_grid(100, per_octave=1000),
+            "per_octave=1000; expected an integer from 1 to 64",
+        ),
         (lambda: allan.edf(100, 2, 3), "alpha="),
         (lambda: allan.chi2_interval(np.array([3.0]), 1.5), "confidence=1.5"),
         (lambda: allan.simulate(1, 1.0), "samples=1"),

@@ -359,6 +359,7 @@ def test_cli_allan_text_json_and_files(tmp_path, csv_log):
         (["{log}", "--rate", "fast"], "--rate: rate='fast'"),
         (["{log}", "--confidence", "1.5"], "--confidence: 1.5"),
         (["{log}", "--per-octave", "0"], "--per-octave: 0"),
+        (["{log}", "--per-octave", "1000"], "--per-octave: 1000; expected an integer from 1 to 64"),
         (["{tmp}/none.csv"], "no such file"),
         (["{tmp}"], "is a directory, not a log file"),
         (["{log}", "--imu-out", "{tmp}/imu.txt"], "--imu-out"),

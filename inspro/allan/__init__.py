@@ -18,7 +18,7 @@ Examples:
     0.15
 """
 
-from .deviation import AllanDeviation, chi2_interval, deviation, edf, tau_grid
+from .deviation import MAX_PER_OCTAVE, AllanDeviation, chi2_interval, deviation, edf, tau_grid
 from .fit import GM_PEAK, TERMS, NoiseFit, basis, fit, gauss_markov_avar, model_deviation
 from .logs import Log, parse_rate, parse_units, read_log
 from .simulate import simulate
@@ -38,6 +38,7 @@ __all__ = [
     "ACCEL_AXES",
     "GM_PEAK",
     "GYRO_AXES",
+    "MAX_PER_OCTAVE",
     "RATE_UNITS",
     "TERMS",
     "TERM_UNITS",

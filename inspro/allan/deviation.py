@@ -34,6 +34,10 @@ _CHUNK = 1 << 16
 _ALPHAS = (2, 1, 0, -1, -2)
 
 
+#: The most averaging times per octave (IEEE 952 plots use a few; 64 is smooth to the eye).
+MAX_PER_OCTAVE = 64
+
+
 def tau_grid(samples: int, per_octave: int = 1) -> np.ndarray:
     """Averaging factors ``m`` (tau = m tau0) of a log of ``samples`` rate samples:
     ``per_octave`` points per octave from 1 up to the largest m that leaves one second
@@ -45,8 +49,12 @@ def tau_grid(samples: int, per_octave: int = 1) -> np.ndarray:
         >>> tau_grid(20, per_octave=2).tolist()
         [1, 2, 3, 4, 6, 8]
     """
-    if not isinstance(per_octave, int) or per_octave < 1:
-        raise ValueError(f"per_octave={per_octave!r}; expected an integer >= 1")
+    if not isinstance(per_octave, int) or not 1 <= per_octave <= MAX_PER_OCTAVE:
+        raise ValueError(
+            f"per_octave={per_octave!r}; expected an integer from 1 to {MAX_PER_OCTAVE} (more "
+            "averaging times per octave repeat their neighbours' estimates, at the cost of a "
+            "pass over the log each)"
+        )
     top = samples // 2  # x has samples + 1 points: 2m <= samples leaves >= 1 term
     if top < 1:
         raise ValueError(f"samples={samples}: an Allan deviation needs at least 2 samples")

@@ -86,8 +86,11 @@ def _run_allan(args) -> int:
     matlab_out = output_path(args, "--matlab-out", (".json",))
     if not 0 < args.confidence < 1:
         raise UsageError(f"--confidence: {args.confidence!r}; expected a probability in (0, 1)")
-    if args.per_octave < 1:
-        raise UsageError(f"--per-octave: {args.per_octave!r}; expected an integer >= 1")
+    if not 1 <= args.per_octave <= allan.MAX_PER_OCTAVE:
+        raise UsageError(
+            f"--per-octave: {args.per_octave!r}; expected an integer from 1 to "
+            f"{allan.MAX_PER_OCTAVE} (more repeat their neighbours, a pass over the log each)"
+        )
     try:
         rate = logs.parse_rate(args.rate) if args.rate else None
     except ValueError as err:
