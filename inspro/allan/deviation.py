@@ -198,7 +198,7 @@ def _axis_avar(y: np.ndarray, m_grid: np.ndarray) -> tuple[np.ndarray, np.ndarra
                 count += int(keep.sum())
             else:
                 count += i1 - i0
-            total += float(np.dot(d, d))
+            total += float(np.einsum("i,i->", d, d))  # not BLAS: its threads cost more here
         used[j] = count
         out[j] = total / (2.0 * m * m * count) if count else np.nan
     return out, used, n_bad
