@@ -53,6 +53,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import sources as registry
 from . import units
 from ._io import write_atomic
 from ._linear import gauss_markov_psd
@@ -60,6 +61,7 @@ from .sensors import IMUSpec, SensorSpec, datasheet_fields
 
 __all__ = [
     "KALIBR_FIELDS",
+    "KALIBR_FLOOR",
     "read_kalibr",
     "read_matlab",
     "write_imu_toml",
@@ -82,19 +84,40 @@ def _gm_factor() -> float:
     return math.sqrt(2 * math.log(2) / math.pi) / math.sqrt(GM_PEAK[1])
 
 
-def _exact_number(x: float, factor: float) -> float:
-    """A number v with ``v * factor == x`` bit for bit when one is near ``x / factor`` (so a
-    value written in a unit reads back exactly); else ``x / factor``."""
+def _exact_number(x: float, factor: float, unit: str = "") -> float | None:
+    """A number v whose text in ``unit`` reads back (:func:`inspro.units.parse`, which
+    multiplies the unit's factors one by one) as ``x`` bit for bit, searched within a few
+    ulp of ``x / factor``; None when there is none (a unit such as deg/h/sqrt(h) reaches
+    only some floats)."""
     v = x / factor
-    if v * factor == x:
+
+    def back(c: float) -> float:
+        return units.parse(f"{_number_text(c)} {unit}") if unit else c * factor
+
+    if back(v) == x:
         return v
     up, down = v, v
     for _ in range(4):
         up, down = np.nextafter(up, np.inf), np.nextafter(down, -np.inf)
         for c in (float(up), float(down)):
-            if c * factor == x:
+            if back(c) == x:
                 return c
-    return v
+    return None
+
+
+def _percent(x: float) -> float:
+    """``x`` [rad, small] in MATLAB's percent, exact when a float is."""
+    v = _exact_number(float(x), 0.01)
+    return float(x) / 0.01 if v is None else v
+
+
+def _exact_text(x: float, unit: str, si_unit: str) -> str:
+    """``x`` [SI] as TOML text that reads back bit for bit: in ``unit`` (the datasheet's)
+    where a decimal in it does, else in ``si_unit`` (a factor of 1)."""
+    v = _exact_number(x, units.parse(f"1 {unit}"), unit)
+    if v is None and si_unit:
+        return f'"{_number_text(x)} {si_unit}"'
+    return f'"{_number_text(x / units.parse(f"1 {unit}") if v is None else v)} {unit}"'
 
 
 def _number_text(v: float) -> str:
@@ -114,8 +137,8 @@ def write_imu_toml(spec: IMUSpec, path, *, comment: str = "") -> None:
     for triad in ("gyro", "accel"):
         lines.append(f"[{triad}]")
         for _, name, unit, v in (f for f in fields if f[0] == triad):
-            factor = units.parse(f"1 {unit}")
-            texts = [f'"{_number_text(_exact_number(float(x), factor))} {unit}"' for x in v]
+            si = registry.of_field(triad, name).si_unit
+            texts = [_exact_text(float(x), unit, si) for x in v]
             value = texts[0] if np.all(v == v[0]) else "[" + ", ".join(texts) + "]"
             lines.append(f"{name} = {value}")
         lines.append("")
@@ -172,6 +195,10 @@ def read_kalibr(path) -> tuple[IMUSpec, float | None]:
     return IMUSpec(gyro=SensorSpec(**fields["gyro"]), accel=SensorSpec(**fields["accel"])), rate_hz
 
 
+#: What a Kalibr file gets for a density the spec does not have (Kalibr refuses 0) [SI].
+KALIBR_FLOOR = 1e-12
+
+
 def write_kalibr(
     spec: IMUSpec,
     path,
@@ -208,6 +235,9 @@ def write_kalibr(
         if np.ptp(v) > 0:
             left.append(f"{key}: axes differ; the largest written")
         values[key] = math.sqrt(float(np.max(v)))
+        if values[key] <= 0:  # Kalibr refuses a density <= 0
+            values[key] = KALIBR_FLOOR
+            left.append(f"{key}: the spec has none; {KALIBR_FLOOR:g} written (Kalibr refuses 0)")
     for triad in ("gyro", "accel"):
         sensor = getattr(spec, triad)
         for field in ("bias", "scale_factor", "misalignment"):
@@ -312,7 +342,7 @@ def write_matlab(spec: IMUSpec, path) -> list[str]:
             "RandomWalk": vec(s.axes("rate_random_walk")),
             "BiasInstability": vec(s.axes("instability") / factor),
             "ConstantBias": vec(s.axes("bias")),
-            "AxesMisalignment": vec([_exact_number(x, 0.01) for x in s.axes("misalignment")]),
+            "AxesMisalignment": vec([_percent(x) for x in s.axes("misalignment")]),
             "NoiseType": "double-sided",
         }
         if triad == "gyro":

@@ -215,6 +215,41 @@ def test_imu_toml_round_trip_is_bit_for_bit(tmp_path):
     assert text.startswith("# from a test") and "deg/sqrt(h)" in text and "ug" in text
 
 
+def test_imu_toml_round_trips_bit_for_bit_whatever_the_value(tmp_path):
+    """Fitted values of every field, seeded: each reads back to the same float (a unit such
+    as deg/h/sqrt(h) reaches only some floats: those are written in SI; 1-2 ulp were lost
+    on ~8 % of the random walks and rate random walks)."""
+    rng = np.random.default_rng(7)
+    for k in range(60):
+        gyro = sensors.SensorSpec(
+            bias=rng.uniform(1e-8, 1e-5), instability=rng.uniform(1e-8, 1e-5),
+            correlation_time=rng.uniform(1.0, 1e4), random_walk=rng.uniform(1e-6, 1e-3),
+            rate_random_walk=rng.uniform(1e-8, 1e-5, 3),
+        )  # fmt: skip
+        accel = sensors.SensorSpec(
+            bias=rng.uniform(1e-5, 1e-2), random_walk=rng.uniform(1e-5, 1e-2),
+            rate_random_walk=rng.uniform(1e-7, 1e-3),
+        )  # fmt: skip
+        spec = sensors.IMUSpec(gyro=gyro, accel=accel)
+        p = tmp_path / f"imu{k}.toml"
+        formats.write_imu_toml(spec, p)
+        assert _same(spec, sensors.load_imu(p)) == [], p.read_text()
+
+
+def test_a_kalibr_file_never_holds_a_zero_density(tmp_path):
+    """Kalibr refuses a density <= 0: a spec without a rate random walk writes the floor
+    and says so (it wrote 0.0, which read_kalibr accepted and Kalibr does not)."""
+    spec = sensors.IMUSpec(gyro=sensors.SensorSpec(random_walk=1e-4),
+                           accel=sensors.SensorSpec(random_walk=1e-3))  # fmt: skip
+    p = tmp_path / "imu.yaml"
+    left = formats.write_kalibr(spec, p, rate_hz=100.0)
+    text = p.read_text()
+    assert "gyroscope_random_walk: 1.0e-12" in text and ": 0.0 " not in text
+    assert any("gyroscope_random_walk: the spec has none" in n for n in left)
+    back, _ = formats.read_kalibr(p)
+    assert back.gyro.rate_random_walk == formats.KALIBR_FLOOR
+
+
 def test_kalibr_round_trip_and_conversions(tmp_path):
     spec = sensors.IMUSpec(
         gyro=sensors.SensorSpec(random_walk=1.6968e-04, rate_random_walk=1.9393e-05),

@@ -17,9 +17,12 @@ rate ramp           R      R^2 tau^2 / 2                    tau=sqrt(2) rad/s^2
 ``c = (Q^2, N^2, B^2, K^2, R^2)``, so the fit is a weighted non-negative least squares on the
 known basis curves, each estimate weighted by its variance ``2 AVAR^2 / edf`` (chi-square),
 with the model's AVAR and the EDF of the model's dominant noise re-computed until the
-weights settle (iteratively re-weighted). Standard errors come from the inverse of the
-weighted normal matrix. The overlapping estimates at neighbouring taus are correlated, which
-this does not model; the coverage of the stated intervals is tested on simulated logs.
+weights settle (iteratively re-weighted). The overlapping estimates at neighbouring taus
+are correlated, and the weights model it (:mod:`.correlation`: the between-tau covariance
+of the estimates from the current model); where that reweighting does not settle the fit
+falls back to independent weights and says so (``NoiseFit.weighting``). Standard errors
+come from the inverse of the weighted normal matrix; the coverage of the stated intervals
+is tested on simulated logs.
 
 A term is *constrained* when the interval on its coefficient excludes zero; otherwise the
 fit states an upper bound only.
