@@ -36,7 +36,11 @@ MATLAB ``AccelerationBias`` (gyro)    (rad/s)/(m/s^2)       ``g_sensitivity``
   the bias instability): if you do, do it knowingly, on the spec (``dataclasses.replace``)
   before writing, so that the inflation is on record.
 - MATLAB's ``BiasInstability`` is read as the IEEE 952 flicker coefficient B and mapped to
-  the Gauss-Markov sigma by the peak match of :mod:`inspro.allan.fit` (sigma = 1.076 B),
+  the Gauss-Markov sigma by the peak match of :mod:`inspro.allan.fit` (sigma = 1.076 B);
+  written, it is the spec's sigma / 1.076: the B whose floor matches the Gauss-Markov
+  model's peak, not the B of an Allan fit (the spec holds the Gauss-Markov model, whose
+  sigma the fit chose to match the whole fitted N + B + K curve, so it may differ from the
+  fitted B by ~10 %),
   with the correlation time (and the sigma, for an exact read-back) kept in an ``"inspro"``
   table beside the two structures (MATLAB has no such fields); ``ConstantBias`` stands for the turn-on bias sigma; gyroparams has no
   scale factor field.
