@@ -173,6 +173,28 @@ def test_one_axis_a_constant_axis_a_wrong_rate_and_a_skipped_first_column(tmp_pa
     assert code == 0 and "axes gx" in out, err
 
 
+def test_a_rostopic_csv_with_nanosecond_stamps_and_a_text_column(tmp_path, log_rates):
+    """`rostopic echo -p` writes %time in ns and a text frame_id: 'ns' is a unit, the text
+    column is skipped with '-' (it failed the whole read), and read as data it is named."""
+    n = 2000
+    stamps = 1_700_000_000_000_000_000 + np.arange(n, dtype=np.int64) * 20_000_000  # 50 Hz
+    p = tmp_path / "imu.csv"
+    with open(p, "w") as fh:
+        fh.write("%time,field.header.frame_id,x,y,z\n")
+        for k in range(n):
+            g = log_rates[k, :3]
+            fh.write(f"{stamps[k]},imu_link,{float(g[0])!r},{float(g[1])!r},{float(g[2])!r}\n")
+    cols, unit_map = ["t", "-", "gx", "gy", "gz"], {"t": "ns", "gx": "rad/s", "gy": "rad/s",
+                                                    "gz": "rad/s"}  # fmt: skip
+    log = allan.read_log(p, columns=cols, units=unit_map)
+    # float64 holds an epoch in ns to 256 ns: the rate from the span, to 1e-8
+    assert log.rate_hz == pytest.approx(RATE, rel=1e-8) and log.axes == ("gx", "gy", "gz")
+    np.testing.assert_allclose(log.data, log_rates[:n, :3], rtol=1e-15, atol=0)
+    assert allan.parse_units("t=ns,gyro=rad/s", cols)["t"] == "ns"
+    with pytest.raises(ValueError, match="column 'frame' is not numbers"):
+        allan.read_log(p, columns=["t", "frame", "gx", "gy", "gz"], units=unit_map)
+
+
 # --- formats ---------------------------------------------------------------------------
 def _full_spec():
     g = sensors.IMUSpec.from_datasheet(

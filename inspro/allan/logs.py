@@ -95,7 +95,8 @@ def _positive(v: float, text) -> float:
 
 def parse_units(text: str | None, columns: list[str]) -> dict[str, str]:
     """``"deg/s,deg/s,deg/s,g,g,g"`` (one per data column) or ``"gyro=deg/s,accel=g"`` /
-    ``"gx=deg/s,..."`` into ``{column: unit}`` (``gyro`` / ``accel`` cover gx..gz / ax..az)."""
+    ``"gx=deg/s,..."`` into ``{column: unit}`` (``gyro`` / ``accel`` cover gx..gz / ax..az;
+    ``t=ns`` gives the time column's unit)."""
     if not text:
         return {}
     items = [s.strip() for s in text.split(",") if s.strip()]
@@ -111,13 +112,15 @@ def parse_units(text: str | None, columns: list[str]) -> dict[str, str]:
             )
         return dict(zip(data_cols, items, strict=True))
     out = {}
+    named_cols = [c for c in columns if c not in _SKIP]  # a time column's unit too (t=ns)
     for item in named:
         key, unit = (s.strip() for s in item.split("=", 1))
         targets = [
-            c for c in data_cols if c == key or (key in ("gyro", "accel") and c[:1] == key[0])
-        ]
+            c for c in named_cols
+            if c == key or (key in ("gyro", "accel") and c in data_cols and c[:1] == key[0])
+        ]  # fmt: skip
         if not targets:
-            raise ValueError(f"units={text!r}: {key!r} names no column of {', '.join(data_cols)}")
+            raise ValueError(f"units={text!r}: {key!r} names no column of {', '.join(named_cols)}")
         for c in targets:
             out[c] = unit
     return out
@@ -161,11 +164,37 @@ def _read_table(path: Path) -> tuple[np.ndarray, list[str] | None]:
             arr = np.loadtxt(
                 io.StringIO(text), delimiter=delim, skiprows=1 if header else 0, ndmin=2
             )
-    except ValueError as err:
-        raise ValueError(f"{path}: {err}") from None
+    except ValueError:
+        arr = _with_text_columns(text, delim, bool(header), path)
     if arr.size == 0:
         raise ValueError(f"{path}: no samples (the file is empty or only a header)")
     return arr, header
+
+
+def _with_text_columns(text: str, delim, header: bool, path) -> np.ndarray:
+    """The table of a CSV some of whose columns are text (a ROS ``frame_id``): their cells
+    NaN, to be skipped (a column read as data with text in it is refused by name)."""
+    rows = [line for line in text.splitlines()[1 if header else 0 :] if line.strip()]
+    cells = [line.split(delim) if delim else line.split() for line in rows]
+    width = len(cells[0]) if cells else 0
+    out = np.full((len(cells), width), np.nan)
+    for i, row in enumerate(cells):
+        if len(row) != width:
+            raise ValueError(f"{path}: row {i + 1} has {len(row)} cells, the first {width}")
+        for j, c in enumerate(row):
+            try:
+                out[i, j] = float(c)
+            except ValueError:
+                out[i, j] = np.inf  # text: a marker no number gives (inf is refused as data)
+    return out
+
+
+def _mean_interval(t: np.ndarray, median: float) -> float:
+    """The sample interval from the whole span over its count of intervals (gaps counted as
+    missing samples): a stamp's round-off (256 ns on an epoch in ns) averages out, where the
+    median interval keeps it."""
+    k = round(float(t[-1] - t[0]) / median)
+    return float(t[-1] - t[0]) / k if k > 0 else median
 
 
 def read_log(
@@ -214,6 +243,13 @@ def read_log(
     data_idx = [i for i, n in enumerate(names) if n not in _SKIP and i not in time_idx]
     if not data_idx:
         raise ValueError(f"{p}: no data column among {', '.join(names)}")
+    for i in (*time_idx, *data_idx):  # text (or inf) where numbers are read
+        bad = np.flatnonzero(np.isinf(table[:, i]))
+        if bad.size:
+            raise ValueError(
+                f"{p}: column {names[i]!r} is not numbers (row {int(bad[0]) + 1} of the data); "
+                "skip it with '-' in --columns"
+            )
     if len(set(names[i] for i in data_idx)) != len(data_idx):
         raise ValueError(f"{p}: column names repeat: {', '.join(names)}")
     n = table.shape[0]
@@ -226,7 +262,7 @@ def read_log(
         dt = np.diff(t)
         if not np.all(np.isfinite(t)) or np.any(dt <= 0):
             raise ValueError(f"{p}: the time column must increase at every sample")
-        step = 1.0 / rate_hz if rate_hz else float(np.median(dt))
+        step = 1.0 / rate_hz if rate_hz else _mean_interval(t, float(np.median(dt)))
         if rate_hz and abs(float(np.median(dt)) * rate_hz - 1.0) > 0.01:
             raise ValueError(
                 f"{p}: the rate {rate_hz:g} Hz disagrees with the time column (a sample every "
