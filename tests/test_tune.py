@@ -97,12 +97,11 @@ def test_a_tuned_filter_beats_the_given_and_the_inflated_one_and_stays_consisten
 
     scenario = Scenario(MISMATCHED, _wander(), initial=INIT)
     given = aided.FilterDesign(imu=MATCHED)  # constant biases, no scale factors
-    knobs = {
+    knobs = {  # four knobs (without the accelerometer's rate random walk: 18 s, not 30 s)
         "arw": (1e-6, 1e-2),  # the priors: the truth's instability adds to its bias variance
         "gyro_bias": (1e-7, 1e-3),
         "accel_bias": (1e-4, 1e-1),
         "gyro_rate_random_walk": (1e-9, 1e-4),  # the process noise that follows a drift
-        "accel_rate_random_walk": (1e-7, 1e-1),
     }
     t = aided.tune_filter(scenario, aided.Aiding([OUTAGE], given), knobs=knobs, time=120.0)
     assert t.converged, t.message
