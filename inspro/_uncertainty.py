@@ -29,7 +29,7 @@ def statistic_name(name, argument: str = "statistic", allowed=RADIAL_STATISTICS)
     """The one spelling (``"drms"``, ``"cep50"``, ``"r95"``) of a statistic given in any
     accepted one (``"R95"``, ``"95%"``, ``"DRMS"``, ``"1-sigma"``, ``"CEP50"``, any case);
     a ValueError naming ``argument`` otherwise (or for a statistic not in ``allowed``)."""
-    canon = _SPELLINGS.get(str(name).strip().lower()) if isinstance(name, str) else None
+    canon = _SPELLINGS.get(name.strip().lower()) if isinstance(name, str) else None
     if canon is None or canon not in allowed:
         eq = "=" if argument.isidentifier() else " = "  # an argument, or a file's key
         raise ValueError(

@@ -59,6 +59,7 @@ __all__ = [
     "grade_table",
     "radial_quantile",
     "sweep",
+    "trajectory_scenario",
     "trajectory_step",
 ]
 
@@ -364,12 +365,18 @@ def from_aided(run) -> Covariance:
     )  # fmt: skip
 
 
-def _on_trajectory(imu, t, trajectory, model, initial, vertical, earth) -> Covariance:
-    """The free-inertial covariance on a trajectory: the assembled run without aids."""
-    scenario = Scenario(
+def trajectory_scenario(imu, t, trajectory, model, initial, vertical, earth) -> Scenario:
+    """The :class:`inspro.Scenario` of the free-inertial front door on a trajectory: ``t`` a
+    uniform grid from 0 (its step the discretisation step, :func:`trajectory_step`)."""
+    return Scenario(
         imu, trajectory, duration=float(np.atleast_1d(t)[-1]), step=trajectory_step(t, model),
         initial=initial or InitialUncertainty(), vertical=vertical, earth=earth,
     )  # fmt: skip
+
+
+def _on_trajectory(imu, t, trajectory, model, initial, vertical, earth) -> Covariance:
+    """The free-inertial covariance on a trajectory: the assembled run without aids."""
+    scenario = trajectory_scenario(imu, t, trajectory, model, initial, vertical, earth)
     return from_aided(_assembly.solve(_assembly.prepare_run(scenario)))
 
 

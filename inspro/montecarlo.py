@@ -214,13 +214,9 @@ def _on_trajectory(key, imu, t, trajectory, n_samples, initial, sampler, chunk, 
                    meter, earth, model) -> MonteCarlo:  # fmt: skip
     """The Monte Carlo on a trajectory: each IMU step's exact transition and process noise
     (the aided analysis's, without aids), sampled step by step."""
-    step = covariance.trajectory_step(t, model)
     if not isinstance(sampler, str):
         raise ValueError("on a Trajectory the sampler must be 'normal' or 'uniform'")
-    scenario = Scenario(
-        imu, trajectory, duration=float(np.atleast_1d(t)[-1]), step=step,
-        initial=initial or covariance.InitialUncertainty(), vertical=vertical, earth=earth,
-    )  # fmt: skip
+    scenario = covariance.trajectory_scenario(imu, t, trajectory, model, initial, vertical, earth)
     run = _assembly.prepare_run(scenario)
     cov = covariance.from_aided(_assembly.solve(run))  # the run prepared once, for both
     flat = cov.t

@@ -175,7 +175,7 @@ _DATASHEET = {
         s.key: (s.field, s.dimension)
         for f in registry.FIELDS
         for s in _REGISTERED
-        if s[1:3] == (t, f)
+        if (s.triad, s.field) == (t, f)
     }
     for t in ("gyro", "accel")
 }

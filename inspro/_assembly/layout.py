@@ -13,21 +13,6 @@ from typing import NamedTuple
 
 from ..local_level.dynamics import STATE_INDEX
 
-__all__ = [
-    "ATTITUDE",
-    "BARO",
-    "HORIZONTAL",
-    "N_FULL",
-    "POSITION",
-    "POSITION_D",
-    "POSITION_E",
-    "POSITION_N",
-    "VELOCITY",
-    "VELOCITY_D",
-    "Layout",
-    "horizontal_variance",
-]
-
 #: The full navigation error vector: dr N E D [m], dv N E D [m/s], psi N E D [rad], and the
 #: baro loop's state; its length and named parts.
 N_FULL = 10

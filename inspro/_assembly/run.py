@@ -299,11 +299,10 @@ def run_bytes(steps: int, groups: int, n_nav: int, m: int) -> float:
     return (steps + 1) * 8.0 * (2.5 * (groups + 1) * n_nav**2 + 2.0 * m**2 + 200.0)
 
 
-def _check_memory(scenario: Scenario, truth, measurements) -> None:
-    """Refuse, before anything is allocated, a run that would not fit in memory."""
-    states = [st for mz in measurements for st in mz.aid_states(scenario.earth)]
-    groups = len(truth.groups) + len({st.label for st in states}) + len(measurements)
-    need = run_bytes(scenario.steps, groups, truth.n_nav, truth.n_nav + 6 + len(states))
+def _check_memory(scenario: Scenario, groups: int, lay: Layout) -> None:
+    """Refuse, before anything is allocated, a run of ``groups`` source groups that would
+    not fit in memory."""
+    need = run_bytes(scenario.steps, groups, lay.n_nav, lay.m)
     have = _checks.available_memory()
     if need > have:
         raise ValueError(
@@ -325,12 +324,13 @@ def prepare_run(scenario: Scenario, measurements: tuple = (), assumed=None) -> P
     measurements = tuple(measurements)
     init = scenario.initial
     truth = local_level.augmented_model(imu, init, vertical, earth)
-    _check_memory(scenario, truth, measurements)
+    aid = [st for mz in measurements for st in mz.aid_states(earth)]
+    lay = Layout(vertical, len(truth.sensors), len(aid))
+    labels = dict.fromkeys(st.label for st in aid)  # the aids' own error states, a group each
+    _check_memory(scenario, len(truth.groups) + len(labels) + len(measurements), lay)
     t = scenario.times
     f_imu = getattr(assumed, "imu", None) or imu
     f_init = getattr(assumed, "initial", None) or init
-    aid = [st for mz in measurements for st in mz.aid_states(earth)]
-    lay = Layout(vertical, len(truth.sensors), len(aid))
     n_nav, n, m = lay.n_nav, lay.n, lay.m
     # --- groups: the truth's, then one per aid's measurement noise
     sig_true = [mz.sigmas(vertical) for mz in measurements]
@@ -343,7 +343,7 @@ def prepare_run(scenario: Scenario, measurements: tuple = (), assumed=None) -> P
     ]
     r_rows = sum(len(s) for s in sig_true)
     groups = [(name, _padded(grp, n)) for name, grp in truth.groups.items()]
-    for label in dict.fromkeys(st.label for st in aid):  # the aids' own error states
+    for label in labels:
         p0_a, qc_a = np.zeros((n, n)), np.zeros((n, n))
         for k, st in enumerate(aid):
             if st.label == label:

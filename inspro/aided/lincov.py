@@ -180,7 +180,7 @@ class AidedCovariance:
         return float(self.t[idx[0]] - outage.start) if idx.size else math.inf
 
 
-# --- the model of one step ------------------------------------------------------------------
+# --- the analysis ---------------------------------------------------------------------------
 
 
 def aided_covariance(

@@ -262,12 +262,12 @@ def read_log(
         dt = np.diff(t)
         if not np.all(np.isfinite(t)) or np.any(dt <= 0):
             raise ValueError(f"{p}: the time column must increase at every sample")
-        step = 1.0 / rate_hz if rate_hz else _mean_interval(t, float(np.median(dt)))
-        if rate_hz and abs(float(np.median(dt)) * rate_hz - 1.0) > 0.01:
+        median = float(np.median(dt))
+        step = 1.0 / rate_hz if rate_hz else _mean_interval(t, median)
+        if rate_hz and abs(median * rate_hz - 1.0) > 0.01:
             raise ValueError(
                 f"{p}: the rate {rate_hz:g} Hz disagrees with the time column (a sample every "
-                f"{float(np.median(dt)):g} s: {1.0 / float(np.median(dt)):.6g} Hz); drop the "
-                "rate or correct it"
+                f"{median:g} s: {1.0 / median:.6g} Hz); drop the rate or correct it"
             )
         index = np.round((t - t[0]) / step).astype(np.int64)
         if np.any(np.diff(index) < 1):

@@ -149,9 +149,12 @@ class Allocator:
     def _setup_model(self, model, requirement, sources) -> None:
         """Take the forward model's rows at its constraint grid (:mod:`.forward`)."""
         self._model = model
-        self.mission = getattr(model, "mission", None)
-        self.requirement_statistical = requirement.k is not None
         self._setup(model.grid_times, model.grid_rows, requirement, sources, radial=model.radial)
+
+    @property
+    def mission(self) -> Mission | None:
+        """The :class:`Mission` (None for an allocator built from sensitivities)."""
+        return getattr(self._model, "mission", None)
 
     @property
     def differentiable(self) -> bool:

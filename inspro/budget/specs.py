@@ -187,9 +187,11 @@ class Mission:
 #: the covariance analysis): name -> (triad, SensorSpec field, dimension, covariance group),
 #: the noise entries of the aided budget's table.
 NOISE_SOURCES = {
-    name: (s.triad, s.field, s.dimension, s.label)
-    for name in ("arw", "vrw", "gyro_instability", "accel_instability", "gyro_rrw", "accel_rrw")
-    for s in [registry.by_key(name)]
+    s.key: (s.triad, s.field, s.dimension, s.label)
+    for s in map(
+        registry.by_key,
+        ("arw", "vrw", "gyro_instability", "accel_instability", "gyro_rrw", "accel_rrw"),
+    )
 }
 
 #: The datasheet unit of every spec a budget prints: the single-channel sources, the IMU
