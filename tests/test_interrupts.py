@@ -21,11 +21,11 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize(("delay", "argv"), CASES, ids=[f"{a[0]} at {d} s" for d, a in CASES])
-def test_ctrl_c_is_one_line_status_130_and_no_partial_file(delay, argv, tmp_path):
-    assert INSPRO.exists(), INSPRO
+def _interrupted(command: list, delay: float, tmp_path) -> None:
+    """Run ``command`` with a plot into ``tmp_path``, send SIGINT after ``delay`` s: one
+    line on stderr, status 130, no traceback, nothing written."""
     proc = subprocess.Popen(
-        [str(INSPRO), *argv, "--plot", str(tmp_path / "out.png")], stdout=subprocess.PIPE,
+        [*command, "--plot", str(tmp_path / "out.png")], stdout=subprocess.PIPE,
         stderr=subprocess.PIPE, text=True, cwd=tmp_path,
     )  # fmt: skip
     time.sleep(delay)
@@ -39,21 +39,16 @@ def test_ctrl_c_is_one_line_status_130_and_no_partial_file(delay, argv, tmp_path
     assert list(tmp_path.iterdir()) == []  # neither the plot nor a temporary
 
 
+@pytest.mark.parametrize(("delay", "argv"), CASES, ids=[f"{a[0]} at {d} s" for d, a in CASES])
+def test_ctrl_c_is_one_line_status_130_and_no_partial_file(delay, argv, tmp_path):
+    assert INSPRO.exists(), INSPRO
+    _interrupted([str(INSPRO), *argv], delay, tmp_path)
+
+
 @pytest.mark.parametrize("delay", [0.5, 3.0])
 def test_python_m_inspro_cli_is_interrupted_the_same_way(delay, tmp_path):
     """``python -m inspro.cli`` too: at 0.5 s the libraries are loading (it printed
     'Exception ignored ... KeyboardInterrupt', the run went on and exited 0), at 3 s the
     command runs."""
     argv = ["budget", str(ROOT / "examples" / "ship-24h.toml"), "--pareto", "300"]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "inspro.cli", *argv, "--plot", str(tmp_path / "out.png")],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
-    )  # fmt: skip
-    time.sleep(delay)
-    assert proc.poll() is None, "the command ended before it could be interrupted"
-    proc.send_signal(signal.SIGINT)
-    _out, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, (proc.returncode, err[-2000:])
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].endswith("interrupted"), lines
-    assert list(tmp_path.iterdir()) == []
+    _interrupted([sys.executable, "-m", "inspro.cli", *argv], delay, tmp_path)
