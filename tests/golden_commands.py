@@ -27,7 +27,7 @@ README_COMMANDS = [
     "inspro drift --json",
     "inspro covariance --imu examples/imu-navigation.toml --duration 8h --plot budget.png",
     'inspro covariance --grade tactical --arw "0.1 deg/sqrt(h)" --json',
-    "inspro montecarlo --imu examples/imu-mems.toml --duration 10min --step 1s --samples 20000",
+    "inspro montecarlo --imu examples/imu-mems.toml --duration 10min --step 1s --samples 5000",
     "inspro budget",
     "inspro budget examples/cruise-4h.toml --json",
     "inspro budget --latitude 0,45,75 --model single-channel,local-level",

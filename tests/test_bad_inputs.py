@@ -176,6 +176,23 @@ ROWS = [
     ("a 180 deg heading prior", ["aided", "{m}"],
      {"m": MISSION + '[initial]\nattitude = ["1 mrad", "1 mrad", "180 deg"]\n'},
      0, "inspro aided: warning: an attitude error of 180 deg exceeds 5 deg"),
+    ("a weave without its period", ["aided", "{m}"],
+     {"m": MISSION.replace('latitude = "45 deg"', 'latitude = "45 deg"\nlegs = [{duration = "5 min", weave = "5 deg"}]')},
+     2, "trajectory.legs[0]: a weave needs both 'weave' (amplitude) and 'weave_period'"),
+    ("a weave past 90 deg", ["aided", "{m}"],
+     {"m": MISSION.replace('latitude = "45 deg"', 'latitude = "45 deg"\nlegs = [{duration = "5 min", weave = "100 deg", weave_period = "1 min"}]')},
+     2, "legs[0] has weave 1.745329"),
+    ("a sampled weave", ["aided", "{m}"],
+     {"m": MISSION.replace('latitude = "45 deg"', 'latitude = "45 deg"\nsamples_per_second = 10\nlegs = [{duration = "5 min", weave = "5 deg", weave_period = "1 min"}]')},
+     2, "samples_per_second samples level legs without weaves only"),
+    ("a design objective that is no state", ["design", "{m}"],
+     {"m": MISSION.replace('latitude = "45 deg"', 'latitude = "45 deg"\nlegs = [{duration = "5 min", speed = "10 m/s"}]')
+      + '[design]\nstatistic = "roll"\nfree = [{leg = 1, field = "turn", lower = "-1 rad", upper = "1 rad"}]\n'},
+     2, "[design].statistic = 'roll'; expected R95, DRMS, CEP50 (horizontal position) or a state: heading, gyro x bias"),
+    ("a weave bound past 90 deg", ["design", "{m}"],
+     {"m": MISSION.replace('latitude = "45 deg"', 'latitude = "45 deg"\nlegs = [{duration = "5 min", speed = "10 m/s"}]')
+      + '[design]\nfree = [{leg = 1, field = "weave", lower = "0 deg", upper = "120 deg"}]\n'},
+     2, "a weave's amplitude lies within +-pi/2 (90 deg)"),
     # --- the Earth: a sphere's constants and the ellipsoid are one choice or the other
     ("earth rate with the ellipsoid", ["drift", "--model", "local-level", "--earth", "wgs84-ellipsoid", "--earth-rate", "7e-5 rad/s"],
      {}, 2, "--earth-rate sets a sphere; give one or the other"),

@@ -281,3 +281,78 @@ def test_the_toml_writer_reads_back_equal(path):
 
     raw = tomllib.loads(path.read_text())
     assert tomllib.loads(dump_toml(raw)) == raw
+
+
+SURVEY = """
+[mission]
+step = "2 s"
+[trajectory]
+latitude = "48 deg"
+speed = "50 m/s"
+legs = [{duration = "40 s"}, {duration = "80 s", weave = "2 deg", weave_period = "40 s"}]
+[imu]
+grade = "tactical"
+[initial]
+attitude = ["1 mrad", "1 mrad", "10 deg"]
+velocity = "0.2 m/s"
+position = "3 m"
+[[aid]]
+type = "gnss-position"
+sigma = "2 m"
+rate = "0.5 Hz"
+[[aid]]
+type = "gnss-velocity"
+sigma = "0.1 m/s"
+rate = "0.5 Hz"
+[design]
+statistic = "heading"
+starts = 1
+free = [{leg = 2, field = "weave", lower = "0 deg", upper = "60 deg"},
+        {leg = 2, field = "weave_period", lower = "20 s", upper = "80 s"}]
+limits = {lateral_acceleration = "3 m/s^2"}
+"""
+
+
+def test_an_s_turn_makes_the_heading_observable_up_to_its_lateral_acceleration(tmp_path, capsys):
+    """An aircraft flying straight and level at constant speed senses -g only: a heading
+    error does not show in the GNSS position or velocity (10 deg known, 0.73 deg after two
+    minutes with a 2 deg weave). Weaving, its lateral acceleration a = v A (2 pi / P)
+    cos(...) turns the heading error into a velocity error psi_D a that GNSS sees, so the
+    larger a, the faster the heading is learnt: the design weaves as hard as the 3 m/s^2
+    limit allows (v A 2 pi / P = 3 m/s^2 at the design, the limit active with a negative
+    price) and the heading sigma falls more than 10x. The written mission gives the
+    design's heading sigma through the whole run (1e-9), and the design's gradient is the
+    central difference of the objective."""
+    from inspro.aided.gradient import objective_series
+    from inspro.aided.mission import load_mission
+
+    path = tmp_path / "survey.toml"
+    path.write_text(SURVEY)
+    out, csv = tmp_path / "designed.toml", tmp_path / "d.csv"
+    code, js, _ = _cli(capsys, "design", str(path), "--out", str(out), "--csv", str(csv),
+                       "--json")  # fmt: skip
+    result = json.loads(js)
+    assert code == 0 and result["converged"] and result["method"] == "SLSQP"
+    before, after = result["objective_before_rad"], result["objective_after_rad"]
+    assert before == pytest.approx(np.radians(0.7334), rel=1e-3)  # nearly unseen
+    assert after < 0.1 * before
+    amplitude, period = (np.radians(result["free"][0]["after"]), result["free"][1]["after"])
+    assert 50.0 * amplitude * 2 * np.pi / period == pytest.approx(3.0, rel=1e-6)
+    assert result["active_bounds"] == []
+    [limit] = result["active_limits"]
+    assert limit["limit"].startswith("lateral_acceleration (+) of leg 2")
+    assert limit["shadow_price_rad_per_si_unit"] < 0
+    assert csv.read_text().startswith("time_s,heading_before_rad,heading_after_rad")
+    mission = load_mission(out)
+    designed = aided.aided_covariance(mission.scenario, mission.aiding)
+    series = objective_series(designed, "heading")
+    assert series[-1] == pytest.approx(after, rel=1e-9)
+    # the gradient of the objective at the design, against central differences
+    d = aided.manoeuvre.design_mission(*aided.manoeuvre.load_design(path))
+    heading = aided.motion_statistic(mission.scenario, mission.aiding, statistic="heading")
+    legs = d.legs
+    for i, (field, h) in enumerate((("weave", 1e-5), ("weave_period", 1e-3))):
+        moved = [dataclasses.replace(legs, **{field: getattr(legs, field).at[1].add(s * h)})
+                 for s in (1, -1)]  # fmt: skip
+        fd = (float(heading(moved[0])) - float(heading(moved[1]))) / (2 * h)
+        assert d.gradient[i] == pytest.approx(fd, rel=1e-5)

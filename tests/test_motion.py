@@ -31,19 +31,22 @@ START = dict(speed=3.0, heading=0.4, altitude=120.0, longitude=0.2)
 def _reference(latitude, legs, t, earth, speed, heading, altitude, longitude):
     """Latitude, longitude and altitude by integrating dlat = v_N / (R_N + h) dt,
     dlon = v_E / ((R_E + h) cos lat) dt, dh = c dt with a fine classical RK4 on the legs'
-    own definition (speed ramps, uniform turns and climbs), written here independently."""
+    own definition (speed ramps, uniform turns and climbs, a weave A sin(2 pi s / P) added
+    to the heading), written here independently."""
 
     def rates_at(tt, y, mid):  # the leg is the one that holds the step's middle ``mid``
         t0, v0, psi0 = 0.0, speed, heading
-        for k, (d, v_end, turn, *climb) in enumerate(legs):
+        for k, (d, v_end, turn, *more) in enumerate(legs):
             v1 = v0 if v_end is None else v_end
+            climb, weave, period = (*more, *(0.0, 0.0, 1.0)[len(more) :])
             if mid < t0 + d or k == len(legs) - 1:
                 s = tt - t0
                 v = v0 + (v1 - v0) * s / d
-                psi = psi0 + turn * s / d
-                c = climb[0] / d if climb else 0.0
+                psi = psi0 + turn * s / d + weave * math.sin(2 * math.pi * s / period)
+                c = climb / d
                 break
-            t0, v0, psi0 = t0 + d, v1, psi0 + turn
+            t0, v0 = t0 + d, v1
+            psi0 += turn + weave * math.sin(2 * math.pi * d / period)
         rn, re = (float(x) for x in earth.radii(y[0], y[2]))
         return np.array([v * math.cos(psi) / rn, v * math.sin(psi) / (re * math.cos(y[0])), c])
 
@@ -79,6 +82,44 @@ def test_the_position_is_the_integral_of_the_velocity(earth):
     # the error dynamics do not depend on it)
     assert np.max(np.abs(np.asarray(env["lon"]) - ref[:, 1])) < 2e-8
     assert np.max(np.abs(np.asarray(env["alt"]) - ref[:, 2])) < 1e-9  # m
+
+
+# S-turns: a weave on a straight leg (a whole number of periods), one on a slowing turn that
+# ends mid-period, and the widest amplitude the closed form takes (90 deg).
+WEAVES = [
+    (30.0, 12.0, 0.0, 0.0, 0.3, 10.0),
+    (25.0, 6.0, 0.8, 0.0, 0.5, 7.3),
+    (20.0, None, 0.0, 0.0, math.pi / 2, 20.0),
+    (10.0, None, 0.0),
+]
+
+
+def test_a_weave_is_the_integral_of_its_velocity_and_the_heading_weaves():
+    """The Jacobi-Anger closed form of a weave against the RK4 integral of its definition
+    (a 90 deg amplitude too), and the heading A sin(2 pi s / P) about the leg's."""
+    m = Legs.build(0.7, WEAVES, speed=8.0, heading=0.2)
+    t = np.array([4.0, 17.5, 30.0, 41.0, 55.0, 63.0, 75.0, 85.0])
+    env = m.environment(t, SPHERE)
+    ref = _reference(0.7, WEAVES, t, SPHERE, 8.0, 0.2, 0.0, 0.0)
+    assert np.max(np.abs(np.asarray(env["lat"]) - ref[:, 0])) < 1e-14  # rad: 6e-8 m
+    assert np.max(np.abs(np.asarray(env["lon"]) - ref[:, 1])) < 2e-8  # first order, as above
+    psi = np.asarray(env["euler"])[:, 2]
+    assert psi[0] == pytest.approx(0.2 + 0.3 * math.sin(2 * math.pi * 4.0 / 10.0), abs=1e-15)
+    # the slowing weaving turn ends mid-period: the third leg starts where it left the heading
+    start3 = 0.2 + 0.8 + 0.5 * math.sin(2 * math.pi * 25.0 / 7.3)
+    assert psi[5] == pytest.approx(start3 + math.pi / 2 * math.sin(2 * math.pi * 8.0 / 20.0))
+    # coordinated: no lateral force in body axes while weaving, on a non-rotating flat Earth
+    flat = Earth(radius=1e13, rate=0.0)
+    e = m.environment(t, flat)
+    f_body = np.einsum("kji,kj->ki", np.asarray(dcm(e["euler"])), np.asarray(e["force"]))
+    np.testing.assert_allclose(f_body[:, 1], 0.0, atol=1e-9)
+    # the turn rate is the derivative of the attitude (central differences inside the legs:
+    # the bank changes at once where a leg's turn rate does)
+    t, h = np.array([4.0, 17.5, 41.0, 63.0, 80.0]), 1e-4
+    c = lambda tt: np.asarray(dcm(m.environment(tt, WGS84)["euler"]))  # noqa: E731
+    w = np.einsum("kij,klj->kil", (c(t + h) - c(t - h)) / (2 * h), c(t))
+    fd = np.stack([w[:, 2, 1], w[:, 0, 2], w[:, 1, 0]], -1)
+    np.testing.assert_allclose(m.turn_rate(t, WGS84), fd, atol=1e-8)
 
 
 def test_a_coordinated_turn_has_no_lateral_force_and_the_gyros_sense_the_turn():
@@ -144,7 +185,10 @@ def drive_statistic():
     )
     gnss = aided.GNSSPosition(sigma=2.0, rate=1.0, outages=[(60.0, 90.0)])
     kw = dict(measurements=[gnss], initial=aided.InitialUncertainty(attitude=1e-2), duration=90.0)
-    drive = Legs.build(0.7, [(30.0, 10.0, 0.3), (30.0, None, 0.5, 20.0), (31.0, None, 0.0)])
+    # a weaving turn, a climbing turn, a straight leg into the outage
+    drive = Legs.build(
+        0.7, [(30.0, 10.0, 0.3, 0.0, 0.2, 12.0), (30.0, None, 0.5, 20.0), (31.0, None, 0.0)]
+    )
     return imu, kw, drive, aided.motion_statistic(imu, drive, **kw)
 
 
@@ -170,10 +214,12 @@ def test_the_gradient_with_respect_to_the_legs_matches_finite_differences(drive_
         return (at(1) - at(-1)) / (2 * h)
 
     for field, j, h in (("turn", 0, 1e-4), ("turn", 1, 1e-4), ("end_speed", 0, 1e-3),
-                        ("duration", 0, 1e-3), ("climb", 1, 1e-2)):  # fmt: skip
+                        ("duration", 0, 1e-3), ("climb", 1, 1e-2), ("weave", 0, 1e-4),
+                        ("weave_period", 0, 1e-3)):  # fmt: skip
         d = float(getattr(grad, field)[j])
         assert d == pytest.approx(fd(field, j, h), rel=2e-5, abs=1e-9), (field, j)
     assert abs(float(grad.turn[0])) > 0.1  # the turn before the outage matters
+    assert abs(float(grad.weave[0])) > 0.1  # and so does the weave on it
 
 
 def test_bad_motions_are_refused_with_the_argument_named(drive_statistic):
@@ -186,6 +232,10 @@ def test_bad_motions_are_refused_with_the_argument_named(drive_statistic):
         Legs.build(0.7, [])
     with pytest.raises(ValueError, match=r"legs\[0\].*expected \(duration"):
         Legs.build(0.7, [(10.0, 1.0)])
+    with pytest.raises(ValueError, match=r"legs\[0\] has weave 2.*within \+-pi/2"):
+        Legs.build(0.7, [(10.0, 1.0, 0.0, 0.0, 2.0, 5.0)])
+    with pytest.raises(ValueError, match=r"legs\[0\] has weave period 0.0 s"):
+        Legs.build(0.7, [(10.0, 1.0, 0.0, 0.0, 0.1, 0.0)])
     with pytest.raises(ValueError, match="leave the motion"):
         drive.sample(np.array([95.0]))
     with pytest.raises(ValueError, match="a Legs of 3 legs"):

@@ -30,7 +30,47 @@ from ..sensors import IMUSpec
 from . import lincov
 from .aiding import Aiding, scenario_and_aiding
 
-__all__ = ["MotionStatistic", "motion_statistic"]
+__all__ = ["STATES", "MotionStatistic", "motion_statistic", "objective_name", "objective_series"]
+
+#: The state sigmas an objective may be instead of a horizontal statistic, and their SI
+#: units: the true 1-sigma error of the heading and of the filter's bias estimates.
+STATES = {
+    "heading": "rad",
+    **{f"gyro {a} bias": "rad/s" for a in "xyz"},
+    **{f"accel {a} bias": "m/s^2" for a in "xyz"},
+}
+
+
+def objective_name(name, argument: str = "statistic") -> str:
+    """The one spelling of an objective: a horizontal statistic (``"drms"``, ``"cep50"``,
+    ``"r95"``, as :func:`inspro._uncertainty.statistic_name` accepts them) or a state of
+    :data:`STATES` (``"heading"``, ``"gyro z bias"``; ``_`` or ``-`` for spaces, any case);
+    a ValueError naming ``argument`` otherwise."""
+    if isinstance(name, str):
+        state = " ".join(name.strip().lower().replace("_", " ").replace("-", " ").split())
+        if state in STATES:
+            return state
+    try:
+        return statistic_name(name, argument)
+    except ValueError:
+        eq = "=" if argument.isidentifier() else " = "
+        raise ValueError(
+            f"{argument}{eq}{name!r}; expected R95, DRMS, CEP50 (horizontal position) or a "
+            f"state: {', '.join(STATES)}"
+        ) from None
+
+
+def objective_series(covariance, statistic: str) -> np.ndarray:
+    """(T,) the objective ``statistic`` (:func:`objective_name`) through a run, from its
+    :class:`inspro.aided.AidedCovariance`: the horizontal statistic [m] or the state's true
+    1-sigma (:data:`STATES` units)."""
+    statistic = objective_name(statistic)
+    if statistic not in STATES:
+        return np.asarray(getattr(covariance, statistic))
+    if statistic == "heading":
+        j = covariance.outputs.index("psi_D")
+        return np.sqrt(np.maximum(np.asarray(covariance.P[:, j, j]), 0.0))
+    return np.asarray(covariance.bias_sigma[:, list(STATES).index(statistic) - 1])
 
 
 def motion_statistic(
@@ -44,7 +84,9 @@ def motion_statistic(
     **front_door,
 ) -> MotionStatistic:
     """The function motion -> ``statistic`` [m] of the true horizontal error at ``time`` [s]
-    (default: the end) of ``(scenario, aiding)``, whose motion is a :class:`Legs` (or the
+    (default: the end) of ``(scenario, aiding)``, or the true 1-sigma of a state
+    (``statistic`` one of :data:`STATES`: the heading [rad], a gyro [rad/s] or accelerometer
+    [m/s^2] bias estimate; :func:`objective_name`), whose motion is a :class:`Legs` (or the
     keyword front door of :func:`inspro.aided.aided_covariance`); jit-compiled, differentiable (``jax.grad`` gives a :class:`Legs` of derivatives;
     :meth:`MotionStatistic.value_and_grad` both at once).
 
@@ -58,14 +100,17 @@ def motion_statistic(
     at ``time``: the filter is causal, so the steps after it cannot change the statistic.
 
     Examples:
-        >>> import jax, math
+        ``jax.grad(r95)`` gives the gradient alone; here both at once (the design's program:
+        :func:`inspro.aided.design_motion`'s example runs the same):
+
         >>> from inspro import aided, sensors
         >>> from inspro.local_level import Legs
-        >>> imu = sensors.IMUSpec.from_datasheet(gyro_bias="10 deg/h", accel_bias="1 mg")
-        >>> gnss = aided.GNSSPosition(sigma=2.0, rate=1.0, outages=[(60.0, 90.0)])
+        >>> imu = sensors.IMUSpec.from_datasheet(gyro_bias="1 deg/h", accel_bias="0.3 mg")
+        >>> gnss = aided.GNSSPosition(sigma=1.0, rate=1.0, outages=[(60.0, 90.0)])
         >>> drive = Legs.build(0.7, [(30.0, 10.0, 0.0), (30.0, None, 0.0), (30.0, None, 0.0)])
-        >>> r95 = aided.motion_statistic(imu, drive, measurements=[gnss])
-        >>> d = jax.grad(r95)(drive)        # d R95 / d each leg's turn [m/rad], ...
+        >>> r95 = aided.motion_statistic(imu, drive, measurements=[gnss],
+        ...                              initial=aided.InitialUncertainty(attitude=(1e-3, 1e-3, 0.1)))
+        >>> value, d = r95.value_and_grad(drive)  # R95 [m]; d R95 / d each leg's turn [m/rad], ...
         >>> d.turn.shape
         (3,)
     """
@@ -76,7 +121,7 @@ def motion_statistic(
             f"motion must be an inspro.local_level.Legs (a closed-form path), got "
             f"{type(motion).__name__}: a sampled Trajectory cannot be differentiated"
         )
-    statistic = statistic_name(statistic)
+    statistic = objective_name(statistic)
     if over not in _OVER:
         raise ValueError(f"over={over!r}; expected one of {', '.join(_OVER)}")
     spans = list(aiding.outages)
@@ -89,19 +134,37 @@ def motion_statistic(
     run = _assembly.merged(lincov.prepare_run(scenario, aiding))
     spec = run.spec._replace(constant=False)  # the motion varies, even from rest
     ks, reduce = statistic_indices(run.t, spans, over, run.step)
-    dn = run.d[run.layout.nav]
-    dh = dn[run.layout.horizontal]
-    unscale = jnp.asarray(1.0 / (dh[:, None] * dh[None, :]), DTYPE)
+    state, unscale = _objective_scale(run, statistic)
     fixed = (jnp.asarray(run.t, DTYPE), scenario.earth, run.xs[3], run.arrays, unscale)
-    return MotionStatistic(spec, run.n_nav, ks, reduce, statistic, fixed, motion.duration.shape[0])
+    return MotionStatistic(
+        spec, run.n_nav, ks, reduce, statistic, state, fixed, motion.duration.shape[0]
+    )
+
+
+def _objective_scale(run, statistic: str):
+    """(where the objective's variance is: None for the horizontal position, ("nav", j) for
+    the navigation state j, ("filter", j) for the filter's state j; what undoes its
+    scaling)."""
+    lay = run.layout
+    dn = run.d[lay.nav]
+    if statistic not in STATES:
+        dh = dn[lay.horizontal]
+        return None, jnp.asarray(1.0 / (dh[:, None] * dh[None, :]), DTYPE)
+    if statistic == "heading":
+        j = lay.nav_index.index(_assembly.ATTITUDE.start + 2)
+        return ("nav", j), jnp.asarray(1.0 / dn[j] ** 2, DTYPE)
+    j = lay.biases.start + list(STATES).index(statistic) - 1
+    return ("filter", j), jnp.asarray(1.0 / run.d_f[j] ** 2, DTYPE)
 
 
 class MotionStatistic:
     """motion -> the statistic [m] (:func:`motion_statistic`); one compiled program per
     structure, shared by every statistic of the same shapes."""
 
-    def __init__(self, spec, n_nav, ks, reduce, statistic: str, fixed: tuple, n_legs: int):
-        self._static = dict(spec=spec, n_nav=n_nav, ks=ks, reduce=reduce, statistic=statistic)
+    def __init__(self, spec, n_nav, ks, reduce, statistic, state, fixed: tuple, n_legs: int):
+        self._static = dict(
+            spec=spec, n_nav=n_nav, ks=ks, reduce=reduce, statistic=statistic, state=state
+        )
         self._fixed, self._n_legs = fixed, n_legs
 
     def _check(self, m) -> None:
@@ -119,10 +182,16 @@ class MotionStatistic:
         return _value_and_grad_jit(m, *self._fixed, **self._static)
 
 
-def _value(m, t, earth, masks, arrays, unscale, *, spec, n_nav, ks, reduce, statistic):
+def _value(m, t, earth, masks, arrays, unscale, *, spec, n_nav, ks, reduce, statistic, state):
     env, end, omega = step_environment(m, t, earth)
-    true = _assembly.run_steps(spec, (env, end, omega, masks), arrays, n_nav, remat=True)[0]
-    return reduced_statistic(true, ks, unscale, statistic, reduce)
+    true, _filt, diag, _diag_f, _k = _assembly.run_steps(
+        spec, (env, end, omega, masks), arrays, n_nav, remat=True
+    )
+    if state is None:
+        return reduced_statistic(true, ks, unscale, statistic, reduce)
+    kind, j = state
+    var = true[jnp.asarray(ks)].sum(axis=1)[:, j, j] if kind == "nav" else diag[jnp.asarray(ks), j]
+    return _reduce(jnp.sqrt(var * unscale), reduce)
 
 
 def reduced_statistic(true, ks, unscale, statistic: str, reduce: str):
@@ -136,6 +205,10 @@ def reduced_statistic(true, ks, unscale, statistic: str, reduce: str):
         values = jnp.sqrt(_assembly.horizontal_variance(p))
     else:
         values = radial_quantile(p, 0.5 if statistic == "cep50" else 0.95)
+    return _reduce(values, reduce)
+
+
+def _reduce(values, reduce: str):
     if reduce == "rms":
         return jnp.sqrt(jnp.mean(values**2))
     return jnp.max(values)
@@ -163,7 +236,7 @@ def statistic_indices(t: np.ndarray, spans: list, over: str, step: float) -> tup
 
 
 _OVER = ("end", "rms", "worst")
-_STATIC = ("spec", "n_nav", "ks", "reduce", "statistic")
+_STATIC = ("spec", "n_nav", "ks", "reduce", "statistic", "state")
 _value_jit = jax.jit(_value, static_argnames=_STATIC)
 _value_and_grad_jit = jax.jit(jax.value_and_grad(_value), static_argnames=_STATIC)
 

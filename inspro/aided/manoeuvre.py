@@ -30,19 +30,25 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._config import DTYPE
-from .._uncertainty import statistic_name
 from ..local_level import Legs
 from ..progress import as_meter
 from ..scenario import Scenario
 from ..sensors import IMUSpec
 from .aiding import Aiding, scenario_and_aiding
-from .gradient import motion_statistic
+from .gradient import STATES, motion_statistic, objective_name, objective_series
 from .lincov import AidedCovariance, aided_covariance
 
 __all__ = ["FREE_FIELDS", "LIMITS", "MotionDesign", "design_motion"]
 
 #: The leg fields a design may free, and their units.
-FREE_FIELDS = {"duration": "s", "end_speed": "m/s", "turn": "rad", "climb": "m"}
+FREE_FIELDS = {
+    "duration": "s",
+    "end_speed": "m/s",
+    "turn": "rad",
+    "climb": "m",
+    "weave": "rad",
+    "weave_period": "s",
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,15 +61,16 @@ class MotionDesign:
         before, after: (n,) their values in the given and the designed legs.
         legs: the designed :class:`~inspro.local_level.Legs` (the given ones if nothing
             converged); given: the legs as given.
-        objective_before, objective_after: the statistic [m] at ``time``.
-        statistic, time, over: what was minimised, up to when [s], and how
-            (:func:`motion_statistic`).
-        gradient: (n,) d objective / d parameter at the design [m per unit].
+        objective_before, objective_after: the statistic at ``time`` [:attr:`unit`].
+        statistic, time, over: what was minimised (a horizontal statistic or a state of
+            :data:`STATES`), up to when [s], and how (:func:`motion_statistic`).
+        gradient: (n,) d objective / d parameter at the design [unit per parameter unit].
         active: ``((name, "lower" | "upper" | "limit", shadow price), ...)`` the bounds and
-            limits the design presses on; the shadow price is d objective / d bound [m per
-            unit]: positive on a lower bound, negative on an upper one and on a limit
+            limits the design presses on; the shadow price is d objective / d bound [unit
+            per parameter unit]: positive on a lower bound, negative on an upper one and on a limit
             (moving it outwards by d lowers the objective by |price| d).
         converged: True when the kept start converged (the optimiser's stop rule).
+        method: the optimiser, ``"L-BFGS-B"`` or (with limits) ``"SLSQP"``.
         message, iterations, evaluations: the optimiser's report of the kept start.
         starts: ``((objective [m], converged), ...)`` every start's end.
         covariance_before, covariance_after: the :class:`AidedCovariance` of both.
@@ -84,12 +91,26 @@ class MotionDesign:
     gradient: np.ndarray
     active: tuple
     converged: bool
+    method: str
     message: str
     iterations: int
     evaluations: int
     starts: tuple
     covariance_before: AidedCovariance = dataclasses.field(repr=False)
     covariance_after: AidedCovariance = dataclasses.field(repr=False)
+
+    @property
+    def unit(self) -> str:
+        """The objective's SI unit: ``"m"`` for a horizontal statistic, else the state's."""
+        return STATES.get(self.statistic, "m")
+
+    def series(self) -> tuple[np.ndarray, np.ndarray]:
+        """(T,) the objective's statistic through the mission, as given and as designed
+        [:attr:`unit`]."""
+        return tuple(
+            objective_series(c, self.statistic)
+            for c in (self.covariance_before, self.covariance_after)
+        )  # type: ignore[return-value]
 
     @property
     def learnt_at(self) -> float:
@@ -132,8 +153,9 @@ def design_motion(
     **front_door,
 ) -> MotionDesign:
     """The legs that minimise ``statistic`` (``"r95"``, ``"drms"``, ``"cep50"``) of the
-    true horizontal error at ``time`` [s] (default: the end of the last outage, else the
-    end), the free fields within their bounds, the filter design and aids as given (the
+    true horizontal error, or the true 1-sigma of a state of :data:`STATES` (``"heading"``:
+    the alignment a manoeuvre buys; ``"gyro z bias"``, ...), at ``time`` [s] (default: the
+    end of the last outage, else the end), the free fields within their bounds, the filter design and aids as given (the
     gains follow the motion: the filter's own recursion runs on each candidate).
 
     Args:
@@ -190,6 +212,7 @@ def design_motion(
         )
     if time is None:
         time = before_cov.outages[-1].end if before_cov.outages else float(before_cov.t[-1])
+    statistic = objective_name(statistic)
     value = motion_statistic(scenario, aiding, statistic=statistic, time=time, over=over)
     names = tuple(f"{field}[{leg}]" for field, leg, _lo, _hi in spec)
     lower = np.array([lo for _f, _l, lo, _h in spec])
@@ -273,7 +296,8 @@ def design_motion(
         free=names, lower=lower, upper=upper, before=lower + width * u0,
         after=lower + width * u_best, legs=designed, given=legs, objective_before=objective_before,
         objective_after=v_after, statistic=statistic, time=float(time), over=over, gradient=gradient,
-        active=tuple(active), converged=converged, message=str(best.message),
+        active=tuple(active), converged=converged, method="SLSQP" if checked else "L-BFGS-B",
+        message=str(best.message),
         iterations=int(best.nit), evaluations=int(best.nfev),
         starts=tuple((float(r.fun), bool(r.success)) for r in ends),
         covariance_before=before_cov, covariance_after=aided_covariance(
@@ -304,22 +328,28 @@ def _limits(limits) -> dict:
 
 
 def _leg_quantities(m: Legs, name: str) -> list:
-    """The quantities of every leg that limit ``name`` bounds in magnitude."""
+    """(highest, lowest) of every leg's quantities that limit ``name`` bounds in magnitude:
+    a weave adds +-|A| 2 pi / P to the turn rate at its peaks (the lateral acceleration
+    takes them at the speed of either end: a bound where the speed ramps)."""
     v_start = jnp.concatenate([m.speed[None], m.end_speed[:-1]])
     rate = m.turn / m.duration
+    peak = jnp.abs(m.weave) * 2 * jnp.pi / m.weave_period
     if name == "turn_rate":
-        return [rate]
+        return [(rate + peak, rate - peak)]
     if name == "lateral_acceleration":
-        return [v_start * rate, m.end_speed * rate]
-    return [(m.end_speed - v_start) / m.duration]
+        return [(v * (rate + peak), v * (rate - peak)) for v in (v_start, m.end_speed)]
+    a = (m.end_speed - v_start) / m.duration
+    return [(a, a)]
 
 
 def _limit_margins(m: Legs, legs: list, limits: dict):
-    """limit - q and limit + q (>= 0 when the limit holds) for every limited quantity."""
+    """limit - highest and limit + lowest (>= 0 when the limit holds) of every limited
+    quantity."""
     out = []
+    at = jnp.asarray(legs)
     for name, value in limits.items():
-        for q in _leg_quantities(m, name):
-            out += [value - q[jnp.asarray(legs)], value + q[jnp.asarray(legs)]]
+        for hi, lo in _leg_quantities(m, name):
+            out += [value - hi[at], value + lo[at]]
     return jnp.concatenate(out) if out else jnp.zeros(0, DTYPE)
 
 
@@ -361,9 +391,15 @@ def _free_parameters(free, legs: Legs) -> tuple:
             raise ValueError(
                 f"free: {field}[{leg}] bounds ({lo!r}, {hi!r}); expected lower < upper"
             )
-        if (field == "duration" and lo <= 0) or (field == "end_speed" and lo < 0):
+        least = {"duration": "> 0", "weave_period": "> 0", "end_speed": ">= 0"}.get(field)
+        if least and (lo < 0 or (lo == 0 and least == "> 0")):
             raise ValueError(f"free: {field}[{leg}] lower bound {lo!r} {FREE_FIELDS[field]}; "
-                             f"a {field.replace('_', ' ')} must be {'> 0' if field == 'duration' else '>= 0'}")  # fmt: skip
+                             f"a {field.replace('_', ' ')} must be {least}")  # fmt: skip
+        if field == "weave" and max(abs(lo), abs(hi)) > math.pi / 2:
+            raise ValueError(
+                f"free: weave[{leg}] bounds ({lo!r}, {hi!r}) rad; a weave's amplitude lies "
+                "within +-pi/2 (90 deg)"
+            )
         given = float(getattr(legs, field)[leg])
         if not lo <= given <= hi:
             raise ValueError(
@@ -382,6 +418,8 @@ _FILE_FIELDS = {
     "speed": ("end_speed", "velocity"),
     "turn": ("turn", "angle"),
     "climb": ("climb", "length"),
+    "weave": ("weave", "angle"),
+    "weave_period": ("weave_period", "time"),
 }
 
 
@@ -406,7 +444,7 @@ def load_design(path):
     table::
 
         [design]
-        statistic = "R95"          # R95 (default) | DRMS | CEP50
+        statistic = "R95"          # R95 (default) | DRMS | CEP50 | heading | "gyro z bias" ...
         over = "end"               # end (default) | rms (over the outage) | worst (outages)
         at = "3 min"               # default: the end of the last outage
         starts = 3                 # the given legs and 2 seeded random points
@@ -417,7 +455,8 @@ def load_design(path):
         limits = { turn_rate = "5 deg/s", lateral_acceleration = "0.3 g" }  # optional
 
     ``leg`` counts from 1 (after ``repeat``); ``field``: duration, speed (the leg's end
-    speed), turn or climb, its bounds with their units."""
+    speed), turn, climb, weave (the amplitude of an S-turn about the leg's heading) or
+    weave_period, its bounds with their units."""
     from .._files import check_keys, parse_value, read_toml
     from .mission import load_mission
 
@@ -460,7 +499,7 @@ def load_design(path):
             raise ValueError(f"{here}.leg = {leg!r} must be a leg number (1 for the first)")
         lo, hi = (parse_value(row, key, dim, here) for key in ("lower", "upper"))
         free.append((field, leg - 1, lo, hi))
-    stat = statistic_name(table.get("statistic", "R95"), f"{where}.statistic")
+    stat = objective_name(table.get("statistic", "R95"), f"{where}.statistic")
     at = parse_value(table, "at", "time", where) if "at" in table else None
     ints = {}
     for key, default, least in (("starts", 3, 1), ("seed", 0, 0), ("max_iterations", 200, 1)):
@@ -514,8 +553,11 @@ def designed_mission_text(path, design: MotionDesign, out) -> str:
             "speed": f"{float(v)!r} m/s",
             "turn": f"{float(w)!r} rad",
             "climb": f"{float(c)!r} m",
+            **({"weave": f"{float(a)!r} rad", "weave_period": f"{float(p)!r} s"} if a else {}),
         }
-        for d, v, w, c in zip(m.duration, m.end_speed, m.turn, m.climb, strict=True)
+        for d, v, w, c, a, p in zip(
+            m.duration, m.end_speed, m.turn, m.climb, m.weave, m.weave_period, strict=True
+        )
     ]
     raw["trajectory"] = traj
     rebase_files(raw, path, out)

@@ -75,7 +75,7 @@ _TRAJ_KEYS = (
     "latitude", "longitude", "altitude", "heading", "speed", "legs", "samples_per_second",
     "file", "repeat",
 )  # fmt: skip
-_LEG_KEYS = ("duration", "speed", "turn", "climb")
+_LEG_KEYS = ("duration", "speed", "turn", "climb", "weave", "weave_period")
 _AID_COMMON = ("type", "sigma", "rate", "outages", "windows", "period", "stance", "name")
 _CSV_COLUMNS = (
     "time_s", "latitude_deg", "longitude_deg", "altitude_m", "v_north_m_s", "v_east_m_s",
@@ -319,12 +319,17 @@ def _trajectory(table, where: str, base: Path, earth: Earth = WGS84):
         check_keys(leg, _LEG_KEYS, here)
         if "duration" not in leg:
             raise ValueError(f"{here}: needs 'duration'")
+        if ("weave" in leg) != ("weave_period" in leg):
+            raise ValueError(f"{here}: a weave needs both 'weave' (amplitude) and 'weave_period'")
+        duration = parse_value(leg, "duration", "time", here)
         legs.append(
             (
-                parse_value(leg, "duration", "time", here),
+                duration,
                 parse_value(leg, "speed", "velocity", here) if "speed" in leg else None,
                 parse_value(leg, "turn", "angle", here) if "turn" in leg else 0.0,
                 parse_value(leg, "climb", "length", here) if "climb" in leg else 0.0,
+                parse_value(leg, "weave", "angle", here) if "weave" in leg else 0.0,
+                parse_value(leg, "weave_period", "time", here) if "weave" in leg else duration,
             )
         )
     opt: dict = {
@@ -338,8 +343,11 @@ def _trajectory(table, where: str, base: Path, earth: Earth = WGS84):
     try:
         if "samples_per_second" not in table:
             return Legs.build(lat, legs, **opt)
-        if any(leg[3] for leg in legs):
-            raise ValueError("samples_per_second samples level legs only: drop it for climbs")
+        if any(leg[3] or leg[4] for leg in legs):
+            raise ValueError(
+                "samples_per_second samples level legs without weaves only: drop it for "
+                "climbs and weaves"
+            )
         rate = table["samples_per_second"]  # checked by the profile
         level = [leg[:3] for leg in legs]
         return Trajectory.profile(lat, level, earth=earth, samples_per_second=rate, **opt)

@@ -272,8 +272,15 @@ def mission_out_path(args):
 
 
 def objective_words(statistic: str, over: str, time: float) -> str:
-    """What a design or a tuning minimises, in words: ``"R95 at 3 min"``, ..."""
-    stat = statistic.upper()
+    """What a design or a tuning minimises, in words: ``"R95 at 3 min"``, ``"the heading
+    1-sigma at 2 min"``, ..."""
+    stat = statistic.upper() if statistic in ("drms", "cep50", "r95") else f"{statistic} 1-sigma"
+    if " " in stat:
+        return {
+            "end": f"the {stat} at {fmt_time(time)}",
+            "rms": f"the RMS of the {stat} over the outage that ends at {fmt_time(time)}",
+            "worst": f"the worst {stat} at the end of the outages up to {fmt_time(time)}",
+        }[over]
     return {
         "end": f"{stat} at {fmt_time(time)}",
         "rms": f"the RMS of {stat} over the outage that ends at {fmt_time(time)}",

@@ -26,8 +26,17 @@ _SHOWN = {
     "end_speed": ("m/s", 1.0),
     "turn": ("deg", units.DEG),
     "climb": ("m", 1.0),
+    "weave": ("deg", units.DEG),
+    "weave_period": ("s", 1.0),
 }
-_FILE_NAME = {"duration": "duration", "end_speed": "speed", "turn": "turn", "climb": "climb"}
+_FILE_NAME = {
+    "duration": "duration",
+    "end_speed": "speed",
+    "turn": "turn",
+    "climb": "climb",
+    "weave": "weave",
+    "weave_period": "weave_period",
+}
 
 
 def add_parser(sub) -> None:
@@ -37,7 +46,8 @@ def add_parser(sub) -> None:
         description=(
             "Design the free legs of an aided mission (its [design] table: free leg fields "
             "with bounds, the statistic and time to minimise; docs/guides/aided.md) by "
-            "L-BFGS-B on the exact gradient of the aided covariance. Exit status 1 when no "
+            "L-BFGS-B (SLSQP with limits) on the exact gradient of the aided covariance. "
+            "Exit status 1 when no "
             "start converges (nothing is offered as a design then)."
         ),
     )
@@ -60,6 +70,18 @@ def _shown(name: str, value: float) -> float:
     return value / _SHOWN[name.split("[")[0]][1]
 
 
+#: How a state objective is shown (the unit engineers read it in).
+_STATE_SHOWN = {"heading": "deg", "gyro": "deg/h", "accel": "ug"}
+
+
+def _objective_unit(statistic: str, length_unit: str) -> tuple[str, float]:
+    """(the unit the objective is shown in, SI per unit)."""
+    if statistic in ("drms", "cep50", "r95"):
+        return length_unit, LENGTH_UNITS[length_unit]
+    unit = _STATE_SHOWN[statistic.split()[0]]
+    return unit, 1.0 / units.to(1.0, unit)
+
+
 def _run_design(args) -> int:
     from ..aided import manoeuvre
     from ..progress import TqdmProgress
@@ -74,30 +96,32 @@ def _run_design(args) -> int:
         d = manoeuvre.design_mission(mission, plan, progress=TqdmProgress(delay=3.0))
     except ValueError as err:
         raise UsageError(str(err)) from None
-    scale, u = LENGTH_UNITS[args.unit], args.unit
-    stat = d.statistic.upper()
+    u, scale = _objective_unit(d.statistic, args.unit)
+    horizontal = d.unit == "m"
+    stat = d.statistic.upper() if horizontal else d.statistic
+    key = "m" if horizontal else d.unit.replace("/", "_per_").replace("^", "")  # JSON, CSV: SI
     what = objective_words(d.statistic, d.over, d.time)
     learnt = d.learnt()
-    before, after = d.covariance_before, d.covariance_after
+    before = d.covariance_before
     budget = _budget_rows(d)
 
     if d.converged and out is not None:
         text = manoeuvre.designed_mission_text(args.mission, d, out)
         write_atomic(out, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
     if d.converged and csv is not None:
+        given, designed = d.series()
+        name = d.statistic.replace(" ", "_")
         write_csv(
             csv,
-            {
-                "time_s": before.t,
-                f"{d.statistic}_before_m": getattr(before, d.statistic),
-                f"{d.statistic}_after_m": getattr(after, d.statistic),
-            },
+            {"time_s": before.t, f"{name}_before_{key}": given, f"{name}_after_{key}": designed},
         )
     if d.converged and plot is not None:
         from .. import plots
         from .._io import save_figure
 
-        fig = plots.motion_design(d, length_unit=u, title=f"Designed manoeuvre: {mission.name}")
+        fig = plots.motion_design(
+            d, length_unit=args.unit, title=f"Designed manoeuvre: {mission.name}"
+        )
         save_figure(fig, plot, dpi=120)
 
     def as_json():
@@ -107,12 +131,13 @@ def _run_design(args) -> int:
             "over": d.over,
             "time_s": d.time,
             "converged": d.converged,
+            "method": d.method,
             "message": d.message,
             "iterations": d.iterations,
             "evaluations": d.evaluations,
-            "starts": [{"objective_m": v, "converged": c} for v, c in d.starts],
-            "objective_before_m": d.objective_before,
-            "objective_after_m": d.objective_after if d.converged else None,
+            "starts": [{f"objective_{key}": v, "converged": c} for v, c in d.starts],
+            f"objective_before_{key}": d.objective_before,
+            f"objective_after_{key}": d.objective_after if d.converged else None,
             "free": [
                 {
                     "parameter": _label(n),
@@ -127,9 +152,15 @@ def _run_design(args) -> int:
                 {
                     "parameter": _label(n),
                     "bound": side,
-                    "shadow_price_m_per_unit": p * _SHOWN[n.split("[")[0]][1],
+                    f"shadow_price_{key}_per_unit": p * _SHOWN[n.split("[")[0]][1],
                 }
                 for n, side, p in d.active
+                if side != "limit"
+            ],
+            "active_limits": [
+                {"limit": n, f"shadow_price_{key}_per_si_unit": p}
+                for n, side, p in d.active
+                if side == "limit"
             ],
             "learnt_at_s": d.learnt_at,
             "learnt": {k: {"before": v[0], "after": v[1]} for k, v in learnt.items()},
@@ -152,14 +183,14 @@ def _run_design(args) -> int:
         ]
         if not d.converged:
             lines += [
-                f"no start converged (L-BFGS-B: {d.message}): no design is offered; raise "
+                f"no start converged ({d.method}: {d.message}): no design is offered; raise "
                 "max_iterations in [design] or narrow the bounds",
                 f"{what} as given: {d.objective_before / scale:.4g} {u}",
             ]
             return "\n".join(lines)
         lines += [
             f"  kept: {d.objective_after / scale:.4g} {u}, converged in {d.iterations} "
-            f"iterations, {d.evaluations} evaluations (L-BFGS-B: {d.message})",
+            f"iterations, {d.evaluations} evaluations ({d.method}: {d.message})",
             "",
             f"{what}: {d.objective_before / scale:.4g} {u} as given -> "
             f"{d.objective_after / scale:.4g} {u} designed "
@@ -202,10 +233,11 @@ def _run_design(args) -> int:
                 + " ".join(f"{units.to(v[1], unit):.3g}" for v in b)
                 + f" {unit}"
             )
-        lines += ["", f"error budget at {fmt_time(d.time)}: horizontal 1-sigma [{u}]"]
+        lines += ["", f"error budget at {fmt_time(d.time)}: horizontal 1-sigma [{args.unit}]"]
+        metres = LENGTH_UNITS[args.unit]
         lines += text_table(
             ["source", "given", "designed"],
-            [[g, f"{b / scale:.4g}", f"{a / scale:.4g}"] for g, b, a in budget],
+            [[g, f"{b / metres:.4g}", f"{a / metres:.4g}"] for g, b, a in budget],
             1,
         )
         return "\n".join(lines)

@@ -2,22 +2,27 @@ r"""Motion from legs, in closed form and in JAX: a differentiable input of the a
 
 A :class:`Legs` motion is a level-or-climbing path of legs, each of which over its duration
 ramps the speed linearly to its end speed, turns the heading at a uniform rate by its turn,
-and climbs its height at a uniform vertical rate. Within leg k, with s the time since it
-began, v(s) = v_k + a_k s, psi(s) = psi_k + w_k s, h(s) = h_k + c_k s, so
+and climbs its height at a uniform vertical rate; a leg may weave about that heading (an
+S-turn: amplitude A_k, period P_k). Within leg k, with s the time since it began,
+v(s) = v_k + a_k s, psi(s) = psi_k + w_k s + A_k sin(Omega_k s) (Omega_k = 2 pi / P_k),
+h(s) = h_k + c_k s, so
 
 - velocity (NED) ``(v cos psi, v sin psi, -c_k)`` and its derivative
   ``(a cos psi - v w sin psi, a sin psi + v w cos psi, 0)`` are exact;
 - the horizontal displacement is the closed form of the integral of v(s) e^{i psi(s)}:
   int_0^s (v_k + a u) e^{i(psi_k + w u)} du = e^{i psi_k} (v_k s E1(w s) + a s^2 E2(w s)),
   E1(x) = int_0^1 e^{i x u} du, E2(x) = int_0^1 u e^{i x u} du (Taylor series near x = 0,
-  so a straight leg and its turn-rate derivative are exact too);
+  so a straight leg and its turn-rate derivative are exact too); a weave expands by the
+  Jacobi-Anger identity e^{i A sin(Omega u)} = sum_n J_n(A) e^{i n Omega u} into the same
+  closed form at the turn rates w_k + n Omega_k, |n| <= 16 (|A| <= pi/2: the terms left out
+  are below 1e-16 of the sum);
 - the latitude is a function of the northward displacement N alone (the inverse of the
   meridian arc), taken by the midpoint rule lat0 + N / (R_N(lat0 + N / 2 R_N(lat0)) + h):
   exact on a sphere at constant altitude, third order in N on the ellipsoid (under a metre
   over 100 km); the longitude divides the eastward displacement by (R_E + h) cos of that
   midpoint's latitude (the error dynamics do not depend on the longitude);
-- the attitude is roll = atan(v w / g) (a coordinated turn), pitch = atan2(c, v) (the flight
-  path), heading = psi; its rates, the body's turn rate (dC/dt) C^T and the specific force
+- the attitude is roll = atan(v psi' / g) (a coordinated turn), pitch = atan2(c, v) (the
+  flight path), heading = psi; its rates, the body's turn rate (dC/dt) C^T and the specific force
   f = dv/dt + (2 Omega + rho) x v - g come from these closed forms by forward-mode
   differentiation in time, not from differences of samples.
 
@@ -56,6 +61,10 @@ class Legs(Motion):
         end_speed: (L,) the speed each leg ends at [m/s] (ramped linearly over it).
         turn: (L,) each leg's change of heading [rad] (at a uniform rate).
         climb: (L,) each leg's gain of altitude [m] (at a uniform vertical rate).
+        weave: (L,) the amplitude [rad] of each leg's weave about its heading (0: none):
+            A sin(2 pi s / P) is added to the heading; a whole number of periods ends the
+            leg on the heading its turn gives, else the next leg starts where the weave left.
+        weave_period: (L,) the weave's period P [s] (the leg's duration where none is given).
 
     Every attribute is a leaf of the pytree: differentiate a statistic with respect to any.
     """
@@ -69,6 +78,8 @@ class Legs(Motion):
     end_speed: jax.Array
     turn: jax.Array
     climb: jax.Array
+    weave: jax.Array
+    weave_period: jax.Array
 
     @classmethod
     def build(
@@ -82,8 +93,9 @@ class Legs(Motion):
         longitude: float = 0.0,
     ) -> Legs:
         """Check and build from ``legs``, a sequence of ``(duration [s], end_speed [m/s] or
-        None, turn [rad])`` or ``(duration, end_speed, turn, climb [m])``: None keeps the
-        speed, 0 stops; ``speed`` and ``heading`` are the start's (as
+        None, turn [rad])``, ``(duration, end_speed, turn, climb [m])`` or ``(duration,
+        end_speed, turn, climb, weave [rad], weave_period [s])``: None keeps the speed, 0
+        stops; a weave's amplitude lies within +-pi/2 and its period is > 0; ``speed`` and ``heading`` are the start's (as
         :meth:`inspro.local_level.Trajectory.profile`, which samples the same path).
 
         Examples:
@@ -104,12 +116,14 @@ class Legs(Motion):
             raise ValueError("legs is empty: give at least one (duration, end_speed, turn)")
         rows, v = [], float(speed)
         for k, leg in enumerate(legs):
-            if len(leg) not in (3, 4):
+            if len(leg) not in (3, 4, 6):
                 raise ValueError(
-                    f"legs[{k}]={leg!r}; expected (duration, end_speed, turn[, climb])"
+                    f"legs[{k}]={leg!r}; expected (duration, end_speed, turn[, climb[, "
+                    "weave, weave_period]])"
                 )
             d, v_end, turn = leg[:3]
-            climb = leg[3] if len(leg) == 4 else 0.0
+            climb = leg[3] if len(leg) >= 4 else 0.0
+            weave, period = (leg[4], leg[5]) if len(leg) == 6 else (0.0, d)
             if not (math.isfinite(d) and d > 0):
                 raise ValueError(f"legs[{k}] has duration {d!r} s; expected > 0")
             if v_end is not None and not (math.isfinite(v_end) and v_end >= 0):
@@ -117,14 +131,21 @@ class Legs(Motion):
             for name, value in (("turn", turn), ("climb", climb)):
                 if not math.isfinite(value):
                     raise ValueError(f"legs[{k}] has {name} {value!r}; expected a finite number")
+            if not (math.isfinite(weave) and abs(weave) <= math.pi / 2):
+                raise ValueError(
+                    f"legs[{k}] has weave {weave!r} rad; expected an amplitude within +-pi/2"
+                )
+            if not (math.isfinite(period) and period > 0):
+                raise ValueError(f"legs[{k}] has weave period {period!r} s; expected > 0")
             v = v if v_end is None else float(v_end)
-            rows.append((float(d), v, float(turn), float(climb)))
+            rows.append((float(d), v, float(turn), float(climb), float(weave), float(period)))
         cols = [jnp.asarray(col, DTYPE) for col in zip(*rows, strict=True)]
         start = dict(latitude=latitude, longitude=longitude, altitude=altitude, speed=speed,
                      heading=heading)  # fmt: skip
         return cls(
             **{k: jnp.asarray(float(x), DTYPE) for k, x in start.items()},
-            duration=cols[0], end_speed=cols[1], turn=cols[2], climb=cols[3],
+            duration=cols[0], end_speed=cols[1], turn=cols[2], climb=cols[3], weave=cols[4],
+            weave_period=cols[5],
         )  # fmt: skip
 
     @property
@@ -134,26 +155,29 @@ class Legs(Motion):
 
     @property
     def constant(self) -> bool:  # type: ignore[override]
-        """True when nothing moves (zero speeds, turns and climbs): the error dynamics are
-        then constant and any step is exact."""
-        arrays = (self.speed, self.end_speed, self.turn, self.climb)
+        """True when nothing moves (zero speeds, turns, climbs and weaves): the error
+        dynamics are then constant and any step is exact."""
+        arrays = (self.speed, self.end_speed, self.turn, self.climb, self.weave)
         return all(not np.any(np.asarray(a)) for a in arrays)
 
     # --- the closed forms ----------------------------------------------------------------
 
     def _starts(self):
-        """Each leg's start: speed, acceleration, heading, turn rate, climb rate, altitude
-        and north / east displacement from the origin [m] (L,)."""
+        """Each leg's start: speed, acceleration, heading, turn rate, climb rate, altitude,
+        north / east displacement from the origin [m], weave amplitude [rad] and angular
+        frequency [rad/s] (L,)."""
         v_start = jnp.concatenate([self.speed[None], self.end_speed[:-1]])
         acc = (self.end_speed - v_start) / self.duration
-        psi = self.heading + jnp.concatenate([jnp.zeros(1, DTYPE), jnp.cumsum(self.turn)[:-1]])
+        omega = 2 * jnp.pi / self.weave_period
+        turned = self.turn + self.weave * jnp.sin(omega * self.duration)  # heading change
+        psi = self.heading + jnp.concatenate([jnp.zeros(1, DTYPE), jnp.cumsum(turned)[:-1]])
         rate = self.turn / self.duration
         climb_rate = self.climb / self.duration
         h = self.altitude + jnp.concatenate([jnp.zeros(1, DTYPE), jnp.cumsum(self.climb)[:-1]])
-        dn, de = _displacement(v_start, acc, psi, rate, self.duration)
+        dn, de = _weaving_displacement(v_start, acc, psi, rate, self.weave, omega, self.duration)
         north = jnp.concatenate([jnp.zeros(1, DTYPE), jnp.cumsum(dn)[:-1]])
         east = jnp.concatenate([jnp.zeros(1, DTYPE), jnp.cumsum(de)[:-1]])
-        return v_start, acc, psi, rate, climb_rate, h, north, east
+        return v_start, acc, psi, rate, climb_rate, h, north, east, self.weave, omega
 
     def _kinematics(self, t):
         """(leg index, and the functions of the time in the leg s that give the NED
@@ -161,9 +185,8 @@ class Legs(Motion):
         t = jnp.asarray(t, DTYPE)
         bounds = jnp.concatenate([jnp.zeros(1, DTYPE), jnp.cumsum(self.duration)])
         k = jnp.clip(jnp.searchsorted(bounds, t, side="right") - 1, 0, self.duration.shape[0] - 1)
-        v0, acc, psi0, rate, climb_rate, h0, north0, east0 = (x[k] for x in self._starts())
         s = t - bounds[k]
-        return s, (v0, acc, psi0, rate, climb_rate, h0, north0, east0)
+        return s, tuple(x[k] for x in self._starts())
 
     def environment(self, t, earth: Earth = WGS84) -> dict:
         """JAX arrays at times ``t`` [s] (K,): ``north``, ``east`` (the displacement from the
@@ -174,13 +197,14 @@ class Legs(Motion):
         return _environment_jit(self, jnp.asarray(t, DTYPE), earth)
 
     def _environment(self, t, earth: Earth) -> dict:
-        s, (v0, acc, psi0, rate, climb_rate, h0, north0, east0) = self._kinematics(t)
+        s, (v0, acc, psi0, rate, climb_rate, h0, north0, east0, amp, om) = self._kinematics(t)
 
         def motion(s):
             v = v0 + acc * s
-            psi = psi0 + rate * s
+            psi = psi0 + rate * s + amp * jnp.sin(om * s)
+            psi_rate = rate + amp * om * jnp.cos(om * s)
             vel = jnp.stack([v * jnp.cos(psi), v * jnp.sin(psi), -climb_rate], -1)
-            roll = jnp.arctan2(v * rate, earth.gravity)
+            roll = jnp.arctan2(v * psi_rate, earth.gravity)
             euler = jnp.stack([roll, _path_angle(climb_rate, v), psi], -1)
             return vel, euler
 
@@ -189,7 +213,7 @@ class Legs(Motion):
         w = jnp.einsum("...ij,...lj->...il", dc, c)
         turn_rate = jnp.stack([w[..., 2, 1], w[..., 0, 2], w[..., 1, 0]], -1)
         alt = h0 + climb_rate * s
-        dn, de = _displacement(v0, acc, psi0, rate, s)
+        dn, de = _weaving_displacement(v0, acc, psi0, rate, amp, om, s)
         lat0 = self.latitude + 0.0 * s
         rn0, _ = earth.radii(lat0, self.altitude)
         lat_mid = lat0 + (north0 + 0.5 * dn) / rn0  # the midpoint's latitude, first order
@@ -306,6 +330,49 @@ def _displacement(v0, acc, psi0, rate, s):
     im = v0 * s * e1[1] + acc * s**2 * e2[1]
     c, sn = jnp.cos(psi0), jnp.sin(psi0)
     return c * re - sn * im, sn * re + c * im
+
+
+#: The Jacobi-Anger terms kept, n = -16 ... 16: |J_17(pi/2)| < 1e-16.
+_WEAVE_TERMS = 16
+
+
+def _jacobi_anger(amp):
+    """(..., 33) J_n(amp) for n = -16 ... 16, |amp| <= pi/2: the power series in amp / 2,
+    20 terms each (the first left out is below 1e-30), from the powers formed by products
+    (differentiable at amp = 0, where a weave is absent)."""
+    half = 0.5 * amp
+    powers = [jnp.ones_like(half)]
+    for _ in range(2 * 19 + _WEAVE_TERMS):
+        powers.append(powers[-1] * half)
+    j_pos = jnp.stack(powers, -1) @ jnp.asarray(_JN_COEFFICIENTS.T, DTYPE)  # (..., 17)
+    n = np.arange(-_WEAVE_TERMS, _WEAVE_TERMS + 1)
+    sign = np.where((n < 0) & (n % 2 == 1), -1.0, 1.0)  # J_-n = (-1)^n J_n
+    return j_pos[..., np.abs(n)] * jnp.asarray(sign, DTYPE)
+
+
+def _jn_coefficients() -> np.ndarray:
+    """(17, 55): J_n(x) = sum_j c[n, j] (x / 2)^j, c[n, 2k + n] = (-1)^k / (k! (k + n)!)."""
+    c = np.zeros((_WEAVE_TERMS + 1, 2 * 19 + _WEAVE_TERMS + 1))
+    for n in range(_WEAVE_TERMS + 1):
+        for k in range(20):
+            c[n, 2 * k + n] = (-1) ** k / (math.factorial(k) * math.factorial(k + n))
+    return c
+
+
+_JN_COEFFICIENTS = _jn_coefficients()
+
+
+def _weaving_displacement(v0, acc, psi0, rate, amp, omega, s):
+    """(north, east) [m] of :func:`_displacement` with the heading weaving by
+    amp sin(omega u): sum_n J_n(amp) of the same closed form at the turn rate rate + n omega
+    (Jacobi-Anger), n = -16 ... 16."""
+    n = jnp.arange(-_WEAVE_TERMS, _WEAVE_TERMS + 1).astype(DTYPE)
+    jn = _jacobi_anger(amp)
+    dn, de = _displacement(
+        v0[..., None], acc[..., None], psi0[..., None], rate[..., None] + n * omega[..., None],
+        s[..., None],
+    )  # fmt: skip
+    return jnp.sum(jn * dn, axis=-1), jnp.sum(jn * de, axis=-1)
 
 
 def _series(x, which: int):

@@ -74,7 +74,7 @@ def motion_design(design, *, length_unit: str = "m", title: str | None = None) -
     if length_unit not in LENGTH_UNITS:
         raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(LENGTH_UNITS)}")
     scale = LENGTH_UNITS[length_unit]
-    before, after = design.covariance_before, design.covariance_after
+    before = design.covariance_before
     th, tunit = time_axis(before.t)
     k = TIME_SCALE[tunit]
     fig = Figure(figsize=(11.0, 4.8), layout="constrained")
@@ -98,14 +98,21 @@ def motion_design(design, *, length_unit: str = "m", title: str | None = None) -
         ax2.axvspan(
             o.start / k, o.end / k, color="0.9", zorder=0, label="outage" * (n == 0) or None
         )
-    stat = design.statistic.upper()
-    ax2.plot(th, getattr(before, design.statistic) / scale, color="0.55", lw=1.4, label="as given")
-    ax2.plot(th, getattr(after, design.statistic) / scale, color="C0", lw=1.4, label="designed")
+    if design.unit == "m":
+        shown, label = scale, f"horizontal {design.statistic.upper()} [{length_unit}]"
+    else:  # a state's 1-sigma, in the unit engineers read it in
+        unit = {"rad": "deg", "rad/s": "deg/h", "m/s^2": "ug"}[design.unit]
+        shown, label = 1.0 / units.to(1.0, unit), f"{design.statistic} 1-sigma [{unit}]"
+    given, designed = design.series()
+    ax2.plot(th, given / shown, color="0.55", lw=1.4, label="as given")
+    ax2.plot(th, designed / shown, color="C0", lw=1.4, label="designed")
     ax2.axvline(design.time / k, color="k", lw=0.8, ls=":", label="minimised here")
     ax2.set_xlabel(f"time [{tunit}]")
-    ax2.set_ylabel(f"horizontal {stat} [{length_unit}]")
+    ax2.set_ylabel(label)
+    if design.unit != "m":
+        ax2.set_yscale("log")  # an alignment falls by decades
     ax2.grid(alpha=0.3)
-    ax2.legend(fontsize=8, loc="upper left")
+    ax2.legend(fontsize=8, loc="upper left" if design.unit == "m" else "upper right")
     if title:
         fig.suptitle(title)
     return fig
