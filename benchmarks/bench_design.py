@@ -9,7 +9,9 @@ a stop of 30 s, a left turn), its 33-state truth and 15-state filter, GNSS at 1 
 
 1. R95 at the worst outage's end, one run (motion_statistic, warm);
 2. the same and its gradient with respect to every field of all 54 legs (reverse mode,
-   each step's matrices recomputed; target <= 3x run 1);
+   each step's matrices recomputed; target <= 3x run 1); 2') with respect to one field by
+   forward mode (what a one-field design runs) and by reverse mode; 2'') the mission's own
+   aided run (every source, the whole hour) for scale;
 3. a design freeing the turns of the first 10 straight legs within +-90 deg (L-BFGS-B from
    the given legs; target <= 60 s on 2 cores), first (compiling) and again.
 """
@@ -54,9 +56,21 @@ def main() -> None:
     print(f"\n1) R95 at {worst.end:.0f} s, one run: {t_one:.2f} s warm (R95 {float(value):.3f} m)")
     t_vg, (_v, g) = timed(lambda: jax.block_until_ready(r95.value_and_grad(legs)), repeat=3)
     print(
-        f"2) value + gradient w.r.t. all {5 + 4 * legs.duration.shape[0]} leg fields: {t_vg:.2f} s "
+        f"2) value + gradient w.r.t. all {sum(x.size for x in jax.tree.leaves(legs))} leg fields: {t_vg:.2f} s "
         f"warm = {t_vg / t_one:.1f}x run 1 (target 3x); largest d R95 / d turn "
         f"{float(abs(g.turn).max()):.3g} m/rad"
+    )
+    one = [("turn", 0)]
+    t_fw, _ = timed(lambda: r95.value_and_partials(legs, one), repeat=3)
+    t_rv, _ = timed(lambda: r95.value_and_partials(legs, one * 2), repeat=3)  # reverse
+    print(
+        f"2') value + one derivative (a one-field design): forward mode {t_fw:.2f} s = "
+        f"{t_fw / t_one:.1f}x run 1; reverse {t_rv:.2f} s = {t_rv / t_one:.1f}x"
+    )
+    t_mission, _ = timed(lambda: aided.aided_covariance(TRUTH, legs, **kw), repeat=3)
+    print(
+        f"2'') the mission's aided run (aided_covariance, every source, the whole hour): "
+        f"{t_mission:.2f} s; value + gradient = {t_vg / t_mission:.2f}x of it"
     )
     straight = [k for k in range(legs.duration.shape[0]) if float(legs.turn[k]) == 0.0][:10]
     free = [("turn", k, -math.pi / 2, math.pi / 2) for k in straight]

@@ -219,6 +219,10 @@ def test_the_gradient_with_respect_to_the_legs_matches_finite_differences(drive_
         d = float(getattr(grad, field)[j])
         assert d == pytest.approx(fd(field, j, h), rel=2e-5, abs=1e-9), (field, j)
     assert abs(float(grad.turn[0])) > 0.1  # the turn before the outage matters
+    # one derivative by forward mode is the reverse pass's
+    value, (d,) = r95.value_and_partials(drive, [("turn", 0)])
+    assert d == pytest.approx(float(grad.turn[0]), rel=1e-10)
+    assert float(value) == pytest.approx(float(r95(drive)), rel=1e-13)
     assert abs(float(grad.weave[0])) > 0.1  # and so does the weave on it
 
 

@@ -14,6 +14,7 @@ respect to every leg's duration, end speed, turn and climb and the start.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import jax
@@ -100,8 +101,9 @@ def motion_statistic(
     at ``time``: the filter is causal, so the steps after it cannot change the statistic.
 
     Examples:
-        ``jax.grad(r95)`` gives the gradient alone; here both at once (the design's program:
-        :func:`inspro.aided.design_motion`'s example runs the same):
+        ``jax.grad(r95)(drive)`` gives the whole gradient (a :class:`Legs`), and
+        ``r95.value_and_grad(drive)`` the value beside it; one derivative by forward mode
+        (the program :func:`inspro.aided.design_motion`'s example runs):
 
         >>> from inspro import aided, sensors
         >>> from inspro.local_level import Legs
@@ -110,9 +112,9 @@ def motion_statistic(
         >>> drive = Legs.build(0.7, [(30.0, 10.0, 0.0), (30.0, None, 0.0), (30.0, None, 0.0)])
         >>> r95 = aided.motion_statistic(imu, drive, measurements=[gnss],
         ...                              initial=aided.InitialUncertainty(attitude=(1e-3, 1e-3, 0.1)))
-        >>> value, d = r95.value_and_grad(drive)  # R95 [m]; d R95 / d each leg's turn [m/rad], ...
-        >>> d.turn.shape
-        (3,)
+        >>> value, d = r95.value_and_partials(drive, [("turn", 1)])  # R95 [m], d R95 / d turn [m/rad]
+        >>> d.shape
+        (1,)
     """
     scenario, aiding = scenario_and_aiding(scenario, aiding, front_door, "motion_statistic")
     motion = scenario.motion
@@ -181,6 +183,20 @@ class MotionStatistic:
         self._check(m)
         return _value_and_grad_jit(m, *self._fixed, **self._static)
 
+    def value_and_partials(self, m: Legs, fields) -> tuple[jax.Array, np.ndarray]:
+        """(the statistic, (k,) its derivatives with respect to ``fields``, ``[(field,
+        leg), ...]``): forward mode for one field (one tangent beside the run: ~2.9x a run,
+        against ~5x for the reverse pass), reverse mode for more."""
+        self._check(m)
+        fields = tuple(fields)
+        if len(fields) != 1:
+            v, g = self.value_and_grad(m)
+            return v, np.array([float(getattr(g, f)[leg]) for f, leg in fields])
+        (field, leg), zero = fields[0], jax.tree.map(jnp.zeros_like, m)
+        tangent = dataclasses.replace(zero, **{field: getattr(zero, field).at[leg].set(1.0)})
+        v, d = _value_and_derivative_jit(m, tangent, *self._fixed, **self._static)
+        return v, np.array([float(d)])
+
 
 def _value(m, t, earth, masks, arrays, unscale, *, spec, n_nav, ks, reduce, statistic, state):
     env, end, omega = step_environment(m, t, earth)
@@ -239,6 +255,13 @@ _OVER = ("end", "rms", "worst")
 _STATIC = ("spec", "n_nav", "ks", "reduce", "statistic", "state")
 _value_jit = jax.jit(_value, static_argnames=_STATIC)
 _value_and_grad_jit = jax.jit(jax.value_and_grad(_value), static_argnames=_STATIC)
+
+
+def _value_and_derivative(m, tangent, *fixed, **static):
+    return jax.jvp(lambda m: _value(m, *fixed, **static), (m,), (tangent,))
+
+
+_value_and_derivative_jit = jax.jit(_value_and_derivative, static_argnames=_STATIC)
 
 
 def on_grid(time, step: float, horizon: float) -> float:

@@ -226,9 +226,8 @@ def design_motion(
             m = dataclasses.replace(m, **{field: getattr(m, field).at[leg].set(x[i])})
         return m
 
-    def fun(u):
-        v, g = value.value_and_grad(legs_at(u))
-        grad = np.array([float(getattr(g, f)[leg]) for f, leg, _lo, _hi in spec])
+    def fun(u):  # forward mode for one free field, reverse for more (value_and_partials)
+        v, grad = value.value_and_partials(legs_at(u), [(f, leg) for f, leg, _lo, _hi in spec])
         return float(v), grad * width
 
     u0 = np.array([float(getattr(legs, f)[leg]) for f, leg, _lo, _hi in spec])
