@@ -323,6 +323,7 @@ def test_an_s_turn_makes_the_heading_observable_up_to_its_lateral_acceleration(t
     price) and the heading sigma falls more than 10x. The written mission gives the
     design's heading sigma through the whole run (1e-9), and the design's gradient is the
     central difference of the objective."""
+    from inspro.aided import design_plan
     from inspro.aided.gradient import objective_series
     from inspro.aided.mission import load_mission
 
@@ -348,7 +349,7 @@ def test_an_s_turn_makes_the_heading_observable_up_to_its_lateral_acceleration(t
     series = objective_series(designed, "heading")
     assert series[-1] == pytest.approx(after, rel=1e-9)
     # the gradient of the objective at the design, against central differences
-    d = aided.manoeuvre.design_mission(*aided.manoeuvre.load_design(path))
+    d = design_plan.design_mission(*design_plan.load_design(path))
     heading = aided.motion_statistic(mission.scenario, mission.aiding, statistic="heading")
     legs = d.legs
     for i, (field, h) in enumerate((("weave", 1e-5), ("weave_period", 1e-3))):
@@ -356,3 +357,44 @@ def test_an_s_turn_makes_the_heading_observable_up_to_its_lateral_acceleration(t
                  for s in (1, -1)]  # fmt: skip
         fd = (float(heading(moved[0])) - float(heading(moved[1]))) / (2 * h)
         assert d.gradient[i] == pytest.approx(fd, rel=1e-5)
+
+
+def test_a_filter_re_tuned_for_the_motion_is_the_matched_one_and_beats_the_fixed_design(
+    tmp_path, capsys
+):
+    """The filter assumes 5 m of GNSS noise where the truth has 1 m. Designing the turns with
+    the filter re-tuned by rounds (retune = true: its [tune] table frees the assumed GNSS
+    noise) returns the matched filter, 1 m (for any motion the Kalman gain of the true model
+    minimises the true covariance), and a drive that beats the design for the filter as
+    given; each step of the rounds lowers the objective, the answer is stationary in the
+    knob and in the interior turn, and the written mission (legs and [filter]) runs under
+    inspro aided to the design's R95 (1e-9)."""
+    from inspro.aided import design_plan
+
+    given = MISSION.replace(
+        "[design]", '[filter]\nmeasurement_sigma = {"GNSS position noise" = "5 m"}\n[design]'
+    )
+    text = given + (
+        'retune = true\n[tune]\nconsistency = false\n'
+        'knobs = [{knob = "GNSS position noise", lower = "0.3 m", upper = "10 m"}]\n'
+    )  # fmt: skip
+    path, out = tmp_path / "drive.toml", tmp_path / "designed.toml"
+    path.write_text(text)
+    mission, plan = design_plan.load_design(path)
+    d = design_plan.design_mission(mission, plan)
+    assert d.converged, d.message
+    assert d.filter.measurement_sigma[GNSS.name] == pytest.approx(1.0, rel=1e-4)
+    fixed = aided.design_motion(mission.scenario, mission.aiding, free=plan.free, starts=2)
+    chain = [fixed.objective_after, *(v for pair in d.rounds for v in pair)]
+    assert all(b <= a * (1 + 1e-12) for a, b in zip(chain, chain[1:], strict=False)), chain
+    assert d.objective_after < 0.8 * fixed.objective_after
+    assert abs(d.tuning.gradient[0]) < 1e-6 * d.objective_after  # d / d ln sigma
+    inside = [i for i, n in enumerate(d.free) if n not in {a[0] for a in d.active}]
+    assert inside and np.all(np.abs(d.gradient[inside]) < 1e-5)
+    code, _text, _ = _cli(capsys, "design", str(path), "--out", str(out))
+    assert code == 0
+    code, js, _ = _cli(capsys, "aided", str(out), "--json")
+    assert json.loads(js)["outages"][0]["r95_m"] == pytest.approx(d.objective_after, rel=1e-9)
+    with pytest.raises(ValueError, match="retune: the filter is tuned on a horizontal"):
+        aided.design_motion(mission.scenario, mission.aiding, free=plan.free, statistic="heading",
+                            retune={GNSS.name: (0.3, 10.0)}, starts=1)  # fmt: skip

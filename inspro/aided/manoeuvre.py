@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import TYPE_CHECKING
 
 import jax
 import jax.numpy as jnp
@@ -35,8 +36,12 @@ from ..progress import as_meter
 from ..scenario import Scenario
 from ..sensors import IMUSpec
 from .aiding import Aiding, scenario_and_aiding
+from .design import FilterDesign
 from .gradient import STATES, motion_statistic, objective_name, objective_series
 from .lincov import AidedCovariance, aided_covariance
+
+if TYPE_CHECKING:
+    from .tune import FilterTuning
 
 __all__ = ["FREE_FIELDS", "LIMITS", "MotionDesign", "design_motion"]
 
@@ -71,9 +76,16 @@ class MotionDesign:
             (moving it outwards by d lowers the objective by |price| d).
         converged: True when the kept start converged (the optimiser's stop rule).
         method: the optimiser, ``"L-BFGS-B"`` or (with limits) ``"SLSQP"``.
-        message, iterations, evaluations: the optimiser's report of the kept start.
+        message, iterations, evaluations: the optimiser's report of the kept start (with
+            ``retune``: of the last round's design; iterations and evaluations summed over
+            every design of the rounds).
         starts: ``((objective [m], converged), ...)`` every start's end.
         covariance_before, covariance_after: the :class:`AidedCovariance` of both.
+        filter: the filter design of the designed legs (the given one, or re-tuned).
+        rounds: with ``retune``: ``((objective tuned, objective designed), ...)`` [unit] per
+            round of the filter's re-design.
+        tuning: the last :class:`inspro.aided.FilterTuning` of a re-design (None without),
+            its ``before`` the knobs as given.
     """
 
     free: tuple
@@ -98,6 +110,9 @@ class MotionDesign:
     starts: tuple
     covariance_before: AidedCovariance = dataclasses.field(repr=False)
     covariance_after: AidedCovariance = dataclasses.field(repr=False)
+    filter: FilterDesign = dataclasses.field(default_factory=FilterDesign)
+    rounds: tuple = ()
+    tuning: FilterTuning | None = dataclasses.field(default=None, repr=False)
 
     @property
     def unit(self) -> str:
@@ -149,6 +164,9 @@ def design_motion(
     seed: int = 0,
     max_iterations: int = 200,
     limits: dict | None = None,
+    retune: dict | None = None,
+    consistency: float | None = 0.0,
+    rounds: int = 10,
     progress=None,
     **front_door,
 ) -> MotionDesign:
@@ -156,7 +174,8 @@ def design_motion(
     true horizontal error, or the true 1-sigma of a state of :data:`STATES` (``"heading"``:
     the alignment a manoeuvre buys; ``"gyro z bias"``, ...), at ``time`` [s] (default: the
     end of the last outage, else the end), the free fields within their bounds, the filter design and aids as given (the
-    gains follow the motion: the filter's own recursion runs on each candidate).
+    gains follow the motion: the filter's own recursion runs on each candidate) or, with
+    ``retune``, the filter re-tuned for the motion.
 
     Args:
         free: ``[(field, leg, lower, upper), ...]``: a field of :data:`FREE_FIELDS` of leg
@@ -173,6 +192,14 @@ def design_motion(
         progress: a :class:`inspro.progress.ProgressMeter`, told of each start's end.
         over: ``"end"``, ``"rms"`` (over the outage that ends at ``time``) or ``"worst"``
             (of every outage's end up to ``time``): :func:`motion_statistic`.
+        retune: ``{knob: (lower, upper)}`` of :func:`inspro.aided.tune_filter`: the filter
+            is re-designed for the motion, by rounds: tune the knobs for the designed legs
+            (``consistency`` as there: true / filter DRMS <= 1 + margin at every step; None:
+            none), design the legs again for that filter (one start, from the last legs),
+            until a round lowers the objective by less than 1e-6 of it (``rounds`` at most).
+            Every step can only lower the objective, so the rounds settle where the legs are
+            best for the filter and the filter for the legs; one that does not settle in
+            ``rounds`` is reported as not converged. A horizontal statistic only.
         scenario, aiding: the :class:`inspro.Scenario` (its motion the given
             :class:`Legs`) and the :class:`Aiding`, or the keyword front door of
             :func:`inspro.aided.aided_covariance` (``imu, legs, measurements=..., ...``).
@@ -189,13 +216,73 @@ def design_motion(
         >>> d.converged, bool(d.objective_after <= d.objective_before)
         (True, True)
     """
+    scenario, aiding = scenario_and_aiding(scenario, aiding, front_door, "design_motion")
+    run = dict(free=free, statistic=statistic, time=time, over=over, max_iterations=max_iterations,
+               limits=limits)  # fmt: skip
+    if retune is not None and objective_name(statistic) in STATES:
+        raise ValueError(
+            f"retune: the filter is tuned on a horizontal statistic; statistic="
+            f"{statistic!r} is a state's sigma (re-design with R95, DRMS or CEP50)"
+        )
+    if not (isinstance(rounds, int) and not isinstance(rounds, bool) and rounds >= 1):
+        raise ValueError(f"rounds={rounds!r}; expected an integer >= 1")
+    first = _design_once(scenario, aiding, starts=starts, seed=seed, progress=progress, **run)
+    if retune is None:
+        return first
+    from .tune import tune_filter  # the tuner only when re-designing the filter
+
+    d, history, settled, tuning, given_knobs = first, [], False, None, None
+    iterations, evaluations = first.iterations, first.evaluations
+    for _ in range(rounds):
+        if not d.converged:
+            break
+        tuning = tune_filter(
+            scenario.replace(motion=d.legs, duration=scenario.duration),
+            Aiding(aiding.measurements, d.filter), knobs=retune, statistic=d.statistic,
+            time=d.time, over=d.over, consistency=consistency, max_iterations=max_iterations,
+        )  # fmt: skip
+        if not tuning.converged:
+            break
+        given_knobs = tuning.before if given_knobs is None else given_knobs
+        again = _design_once(
+            scenario.replace(motion=d.legs, duration=scenario.duration),
+            Aiding(aiding.measurements, tuning.filter), starts=1, seed=seed, progress=progress,
+            **run,
+        )  # fmt: skip
+        history.append((tuning.objective_after, again.objective_after))
+        iterations, evaluations = iterations + again.iterations, evaluations + again.evaluations
+        settled = d.objective_after - again.objective_after <= 1e-6 * d.objective_after
+        d = again
+        if settled:
+            break
+    converged = bool(settled and d.converged)
+    if not converged:  # nothing is offered: the given legs and filter
+        d, tuning = first, None
+    elif tuning is not None and given_knobs is not None:  # the knobs as given, the last round's
+        tuning = dataclasses.replace(tuning, before=given_knobs)
+    return dataclasses.replace(
+        d, given=first.given, before=first.before, objective_before=first.objective_before,
+        covariance_before=first.covariance_before, starts=first.starts, converged=converged,
+        message=d.message if converged else (
+            f"the re-design did not settle in {len(history)} round(s) (a tuning or a "
+            "design did not converge, or rounds ran out)"
+        ),
+        legs=d.legs if converged else first.given, after=d.after if converged else first.before,
+        rounds=tuple(history), tuning=tuning, iterations=iterations, evaluations=evaluations,
+    )  # fmt: skip
+
+
+def _design_once(
+    scenario: Scenario, aiding: Aiding, *, free, statistic, time, over, starts, seed,
+    max_iterations, limits, progress,
+) -> MotionDesign:  # fmt: skip
+    """:func:`design_motion` with the filter as given."""
     import scipy.optimize  # SciPy's optimisers only when designing (a command's start-up)
 
-    scenario, aiding = scenario_and_aiding(scenario, aiding, front_door, "design_motion")
     legs = scenario.motion
     if not isinstance(legs, Legs):
         raise ValueError(f"legs must be an inspro.local_level.Legs, got {type(legs).__name__}")
-    spec = _free_parameters(free, legs)
+    spec = free_parameters(free, legs)
     if not (isinstance(starts, int) and starts >= 1):
         raise ValueError(f"starts={starts!r}; expected an integer >= 1")
     if not (isinstance(max_iterations, int) and max_iterations >= 1):
@@ -231,10 +318,10 @@ def design_motion(
         return float(v), grad * width
 
     u0 = np.array([float(getattr(legs, f)[leg]) for f, leg, _lo, _hi in spec])
-    u0 = (u0 - lower) / width
+    u0 = np.clip((u0 - lower) / width, 0.0, 1.0)
     rng = np.random.default_rng(seed)
     points = [u0] + [rng.uniform(0.0, 1.0, len(spec)) for _ in range(starts - 1)]
-    checked = _limits(limits)
+    checked = checked_limits(limits)
     limited = sorted({leg for _f, leg, _lo, _hi in spec})
 
     def margins(u):
@@ -301,7 +388,7 @@ def design_motion(
         starts=tuple((float(r.fun), bool(r.success)) for r in ends),
         covariance_before=before_cov, covariance_after=aided_covariance(
             scenario.replace(motion=designed, duration=scenario.duration), aiding
-        ),
+        ), filter=aiding.filter,
     )  # fmt: skip
 
 
@@ -313,7 +400,7 @@ LIMITS = {
 }
 
 
-def _limits(limits) -> dict:
+def checked_limits(limits) -> dict:
     if limits is None:
         return {}
     if not isinstance(limits, dict):
@@ -365,7 +452,7 @@ def _limit_names(legs: list, limits: dict) -> list:
     return out
 
 
-def _free_parameters(free, legs: Legs) -> tuple:
+def free_parameters(free, legs: Legs) -> tuple:
     """The checked ``(field, leg, lower, upper)`` of ``free``."""
     try:
         rows = [tuple(row) for row in free]
@@ -400,164 +487,11 @@ def _free_parameters(free, legs: Legs) -> tuple:
                 "within +-pi/2 (90 deg)"
             )
         given = float(getattr(legs, field)[leg])
-        if not lo <= given <= hi:
+        slack = 1e-12 * (hi - lo)  # a designed value on its bound, to round-off
+        if not lo - slack <= given <= hi + slack:
             raise ValueError(
                 f"free: {field}[{leg}] = {given!r} {FREE_FIELDS[field]} in the given legs lies "
                 f"outside its bounds ({lo!r}, {hi!r})"
             )
         out.append((field, leg, lo, hi))
     return tuple(out)
-
-
-# --- a design in a mission file ------------------------------------------------------------
-
-#: ``[design]`` free-parameter fields as mission files name them -> (Legs field, dimension).
-_FILE_FIELDS = {
-    "duration": ("duration", "time"),
-    "speed": ("end_speed", "velocity"),
-    "turn": ("turn", "angle"),
-    "climb": ("climb", "length"),
-    "weave": ("weave", "angle"),
-    "weave_period": ("weave_period", "time"),
-}
-
-
-@dataclasses.dataclass(frozen=True)
-class DesignPlan:
-    """A mission file's ``[design]`` table (SI): ``free`` as :func:`design_motion` takes it
-    (0-based legs), ``statistic``, ``time`` [s] (None: the end of the last outage),
-    ``starts``, ``seed``, ``max_iterations``, ``limits`` (:data:`LIMITS`)."""
-
-    free: tuple
-    statistic: str = "r95"
-    time: float | None = None
-    starts: int = 3
-    seed: int = 0
-    max_iterations: int = 200
-    limits: dict | None = None
-    over: str = "end"
-
-
-def load_design(path):
-    """(:class:`AidedMission`, :class:`DesignPlan`) of a mission file with a ``[design]``
-    table::
-
-        [design]
-        statistic = "R95"          # R95 (default) | DRMS | CEP50 | heading | "gyro z bias" ...
-        over = "end"               # end (default) | rms (over the outage) | worst (outages)
-        at = "3 min"               # default: the end of the last outage
-        starts = 3                 # the given legs and 2 seeded random points
-        free = [
-          { leg = 2, field = "turn", lower = "-120 deg", upper = "120 deg" },
-          { leg = 1, field = "speed", lower = "5 m/s", upper = "15 m/s" },
-        ]
-        limits = { turn_rate = "5 deg/s", lateral_acceleration = "0.3 g" }  # optional
-
-    ``leg`` counts from 1 (after ``repeat``); ``field``: duration, speed (the leg's end
-    speed), turn, climb, weave (the amplitude of an S-turn about the leg's heading) or
-    weave_period, its bounds with their units."""
-    from .._files import check_keys, parse_value, read_toml
-    from .mission import load_mission
-
-    mission = load_mission(path)
-    raw = read_toml(path, "mission")
-    where = f"{path}: [design]"
-    if "design" not in raw:
-        raise ValueError(f"{path}: no [design] table (the free legs and their bounds)")
-    table = raw["design"]
-    check_keys(
-        table,
-        ("statistic", "over", "at", "starts", "seed", "max_iterations", "free", "limits"),
-        where,
-    )
-    if not isinstance(mission.trajectory, Legs):
-        raise ValueError(
-            f"{where}: the trajectory must be legs in closed form (legs = [...] without "
-            "samples_per_second) to be designed"
-        )
-    rows = table.get("free")
-    if not (isinstance(rows, list) and rows and all(isinstance(r, dict) for r in rows)):
-        raise ValueError(
-            f"{where}.free = {rows!r} must be a list of tables, e.g. free = "
-            '[{leg = 2, field = "turn", lower = "-90 deg", upper = "90 deg"}]'
-        )
-    free = []
-    for k, row in enumerate(rows):
-        here = f"{where}.free[{k}]"
-        check_keys(row, ("leg", "field", "lower", "upper"), here)
-        missing = [key for key in ("leg", "field", "lower", "upper") if key not in row]
-        if missing:
-            raise ValueError(f"{here}: needs {', '.join(missing)}")
-        if row["field"] not in _FILE_FIELDS:
-            raise ValueError(
-                f"{here}.field = {row['field']!r}; expected one of {', '.join(_FILE_FIELDS)}"
-            )
-        field, dim = _FILE_FIELDS[row["field"]]
-        leg = row["leg"]
-        if isinstance(leg, bool) or not isinstance(leg, int):
-            raise ValueError(f"{here}.leg = {leg!r} must be a leg number (1 for the first)")
-        lo, hi = (parse_value(row, key, dim, here) for key in ("lower", "upper"))
-        free.append((field, leg - 1, lo, hi))
-    stat = objective_name(table.get("statistic", "R95"), f"{where}.statistic")
-    at = parse_value(table, "at", "time", where) if "at" in table else None
-    ints = {}
-    for key, default, least in (("starts", 3, 1), ("seed", 0, 0), ("max_iterations", 200, 1)):
-        v = table.get(key, default)
-        if isinstance(v, bool) or not isinstance(v, int) or v < least:
-            raise ValueError(f"{where}.{key} = {v!r} must be an integer >= {least}")
-        ints[key] = v
-    try:
-        _free_parameters(free, mission.trajectory)
-    except ValueError as err:
-        raise ValueError(f"{where}: {err} (legs count from 1 in the file)") from None
-    limits = table.get("limits", {})
-    check_keys(limits, tuple(LIMITS), f"{where}.limits")
-    dims = {"turn_rate": "angular rate", "lateral_acceleration": "acceleration",
-            "longitudinal_acceleration": "acceleration"}  # fmt: skip
-    parsed = {k: parse_value(limits, k, dims[k], f"{where}.limits") for k in limits}
-    try:
-        _limits(parsed)
-    except ValueError as err:
-        raise ValueError(f"{where}: {err}") from None
-    over = str(table.get("over", "end"))
-    if over not in ("end", "rms", "worst"):
-        raise ValueError(f"{where}.over = {over!r}; expected end, rms or worst")
-    plan = DesignPlan(tuple(free), stat, at, **ints, limits=parsed or None, over=over)
-    return mission, plan
-
-
-def design_mission(mission, plan: DesignPlan, progress=None) -> MotionDesign:
-    """:func:`design_motion` of an :class:`AidedMission` (its legs, IMU, aids, filter)."""
-    return design_motion(
-        mission.scenario, mission.aiding, free=plan.free, statistic=plan.statistic,
-        time=plan.time, over=plan.over, starts=plan.starts, seed=plan.seed,
-        max_iterations=plan.max_iterations, limits=plan.limits, progress=progress,
-    )  # fmt: skip
-
-
-def designed_mission_text(path, design: MotionDesign, out) -> str:
-    """The TOML of the mission file ``path`` with its legs replaced by the designed ones
-    (every number to the last bit, so ``inspro aided`` on it gives the design's numbers)
-    and no ``[design]``; relative file names are rewritten for the directory of ``out``."""
-    from .._files import dump_toml, read_toml
-    from .mission import rebase_files
-
-    raw = read_toml(path, "mission")
-    raw.pop("design", None)
-    m = design.legs
-    traj = {k: v for k, v in raw["trajectory"].items() if k != "repeat"}
-    traj["legs"] = [
-        {
-            "duration": f"{float(d)!r} s",
-            "speed": f"{float(v)!r} m/s",
-            "turn": f"{float(w)!r} rad",
-            "climb": f"{float(c)!r} m",
-            **({"weave": f"{float(a)!r} rad", "weave_period": f"{float(p)!r} s"} if a else {}),
-        }
-        for d, v, w, c, a, p in zip(
-            m.duration, m.end_speed, m.turn, m.climb, m.weave, m.weave_period, strict=True
-        )
-    ]
-    raw["trajectory"] = traj
-    rebase_files(raw, path, out)
-    return dump_toml(raw)

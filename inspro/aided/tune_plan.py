@@ -33,7 +33,7 @@ from .._uncertainty import statistic_name
 from .mission import AidedMission, aid_sigma_dimension, imu_of_table, load_mission, rebase_files
 from .tune import KNOBS, PRIORS, FilterTuning, tune_filter
 
-__all__ = ["TunePlan", "load_tune", "tune_mission", "tuned_mission_text"]
+__all__ = ["TunePlan", "load_tune", "tune_mission", "tuned_mission_text", "with_tuned_filter"]
 
 #: The dimension (units.parse) of each IMU knob's bounds.
 _DIMENSIONS = {
@@ -148,6 +148,14 @@ def tuned_mission_text(path, tuning: FilterTuning, out) -> str:
     directory of ``out``."""
     raw = read_toml(path, "mission")
     raw.pop("tune", None)
+    with_tuned_filter(raw, path, tuning)
+    rebase_files(raw, path, out)
+    return dump_toml(raw)
+
+
+def with_tuned_filter(raw: dict, path, tuning: FilterTuning) -> dict:
+    """``raw`` (a mission file's tables, read from ``path``) with its ``[filter]`` replaced
+    by the tuned design, in place; returns it."""
     imu = tuning.filter.imu
     assert imu is not None  # a tuned design names its assumed IMU
     tables: dict = {}
@@ -177,8 +185,7 @@ def tuned_mission_text(path, tuning: FilterTuning, out) -> str:
             for name, s in tuning.filter.measurement_sigma.items()
         }
     raw["filter"] = filt
-    rebase_files(raw, path, out)
-    return dump_toml(raw)
+    return raw
 
 
 #: SI units of each IMUSpec field in a file, per triad (what units.parse reads back).

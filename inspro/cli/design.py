@@ -83,17 +83,17 @@ def _objective_unit(statistic: str, length_unit: str) -> tuple[str, float]:
 
 
 def _run_design(args) -> int:
-    from ..aided import manoeuvre
+    from ..aided import design_plan
     from ..progress import TqdmProgress
 
     plot, csv = plot_path(args), csv_path(args)
     out = mission_out_path(args)
     try:
-        mission, plan = manoeuvre.load_design(args.mission)
+        mission, plan = design_plan.load_design(args.mission)
     except ValueError as err:
         raise UsageError(str(err)) from None
     try:
-        d = manoeuvre.design_mission(mission, plan, progress=TqdmProgress(delay=3.0))
+        d = design_plan.design_mission(mission, plan, progress=TqdmProgress(delay=3.0))
     except ValueError as err:
         raise UsageError(str(err)) from None
     u, scale = _objective_unit(d.statistic, args.unit)
@@ -104,9 +104,11 @@ def _run_design(args) -> int:
     learnt = d.learnt()
     before = d.covariance_before
     budget = _budget_rows(d)
+    t = d.tuning  # (knob, unit, given, re-tuned) of a filter re-designed for the motion
+    knobs = [] if t is None else list(zip(t.knobs, t.units, t.before, t.after, strict=True))
 
     if d.converged and out is not None:
-        text = manoeuvre.designed_mission_text(args.mission, d, out)
+        text = design_plan.designed_mission_text(args.mission, d, out)
         write_atomic(out, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
     if d.converged and csv is not None:
         given, designed = d.series()
@@ -162,6 +164,14 @@ def _run_design(args) -> int:
                 for n, side, p in d.active
                 if side == "limit"
             ],
+            "retune": None
+            if d.tuning is None
+            else {
+                "rounds": [{f"tuned_{key}": a, f"designed_{key}": b} for a, b in d.rounds],
+                "knobs": [
+                    {"knob": k, "unit": un, "given": b, "retuned": a} for k, un, b, a in knobs
+                ],
+            },
             "learnt_at_s": d.learnt_at,
             "learnt": {k: {"before": v[0], "after": v[1]} for k, v in learnt.items()},
             "budget": [
@@ -188,6 +198,12 @@ def _run_design(args) -> int:
                 f"{what} as given: {d.objective_before / scale:.4g} {u}",
             ]
             return "\n".join(lines)
+        if d.tuning is not None:
+            lines.append(
+                f"  the filter re-tuned for the motion ([tune] knobs), {len(d.rounds)} round(s), "
+                "tuned -> designed: "
+                + ", ".join(f"{a / scale:.4g} -> {b / scale:.4g} {u}" for a, b in d.rounds)
+            )
         lines += [
             f"  kept: {d.objective_after / scale:.4g} {u}, converged in {d.iterations} "
             f"iterations, {d.evaluations} evaluations ({d.method}: {d.message})",
@@ -216,6 +232,13 @@ def _run_design(args) -> int:
             ],
             1,
         )  # fmt: skip
+        if d.tuning is not None:
+            lines += ["", "the filter's knobs, as given and re-tuned for the designed legs:"]
+            lines += text_table(
+                ["knob", "unit", "given", "re-tuned"],
+                [[k, un, f"{b:.4g}", f"{a:.4g}"] for k, un, b, a in knobs],
+                1,
+            )
         at = d.learnt_at
         held = [(n, p) for n, side, p in d.active if side == "limit"]
         if held:
