@@ -193,6 +193,10 @@ ROWS = [
      {"m": MISSION.replace('latitude = "45 deg"', 'latitude = "45 deg"\nlegs = [{duration = "5 min", speed = "10 m/s"}]')
       + '[design]\nfree = [{leg = 1, field = "weave", lower = "0 deg", upper = "120 deg"}]\n'},
      2, "a weave's amplitude lies within +-pi/2 (90 deg)"),
+    ("a tie to a leg that does not end at the outage", ["design", "{m}"],
+     {"m": MISSION.replace('latitude = "45 deg"', 'latitude = "45 deg"\nlegs = [{duration = "3 min", speed = "10 m/s"}, {duration = "2 min"}]')
+      + '[design]\noutage_after_leg = 1\nfree = [{leg = 1, field = "duration", lower = "1 min", upper = "4 min"}]\n'},
+     2, "[design].outage_after_leg = 1: leg 1 ends at 180 s but the outage begins at 240 s"),
     # --- the Earth: a sphere's constants and the ellipsoid are one choice or the other
     ("earth rate with the ellipsoid", ["drift", "--model", "local-level", "--earth", "wgs84-ellipsoid", "--earth-rate", "7e-5 rad/s"],
      {}, 2, "--earth-rate sets a sphere; give one or the other"),

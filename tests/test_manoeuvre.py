@@ -3,6 +3,7 @@ that do not come from the optimiser: a grid search over the same two parameters,
 physics of heading observability, a parameter the objective does not depend on."""
 
 import dataclasses
+import itertools
 import json
 import re
 from pathlib import Path
@@ -386,7 +387,7 @@ def test_a_filter_re_tuned_for_the_motion_is_the_matched_one_and_beats_the_fixed
     assert d.filter.measurement_sigma[GNSS.name] == pytest.approx(1.0, rel=1e-4)
     fixed = aided.design_motion(mission.scenario, mission.aiding, free=plan.free, starts=2)
     chain = [fixed.objective_after, *(v for pair in d.rounds for v in pair)]
-    assert all(b <= a * (1 + 1e-12) for a, b in zip(chain, chain[1:], strict=False)), chain
+    assert all(b <= a * (1 + 1e-12) for a, b in itertools.pairwise(chain)), chain
     assert d.objective_after < 0.8 * fixed.objective_after
     assert abs(d.tuning.gradient[0]) < 1e-6 * d.objective_after  # d / d ln sigma
     inside = [i for i, n in enumerate(d.free) if n not in {a[0] for a in d.active}]
@@ -398,3 +399,28 @@ def test_a_filter_re_tuned_for_the_motion_is_the_matched_one_and_beats_the_fixed
     with pytest.raises(ValueError, match="retune: the filter is tuned on a horizontal"):
         aided.design_motion(mission.scenario, mission.aiding, free=plan.free, statistic="heading",
                             retune={GNSS.name: (0.3, 10.0)}, starts=1)  # fmt: skip
+
+
+def test_legs_tied_to_the_outage_share_the_time_to_it():
+    """The tunnel begins at 60 s whatever the drive: with the two legs before it free in
+    duration and turn and tied to it (outage_after_leg), the design keeps their total at 60 s
+    (1e-9), improves on the design with the durations fixed when started from it (its
+    30 / 30 split meets the tie), and no shift of time between the two legs (0.5 s either
+    way, the total kept) does better: the statistic is continuous in the durations (a
+    step a leg ends inside takes both pieces, by their lengths) with kinks where a leg's end
+    crosses the grid, so the optimum is checked by its neighbours, not by a derivative."""
+    free = [("duration", 0, 10.0, 50.0), ("duration", 1, 10.0, 50.0), *FREE]
+    fixed = aided.design_motion(IMU, STRAIGHT, free=FREE, starts=2, **KW)
+    d = aided.design_motion(IMU, fixed.legs, free=free, starts=1, outage_after_leg=1, **KW)
+    assert d.converged and d.method == "SLSQP", d.message
+    assert float(d.legs.duration[0] + d.legs.duration[1]) == pytest.approx(60.0, abs=1e-9)
+    assert d.objective_after <= fixed.objective_after * (1 + 1e-9)
+    assert d.tied == 1 and d.objective_after < 0.999 * fixed.objective_after
+    r95 = aided.motion_statistic(IMU, d.legs, time=90.0, **KW)
+    for h in (0.5, -0.5):
+        moved = dataclasses.replace(d.legs, duration=d.legs.duration.at[0].add(h).at[1].add(-h))
+        assert float(r95(moved)) >= d.objective_after * (1 - 1e-9), h
+    inside = [i for i in (2, 3) if d.free[i] not in {a[0] for a in d.active}]
+    assert inside and np.all(np.abs(d.gradient[inside]) < 1e-4)  # m/rad (of 6.2 m): settled
+    with pytest.raises(ValueError, match="leg 1 ends at 30 s in the given legs but the outage"):
+        aided.design_motion(IMU, STRAIGHT, free=free, outage_after_leg=0, **KW)

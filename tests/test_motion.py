@@ -205,19 +205,28 @@ def test_the_gradient_with_respect_to_the_legs_matches_finite_differences(drive_
     imu, kw, drive, r95 = drive_statistic
     grad = jax.grad(r95)(drive)
 
-    def fd(field, j, h):
+    def fd(base, field, j, h):
         def at(sign):
-            leaf = getattr(drive, field)
-            moved = dataclasses.replace(drive, **{field: leaf.at[j].add(sign * h)})
+            leaf = getattr(base, field)
+            moved = dataclasses.replace(base, **{field: leaf.at[j].add(sign * h)})
             return aided.aided_covariance(imu, moved, **kw).r95[-1]
 
         return (at(1) - at(-1)) / (2 * h)
 
     for field, j, h in (("turn", 0, 1e-4), ("turn", 1, 1e-4), ("end_speed", 0, 1e-3),
-                        ("duration", 0, 1e-3), ("climb", 1, 1e-2), ("weave", 0, 1e-4),
-                        ("weave_period", 0, 1e-3)):  # fmt: skip
+                        ("climb", 1, 1e-2), ("weave", 0, 1e-4), ("weave_period", 0, 1e-3)):  # fmt: skip
         d = float(getattr(grad, field)[j])
-        assert d == pytest.approx(fd(field, j, h), rel=2e-5, abs=1e-9), (field, j)
+        assert d == pytest.approx(fd(drive, field, j, h), rel=2e-5, abs=1e-9), (field, j)
+    # a duration moves a leg's end through the grid: the statistic is continuous in it, with
+    # kinks where the end crosses a grid time (the roll-in changes steps); off the grid its
+    # derivative is the central difference, on it the derivative from below
+    off = dataclasses.replace(drive, duration=drive.duration.at[0].set(30.4))
+    d = float(jax.grad(r95)(off).duration[0])
+    assert d == pytest.approx(fd(off, "duration", 0, 1e-3), rel=2e-5)
+    on = aided.aided_covariance(imu, drive, **kw).r95[-1]
+    shorter = dataclasses.replace(drive, duration=drive.duration.at[0].add(-1e-5))
+    below = (on - aided.aided_covariance(imu, shorter, **kw).r95[-1]) / 1e-5
+    assert float(grad.duration[0]) == pytest.approx(below, rel=1e-3)
     assert abs(float(grad.turn[0])) > 0.1  # the turn before the outage matters
     # one derivative by forward mode is the reverse pass's
     value, (d,) = r95.value_and_partials(drive, [("turn", 0)])

@@ -14,6 +14,8 @@ legs (which ``inspro aided`` runs to the design's numbers).
       { leg = 1, field = "speed", lower = "5 m/s", upper = "15 m/s" },
     ]
     limits = { turn_rate = "5 deg/s", lateral_acceleration = "0.3 g" }  # optional
+    outage_after_leg = 2       # optional: the outage begins when leg 2 ends, whatever the
+                               # free durations (they share the time to it)
     retune = true              # optional: re-tune the filter as [tune] says, by rounds
     rounds = 10                # the re-design's rounds at most
 
@@ -51,7 +53,8 @@ class DesignPlan:
     """A mission file's ``[design]`` table (SI): ``free`` as :func:`design_motion` takes it
     (0-based legs), ``statistic``, ``time`` [s] (None: the end of the last outage),
     ``starts``, ``seed``, ``max_iterations``, ``limits`` (:data:`LIMITS`), ``retune`` (the
-    ``[tune]`` knobs when ``retune = true``), ``consistency``, ``rounds``."""
+    ``[tune]`` knobs when ``retune = true``), ``consistency``, ``rounds``,
+    ``outage_after_leg`` (0-based)."""
 
     free: tuple
     statistic: str = "r95"
@@ -64,6 +67,7 @@ class DesignPlan:
     retune: dict | None = None
     consistency: float | None = 0.0
     rounds: int = 10
+    outage_after_leg: int | None = None
 
 
 def load_design(path) -> tuple[AidedMission, DesignPlan]:
@@ -88,6 +92,7 @@ def load_design(path) -> tuple[AidedMission, DesignPlan]:
             "limits",
             "retune",
             "rounds",
+            "outage_after_leg",
         ),
         where,
     )
@@ -154,12 +159,37 @@ def load_design(path) -> tuple[AidedMission, DesignPlan]:
             raise ValueError(f"{where}.retune = true needs a [tune] table (the knobs to re-tune)")
         _m, tune = load_tune(path)
         retune, consistency = tune.knobs, tune.consistency
+    tied = table.get("outage_after_leg")
+    if tied is not None and (isinstance(tied, bool) or not isinstance(tied, int) or tied < 1):
+        raise ValueError(
+            f"{where}.outage_after_leg = {tied!r} must be a leg number (1 for the first)"
+        )
+    if tied is not None:
+        legs, spans = mission.trajectory, sorted(mission.aiding.outages)
+        if tied > legs.duration.shape[0] or not spans:
+            raise ValueError(
+                f"{where}.outage_after_leg = {tied}: "
+                + (
+                    "the aids have no outage"
+                    if not spans
+                    else f"there are {legs.duration.shape[0]} legs"
+                )
+            )
+        target = [b for a, b in spans if at is not None and abs(b - at) < 1e-9]
+        start = [a for a, b in spans if b in target][-1] if target else spans[-1][0]
+        end = float(sum(float(x) for x in legs.duration[:tied]))
+        if abs(end - start) > 1e-9 * max(1.0, start):
+            raise ValueError(
+                f"{where}.outage_after_leg = {tied}: leg {tied} ends at {end:g} s but the outage "
+                f"begins at {start:g} s; make the legs up to it last {start:g} s"
+            )
     rounds = table.get("rounds", 10)
     if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 1:
         raise ValueError(f"{where}.rounds = {rounds!r} must be an integer >= 1")
     plan = DesignPlan(
         tuple(free), stat, at, **ints, limits=parsed or None, over=over, retune=retune,
         consistency=consistency, rounds=rounds,
+        outage_after_leg=None if tied is None else tied - 1,
     )  # fmt: skip
     return mission, plan
 
@@ -170,7 +200,8 @@ def design_mission(mission, plan: DesignPlan, progress=None) -> MotionDesign:
         mission.scenario, mission.aiding, free=plan.free, statistic=plan.statistic,
         time=plan.time, over=plan.over, starts=plan.starts, seed=plan.seed,
         max_iterations=plan.max_iterations, limits=plan.limits, retune=plan.retune,
-        consistency=plan.consistency, rounds=plan.rounds, progress=progress,
+        consistency=plan.consistency, rounds=plan.rounds,
+        outage_after_leg=plan.outage_after_leg, progress=progress,
     )  # fmt: skip
 
 

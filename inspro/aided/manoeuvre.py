@@ -86,6 +86,8 @@ class MotionDesign:
             round of the filter's re-design.
         tuning: the last :class:`inspro.aided.FilterTuning` of a re-design (None without),
             its ``before`` the knobs as given.
+        tied: the leg (0-based) whose end the design held at the outage's start
+            (``outage_after_leg`` with a free duration up to it), else None.
     """
 
     free: tuple
@@ -113,6 +115,7 @@ class MotionDesign:
     filter: FilterDesign = dataclasses.field(default_factory=FilterDesign)
     rounds: tuple = ()
     tuning: FilterTuning | None = dataclasses.field(default=None, repr=False)
+    tied: int | None = None
 
     @property
     def unit(self) -> str:
@@ -164,6 +167,7 @@ def design_motion(
     seed: int = 0,
     max_iterations: int = 200,
     limits: dict | None = None,
+    outage_after_leg: int | None = None,
     retune: dict | None = None,
     consistency: float | None = 0.0,
     rounds: int = 10,
@@ -192,6 +196,13 @@ def design_motion(
         progress: a :class:`inspro.progress.ProgressMeter`, told of each start's end.
         over: ``"end"``, ``"rms"`` (over the outage that ends at ``time``) or ``"worst"``
             (of every outage's end up to ``time``): :func:`motion_statistic`.
+        outage_after_leg: the outage that ends at ``time`` (else the last) begins when leg
+            ``outage_after_leg`` (0-based) ends, whatever the free durations: an equality
+            constraint (the sum of the durations up to that leg = the outage's start; SLSQP;
+            no shadow price: the legs' total ends on the grid, where the statistic has a
+            kink). The outage stays fixed in time
+            (the aids' schedule is on the time grid): the legs before it must fit the time
+            to it, as a manoeuvre in the two minutes before a tunnel does.
         retune: ``{knob: (lower, upper)}`` of :func:`inspro.aided.tune_filter`: the filter
             is re-designed for the motion, by rounds: tune the knobs for the designed legs
             (``consistency`` as there: true / filter DRMS <= 1 + margin at every step; None:
@@ -218,7 +229,7 @@ def design_motion(
     """
     scenario, aiding = scenario_and_aiding(scenario, aiding, front_door, "design_motion")
     run = dict(free=free, statistic=statistic, time=time, over=over, max_iterations=max_iterations,
-               limits=limits)  # fmt: skip
+               limits=limits, outage_after_leg=outage_after_leg)  # fmt: skip
     if retune is not None and objective_name(statistic) in STATES:
         raise ValueError(
             f"retune: the filter is tuned on a horizontal statistic; statistic="
@@ -274,7 +285,7 @@ def design_motion(
 
 def _design_once(
     scenario: Scenario, aiding: Aiding, *, free, statistic, time, over, starts, seed,
-    max_iterations, limits, progress,
+    max_iterations, limits, outage_after_leg, progress,
 ) -> MotionDesign:  # fmt: skip
     """:func:`design_motion` with the filter as given."""
     import scipy.optimize  # SciPy's optimisers only when designing (a command's start-up)
@@ -288,8 +299,14 @@ def _design_once(
     if not (isinstance(max_iterations, int) and max_iterations >= 1):
         raise ValueError(f"max_iterations={max_iterations!r}; expected an integer >= 1")
     before_cov = aided_covariance(scenario, aiding)
+    if time is None:
+        time = before_cov.outages[-1].end if before_cov.outages else float(before_cov.t[-1])
+    tie = _outage_tie(outage_after_leg, legs, spec, before_cov, time)
+    first_free = tie[0] + 1 if tie is not None else 0  # the tied legs keep their total
     shortest = float(np.sum(legs.duration)) - sum(
-        float(legs.duration[leg]) - lo for f, leg, lo, _hi in spec if f == "duration"
+        float(legs.duration[leg]) - lo
+        for f, leg, lo, _hi in spec
+        if f == "duration" and leg >= first_free
     )
     if shortest < float(before_cov.t[-1]) * (1 - 1e-12):
         raise ValueError(
@@ -297,8 +314,6 @@ def _design_once(
             f"less than the analysis ({float(before_cov.t[-1]):g} s): raise the lower bounds "
             "or add a last leg (past its end a leg would go on ramping and turning)"
         )
-    if time is None:
-        time = before_cov.outages[-1].end if before_cov.outages else float(before_cov.t[-1])
     statistic = objective_name(statistic)
     value = motion_statistic(scenario, aiding, statistic=statistic, time=time, over=over)
     names = tuple(f"{field}[{leg}]" for field, leg, _lo, _hi in spec)
@@ -328,21 +343,30 @@ def _design_once(
         return _limit_margins(legs_at(u), limited, checked)
 
     constraint, jacobian = jax.jit(margins), jax.jit(jax.jacfwd(margins))
+    cons = []
+    if tie is not None:  # the legs up to the tied one end when the outage begins
+        k, start = tie
+        gap = jax.jit(lambda u: jnp.sum(legs_at(u).duration[: k + 1])[None] - start)
+        gap_jac = jax.jit(jax.jacfwd(lambda u: jnp.sum(legs_at(u).duration[: k + 1])[None]))
+        cons.append({
+            "type": "eq", "fun": lambda u: np.asarray(gap(jnp.asarray(u, DTYPE))),
+            "jac": lambda u: np.asarray(gap_jac(jnp.asarray(u, DTYPE))),
+        })  # fmt: skip
+    if checked:
+        cons.append({
+            "type": "ineq", "fun": lambda u: np.asarray(constraint(jnp.asarray(u, DTYPE))),
+            "jac": lambda u: np.asarray(jacobian(jnp.asarray(u, DTYPE))),
+        })  # fmt: skip
 
     ends = []
     meter = as_meter(progress)
     meter.start(len(points), "design: starts")
     try:
         for u in points:
-            if checked:
-                cons = {
-                    "type": "ineq",
-                    "fun": lambda u: np.asarray(constraint(jnp.asarray(u, DTYPE))),
-                    "jac": lambda u: np.asarray(jacobian(jnp.asarray(u, DTYPE))),
-                }
+            if cons:
                 res = scipy.optimize.minimize(
                     fun, u, jac=True, method="SLSQP", bounds=[(0.0, 1.0)] * len(spec),
-                    constraints=[cons], options={"maxiter": max_iterations, "ftol": 1e-12},
+                    constraints=cons, options={"maxiter": max_iterations, "ftol": 1e-12},
                 )  # fmt: skip
             else:
                 res = scipy.optimize.minimize(
@@ -362,11 +386,17 @@ def _design_once(
     v_after, g_scaled = fun(u_best)
     gradient = g_scaled / width
     active, reduced = [], gradient.copy()
+    lam = np.asarray(best.multipliers, dtype=float) if cons and converged else np.zeros(0)
+    if tie is not None and converged:  # SLSQP lists the equality's multiplier first
+        tie_jac = np.asarray(gap_jac(jnp.asarray(u_best, DTYPE)))[0] / width
+        reduced = reduced - tie_jac * lam[0]
+        # no shadow price: the legs' total ends on the grid (the outage's start), where the
+        # statistic has a kink, so d objective / d total is one-sided
+        lam = lam[1:]
     if checked and converged:
-        lam = np.asarray(best.multipliers, dtype=float)
         margin = np.asarray(constraint(jnp.asarray(u_best, DTYPE)))
         jac = np.asarray(jacobian(jnp.asarray(u_best, DTYPE))) / width[None, :]
-        reduced = gradient - jac.T @ lam  # what the bounds hold (the limits' part removed)
+        reduced = reduced - jac.T @ lam  # what the bounds hold (the limits' part removed)
         for j, (name, value) in enumerate(_limit_names(limited, checked)):
             if lam[j] > 0 and abs(margin[j]) <= 1e-7 * value:
                 # a margin limit - q >= 0: raising the limit by d lowers the objective by
@@ -382,14 +412,38 @@ def _design_once(
         free=names, lower=lower, upper=upper, before=lower + width * u0,
         after=lower + width * u_best, legs=designed, given=legs, objective_before=objective_before,
         objective_after=v_after, statistic=statistic, time=float(time), over=over, gradient=gradient,
-        active=tuple(active), converged=converged, method="SLSQP" if checked else "L-BFGS-B",
+        active=tuple(active), converged=converged, method="SLSQP" if cons else "L-BFGS-B",
         message=str(best.message),
         iterations=int(best.nit), evaluations=int(best.nfev),
         starts=tuple((float(r.fun), bool(r.success)) for r in ends),
         covariance_before=before_cov, covariance_after=aided_covariance(
             scenario.replace(motion=designed, duration=scenario.duration), aiding
-        ), filter=aiding.filter,
+        ), filter=aiding.filter, tied=None if tie is None else tie[0],
     )  # fmt: skip
+
+
+def _outage_tie(leg, legs: Legs, spec: tuple, cov: AidedCovariance, time: float):
+    """(leg, the outage's start [s]) when the outage that ends at ``time`` (else the last)
+    is tied to the end of ``leg`` and a duration up to it is free; None when there is no
+    tie or nothing can move it (the given legs must meet it either way)."""
+    if leg is None:
+        return None
+    n = legs.duration.shape[0]
+    if isinstance(leg, bool) or not isinstance(leg, int) or not 0 <= leg < n:
+        raise ValueError(f"outage_after_leg={leg!r}; expected a leg, 0 to {n - 1}")
+    if not cov.outages:
+        raise ValueError("outage_after_leg: the aids have no outage to tie")
+    ends = [o for o in cov.outages if abs(o.end - time) < 1e-9]
+    start = (ends or cov.outages)[-1].start
+    end_of_leg = float(np.sum(legs.duration[: leg + 1]))
+    if abs(end_of_leg - start) > 1e-9 * max(1.0, start):
+        raise ValueError(
+            f"outage_after_leg={leg}: leg {leg + 1} ends at {end_of_leg:g} s in the given legs "
+            f"but the outage begins at {start:g} s; make the legs before it last {start:g} s"
+        )
+    if not any(f == "duration" and j <= leg for f, j, _lo, _hi in spec):
+        return None  # no free duration moves the leg's end: the tie holds as given
+    return leg, start
 
 
 #: The limits a design may put on its legs, and their units.

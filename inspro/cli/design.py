@@ -172,6 +172,7 @@ def _run_design(args) -> int:
                     {"knob": k, "unit": un, "given": b, "retuned": a} for k, un, b, a in knobs
                 ],
             },
+            "outage_after_leg": None if d.tied is None else d.tied + 1,
             "learnt_at_s": d.learnt_at,
             "learnt": {k: {"before": v[0], "after": v[1]} for k, v in learnt.items()},
             "budget": [
@@ -238,6 +239,11 @@ def _run_design(args) -> int:
                 ["knob", "unit", "given", "re-tuned"],
                 [[k, un, f"{b:.4g}", f"{a:.4g}"] for k, un, b, a in knobs],
                 1,
+            )
+        if d.tied is not None:
+            lines.append(
+                f"legs 1-{d.tied + 1} end when the outage begins ({fmt_time(d.learnt_at)}): "
+                "held by outage_after_leg (no price: the time grid has a kink there)"
             )
         at = d.learnt_at
         held = [(n, p) for n, side, p in d.active if side == "limit"]

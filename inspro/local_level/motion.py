@@ -284,6 +284,11 @@ def step_environment(motion: Legs, t, earth: Earth = WGS84):
     body's inertial rate ``"rate"`` in body axes [rad/s], each step's mean turn rate [rad/s,
     NED]): the inputs of an aided run's steps, JAX and differentiable w.r.t. ``motion``.
 
+    A step that a leg ends inside takes the length-weighted mean of its two pieces' midpoint
+    environments (the first leg end inside it: a step holding several is split at the first
+    only), so the environment, and every statistic of the run, is continuous in the legs'
+    durations; a step without a leg end inside is at its midpoint.
+
     The turn rate of a step is its rotation over the step, log(C(t_k+1) C(t_k)^T) / dt, not
     the rate at its midpoint: a leg's bank (and climb angle) is entered at once, and the
     step that holds the entry carries the whole roll-in, as any finite roll rate would give
@@ -296,7 +301,21 @@ def step_environment(motion: Legs, t, earth: Earth = WGS84):
 @jax.jit
 def _step_environment_jit(motion: Legs, t, earth: Earth):
     keys = ("lat", "alt", "vel", "force", "euler")
-    mid = motion._environment(0.5 * (t[1:] + t[:-1]), earth)
+    # a step that a leg ends inside is two pieces, each at its own midpoint, weighed by its
+    # length: the step's environment then moves continuously with the leg's end (at the
+    # step's midpoint alone a whole step of turning force came or went as the end crossed
+    # it: the statistic was a saw-tooth in the durations, its derivative of the wrong sign)
+    lo, hi = t[:-1], t[1:]
+    ends = jnp.cumsum(motion.duration)
+    # a leg end on a step's end splits it too (the second piece empty): the derivative with
+    # respect to the duration is then the one from below, whose weights it moves
+    inside = (ends[None, :] > lo[:, None]) & (ends[None, :] <= hi[:, None])
+    # the first leg end inside (by index: a min over ties would share its derivative)
+    split = jnp.where(inside.any(axis=1), ends[jnp.argmax(inside, axis=1)], hi)
+    w = (split - lo) / (hi - lo)
+    first = motion._environment(0.5 * (lo + split), earth)
+    second = motion._environment(0.5 * (split + hi), earth)
+    mid = {k: (w * first[k].T + (1.0 - w) * second[k].T).T if k in keys else None for k in keys}
     at = motion._environment(t, earth)
     end = {k: v[1:] for k, v in at.items()}
     rate = inertial_body_rate(end, earth, end["turn_rate"])

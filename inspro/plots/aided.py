@@ -69,16 +69,17 @@ def aided_errors(
 
 def motion_design(design, *, length_unit: str = "m", title: str | None = None) -> Figure:
     """A designed manoeuvre (:class:`inspro.aided.MotionDesign`): left, the path as given
-    and as designed (north over east, the outages thick); right, the minimised statistic
-    through the mission for both, the outages shaded."""
+    and as designed (north over east, the outages thick); middle, the minimised statistic
+    through the mission for both, the outages shaded; right, each source's horizontal
+    1-sigma at the design's time, as given and designed (the largest designed first)."""
     if length_unit not in LENGTH_UNITS:
         raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(LENGTH_UNITS)}")
     scale = LENGTH_UNITS[length_unit]
     before = design.covariance_before
     th, tunit = time_axis(before.t)
     k = TIME_SCALE[tunit]
-    fig = Figure(figsize=(11.0, 4.8), layout="constrained")
-    ax1, ax2 = fig.subplots(1, 2, width_ratios=(1, 1.4))
+    fig = Figure(figsize=(15.0, 4.8), layout="constrained")
+    ax1, ax2, ax3 = fig.subplots(1, 3, width_ratios=(1, 1.4, 1))
     out = np.zeros(before.t.shape, bool)
     for o in before.outages:
         out |= (before.t >= o.start) & (before.t <= o.end)
@@ -113,6 +114,19 @@ def motion_design(design, *, length_unit: str = "m", title: str | None = None) -
         ax2.set_yscale("log")  # an alignment falls by decades
     ax2.grid(alpha=0.3)
     ax2.legend(fontsize=8, loc="upper left" if design.unit == "m" else "upper right")
+    given_at = {g: v for g, v, _share in design.covariance_before.budget_table(design.time)}
+    rows = [(g, given_at.get(g, 0.0), v)
+            for g, v, _share in design.covariance_after.budget_table(design.time)][:8]  # fmt: skip
+    y = np.arange(len(rows))[::-1]
+    ax3.barh(y + 0.2, [b / scale for _g, b, _a in rows], height=0.4, color="0.7",
+             label="as given")  # fmt: skip
+    ax3.barh(y - 0.2, [a / scale for _g, _b, a in rows], height=0.4, color="C0",
+             label="designed")  # fmt: skip
+    ax3.set_yticks(y, [g for g, _b, _a in rows], fontsize=8)
+    ax3.set_xscale("log")
+    ax3.set_xlabel(f"horizontal 1-sigma at {units.show_time(design.time)} [{length_unit}]")
+    ax3.grid(alpha=0.3, axis="x")
+    ax3.legend(fontsize=8, loc="lower right")
     if title:
         fig.suptitle(title)
     return fig
