@@ -322,9 +322,8 @@ def test_an_s_turn_makes_the_heading_observable_up_to_its_lateral_acceleration(t
     larger a, the faster the heading is learnt: the design weaves as hard as the 3 m/s^2
     limit allows (v A 2 pi / P = 3 m/s^2 at the design, the limit active with a negative
     price) and the heading sigma falls more than 10x. The written mission gives the
-    design's heading sigma through the whole run (1e-9), and the design's gradient is the
-    central difference of the objective."""
-    from inspro.aided import design_plan
+    design's heading sigma through the whole run (1e-9), and the heading's gradient there is
+    the central difference of the objective."""
     from inspro.aided.gradient import objective_series
     from inspro.aided.mission import load_mission
 
@@ -349,15 +348,16 @@ def test_an_s_turn_makes_the_heading_observable_up_to_its_lateral_acceleration(t
     designed = aided.aided_covariance(mission.scenario, mission.aiding)
     series = objective_series(designed, "heading")
     assert series[-1] == pytest.approx(after, rel=1e-9)
-    # the gradient of the objective at the design, against central differences
-    d = design_plan.design_mission(*design_plan.load_design(path))
+    # the heading's gradient at the design (the written legs), against central differences
     heading = aided.motion_statistic(mission.scenario, mission.aiding, statistic="heading")
-    legs = d.legs
-    for i, (field, h) in enumerate((("weave", 1e-5), ("weave_period", 1e-3))):
+    legs = mission.scenario.motion
+    value, grad = heading.value_and_grad(legs)
+    assert float(value) == pytest.approx(after, rel=1e-9)
+    for field, h in (("weave", 1e-5), ("weave_period", 1e-3)):
         moved = [dataclasses.replace(legs, **{field: getattr(legs, field).at[1].add(s * h)})
                  for s in (1, -1)]  # fmt: skip
         fd = (float(heading(moved[0])) - float(heading(moved[1]))) / (2 * h)
-        assert d.gradient[i] == pytest.approx(fd, rel=1e-5)
+        assert float(getattr(grad, field)[1]) == pytest.approx(fd, rel=1e-5)
 
 
 def test_a_filter_re_tuned_for_the_motion_is_the_matched_one_and_beats_the_fixed_design(

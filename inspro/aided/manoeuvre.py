@@ -208,9 +208,10 @@ def design_motion(
             (``consistency`` as there: true / filter DRMS <= 1 + margin at every step; None:
             none), design the legs again for that filter (one start, from the last legs),
             until a round lowers the objective by less than 1e-6 of it (``rounds`` at most).
-            Every step can only lower the objective, so the rounds settle where the legs are
-            best for the filter and the filter for the legs; one that does not settle in
-            ``rounds`` is reported as not converged. A horizontal statistic only.
+            After the first tuning (which may raise the objective, to make an overconfident
+            filter consistent) every step can only lower it, so the rounds settle where the
+            legs are best for the filter and the filter for the legs; rounds that do not
+            settle in ``rounds`` are reported as not converged. A horizontal statistic only.
         scenario, aiding: the :class:`inspro.Scenario` (its motion the given
             :class:`Legs`) and the :class:`Aiding`, or the keyword front door of
             :func:`inspro.aided.aided_covariance` (``imu, legs, measurements=..., ...``).

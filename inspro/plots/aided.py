@@ -71,7 +71,7 @@ def motion_design(design, *, length_unit: str = "m", title: str | None = None) -
     """A designed manoeuvre (:class:`inspro.aided.MotionDesign`): left, the path as given
     and as designed (north over east, the outages thick); middle, the minimised statistic
     through the mission for both, the outages shaded; right, each source's horizontal
-    1-sigma at the design's time, as given and designed (the largest designed first)."""
+    1-sigma at the design's time, as given and designed (the eight largest either way)."""
     if length_unit not in LENGTH_UNITS:
         raise ValueError(f"length_unit={length_unit!r}; expected one of {', '.join(LENGTH_UNITS)}")
     scale = LENGTH_UNITS[length_unit]
@@ -116,7 +116,8 @@ def motion_design(design, *, length_unit: str = "m", title: str | None = None) -
     ax2.legend(fontsize=8, loc="upper left" if design.unit == "m" else "upper right")
     given_at = {g: v for g, v, _share in design.covariance_before.budget_table(design.time)}
     rows = [(g, given_at.get(g, 0.0), v)
-            for g, v, _share in design.covariance_after.budget_table(design.time)][:8]  # fmt: skip
+            for g, v, _share in design.covariance_after.budget_table(design.time)]  # fmt: skip
+    rows = sorted(rows, key=lambda r: -max(r[1], r[2]))[:8]  # the largest either way
     y = np.arange(len(rows))[::-1]
     ax3.barh(y + 0.2, [b / scale for _g, b, _a in rows], height=0.4, color="0.7",
              label="as given")  # fmt: skip
