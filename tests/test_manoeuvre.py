@@ -78,6 +78,17 @@ def test_a_parameter_the_outage_does_not_depend_on_is_left_alone():
     assert d.gradient[0] == 0.0 and d.objective_after == d.objective_before
 
 
+def test_a_vehicle_at_rest_that_may_not_move_is_returned_unchanged():
+    """At rest with no speed, turn or climb free, the only free field a leg's duration:
+    nothing moves whatever it is, the error dynamics are constant, and the design returns
+    the given legs, converged, with a zero gradient."""
+    still = Legs.build(0.7, [(40.0, 0.0, 0.0), (90.0, None, 0.0)])
+    d = aided.design_motion(IMU, still, free=[("duration", 0, 10.0, 80.0)], starts=1, **KW)
+    assert d.converged and d.after[0] == d.before[0] == 40.0
+    assert d.gradient[0] == 0.0 and d.objective_after == d.objective_before
+    assert d.objective_after == pytest.approx(d.covariance_before.r95[-1], rel=1e-12)
+
+
 @pytest.mark.parametrize(
     "free, match",
     [
