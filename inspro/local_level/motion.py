@@ -313,10 +313,11 @@ def _step_environment_jit(motion: Legs, t, earth: Earth):
     # the first leg end inside (by index: a min over ties would share its derivative)
     split = jnp.where(inside.any(axis=1), ends[jnp.argmax(inside, axis=1)], hi)
     w = (split - lo) / (hi - lo)
-    first = motion._environment(0.5 * (lo + split), earth)
-    second = motion._environment(0.5 * (split + hi), earth)
-    mid = {k: (w * first[k].T + (1.0 - w) * second[k].T).T if k in keys else None for k in keys}
-    at = motion._environment(t, earth)
+    n = lo.shape[0]  # one evaluation of the closed forms at every time (one graph to compile)
+    env = motion._environment(jnp.concatenate([0.5 * (lo + split), 0.5 * (split + hi), t]), earth)
+    first, second = ({k: v[a : a + n] for k, v in env.items()} for a in (0, n))
+    mid = {k: (w * first[k].T + (1.0 - w) * second[k].T).T for k in keys}
+    at = {k: v[2 * n :] for k, v in env.items()}
     end = {k: v[1:] for k, v in at.items()}
     rate = inertial_body_rate(end, earth, end["turn_rate"])
     turned = mean_turn_rate(at["euler"], t)
