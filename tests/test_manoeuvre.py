@@ -295,72 +295,50 @@ def test_the_toml_writer_reads_back_equal(path):
     assert tomllib.loads(dump_toml(raw)) == raw
 
 
-SURVEY = """
-[mission]
-step = "2 s"
-[trajectory]
-latitude = "48 deg"
-speed = "50 m/s"
-legs = [{duration = "40 s"}, {duration = "80 s", weave = "2 deg", weave_period = "40 s"}]
-[imu]
-grade = "tactical"
-[initial]
-attitude = ["1 mrad", "1 mrad", "10 deg"]
-velocity = "0.2 m/s"
-position = "3 m"
-[[aid]]
-type = "gnss-position"
-sigma = "2 m"
-rate = "0.5 Hz"
-[[aid]]
-type = "gnss-velocity"
-sigma = "0.1 m/s"
-rate = "0.5 Hz"
-[design]
-statistic = "heading"
-starts = 1
-free = [{leg = 2, field = "weave", lower = "0 deg", upper = "60 deg"},
-        {leg = 2, field = "weave_period", lower = "20 s", upper = "80 s"}]
-limits = {lateral_acceleration = "3 m/s^2"}
-"""
-
-
 def test_an_s_turn_makes_the_heading_observable_up_to_its_lateral_acceleration(tmp_path, capsys):
-    """An aircraft flying straight and level at constant speed senses -g only: a heading
-    error does not show in the GNSS position or velocity (10 deg known, 0.73 deg after two
-    minutes with a 2 deg weave). Weaving, its lateral acceleration a = v A (2 pi / P)
-    cos(...) turns the heading error into a velocity error psi_D a that GNSS sees, so the
-    larger a, the faster the heading is learnt: the design weaves as hard as the 3 m/s^2
-    limit allows (v A 2 pi / P = 3 m/s^2 at the design, the limit active with a negative
-    price) and the heading sigma falls more than 10x. The written mission gives the
-    design's heading sigma through the whole run (1e-9), and the heading's gradient there is
-    the central difference of the objective."""
+    """The aircraft alignment example (examples/aircraft-sturn-design.toml, one start):
+    flying straight and level at constant speed it senses -g only, and a heading error does
+    not show in the GNSS position or velocity. Weaving, its lateral acceleration
+    a = v A (2 pi / P) cos(...) turns the heading error into a velocity error psi_D a that
+    GNSS sees, so the larger a, the faster the heading is learnt: the design weaves as hard
+    as the 0.3 g limit allows (v A 2 pi / P = 0.3 g at the design, the limit active with a
+    negative price), the heading sigma falls more than 5x, and with it R95 at the end of the
+    jamming, whose 90 deg turn turns a heading error into a velocity error. The written
+    mission gives the design's heading sigma (1e-9), and the heading's gradient there is the
+    central difference of the objective."""
+    from inspro import units
     from inspro.aided.gradient import objective_series
     from inspro.aided.mission import load_mission
 
-    path = tmp_path / "survey.toml"
-    path.write_text(SURVEY)
+    example = Path(__file__).parent.parent / "examples" / "aircraft-sturn-design.toml"
+    path = tmp_path / example.name
+    path.write_text(example.read_text().replace("starts = 3", "starts = 1"))
     out, csv = tmp_path / "designed.toml", tmp_path / "d.csv"
     code, js, _ = _cli(capsys, "design", str(path), "--out", str(out), "--csv", str(csv),
                        "--json")  # fmt: skip
     result = json.loads(js)
     assert code == 0 and result["converged"] and result["method"] == "SLSQP"
     before, after = result["objective_before_rad"], result["objective_after_rad"]
-    assert before == pytest.approx(np.radians(0.7334), rel=1e-3)  # nearly unseen
-    assert after < 0.1 * before
+    assert after < 0.2 * before
     amplitude, period = (np.radians(result["free"][0]["after"]), result["free"][1]["after"])
-    assert 50.0 * amplitude * 2 * np.pi / period == pytest.approx(3.0, rel=1e-6)
+    assert 100.0 * amplitude * 2 * np.pi / period == pytest.approx(0.3 * units.G0, rel=1e-6)
     assert result["active_bounds"] == []
     [limit] = result["active_limits"]
     assert limit["limit"].startswith("lateral_acceleration (+) of leg 2")
     assert limit["shadow_price_rad_per_si_unit"] < 0
     assert csv.read_text().startswith("time_s,heading_before_rad,heading_after_rad")
+    given = load_mission(example)
     mission = load_mission(out)
+    as_flown = aided.aided_covariance(given.scenario, given.aiding)
     designed = aided.aided_covariance(mission.scenario, mission.aiding)
-    series = objective_series(designed, "heading")
-    assert series[-1] == pytest.approx(after, rel=1e-9)
+    k = designed.index(180.0)
+    assert objective_series(designed, "heading")[k] == pytest.approx(after, rel=1e-9)
+    assert objective_series(as_flown, "heading")[k] == pytest.approx(before, rel=1e-9)
+    assert designed.outages[0].r95 < 0.7 * as_flown.outages[0].r95  # the payoff
     # the heading's gradient at the design (the written legs), against central differences
-    heading = aided.motion_statistic(mission.scenario, mission.aiding, statistic="heading")
+    heading = aided.motion_statistic(
+        mission.scenario, mission.aiding, statistic="heading", time=180.0
+    )
     legs = mission.scenario.motion
     value, grad = heading.value_and_grad(legs)
     assert float(value) == pytest.approx(after, rel=1e-9)
