@@ -110,7 +110,7 @@ IMU: tuple[Source, ...] = (
 #: Datasheet parameters of a triad that are not error sources (they shape one).
 PARAMETERS: tuple[Source, ...] = tuple(
     Source(f"{t}_correlation_time", t, "correlation_time", "time", "s", "s",
-           f"{t} correlation time", (), None)
+           f"{t} correlation time", (), f"{t}_correlation_time")
     for t in ("gyro", "accel")
 )  # fmt: skip
 

@@ -197,6 +197,9 @@ ROWS = [
      {"m": MISSION.replace('latitude = "45 deg"', 'latitude = "45 deg"\nlegs = [{duration = "3 min", speed = "10 m/s"}, {duration = "2 min"}]')
       + '[design]\noutage_after_leg = 1\nfree = [{leg = 1, field = "duration", lower = "1 min", upper = "4 min"}]\n'},
      2, "[design].outage_after_leg = 1: leg 1 ends at 180 s but the outage begins at 240 s"),
+    ("a Gauss-Markov triad that is none", ["tune", "{m}"],
+     {"m": MISSION + '[tune]\ngauss_markov = ["yaw"]\nknobs = [{knob = "arw", lower = "0.01 deg/sqrt(h)", upper = "1 deg/sqrt(h)"}]\n'},
+     2, "[tune].gauss_markov = ['yaw'] must list the triads whose bias states become Gauss-Markov"),
     # --- the Earth: a sphere's constants and the ellipsoid are one choice or the other
     ("earth rate with the ellipsoid", ["drift", "--model", "local-level", "--earth", "wgs84-ellipsoid", "--earth-rate", "7e-5 rad/s"],
      {}, 2, "--earth-rate sets a sphere; give one or the other"),

@@ -132,6 +132,34 @@ def test_a_tuned_filter_beats_the_given_and_the_inflated_one_and_stays_consisten
     assert drms["tuned"] < 0.9 * drms["given"], drms
 
 
+def test_gauss_markov_bias_states_tuned_are_the_matched_filter():
+    """The truth's gyro bias is a Gauss-Markov drift (30 deg/h, 60 s, no turn-on bias); the
+    datasheet filter carries a constant 30 deg/h bias. With gauss_markov=("gyro",) its gyro
+    bias states become Gauss-Markov and the tuner, freeing their instability and
+    correlation time, returns the truth's (1e-6): the matched filter is the optimum, and the
+    tuned objective is the matched filter's own aided covariance (1e-9), below the datasheet
+    filter's."""
+    truth = sensors.IMUSpec.from_datasheet(
+        gyro_instability="30 deg/h", gyro_correlation_time="60 s", arw="0.1 deg/sqrt(h)",
+        accel_bias="1 mg", vrw="0.05 m/s/sqrt(h)",
+    )  # fmt: skip
+    datasheet = sensors.IMUSpec.from_datasheet(
+        gyro_bias="30 deg/h", arw="0.1 deg/sqrt(h)", accel_bias="1 mg", vrw="0.05 m/s/sqrt(h)"
+    )
+    scenario = STILL.replace(imu=truth)
+    knobs = {"gyro_instability": (1e-7, 1e-2), "gyro_correlation_time": (5.0, 2000.0)}
+    aiding = aided.Aiding([GNSS], aided.FilterDesign(imu=datasheet))
+    t = aided.tune_filter(scenario, aiding, knobs=knobs, gauss_markov=("gyro",), consistency=None)
+    assert t.converged, t.message
+    np.testing.assert_allclose(t.after, [truth.gyro.instability, 60.0], rtol=1e-6)
+    matched = aided.aided_covariance(scenario, aided.Aiding([GNSS])).outages[0].r95
+    assert t.objective_after == pytest.approx(matched, rel=1e-9)
+    assert t.covariance_after.r95[-1] == pytest.approx(matched, rel=1e-9)  # a fresh run
+    assert t.objective_before > 1.2 * t.objective_after  # the datasheet filter, as given
+    with pytest.raises(ValueError, match="gauss_markov=\\('yaw',\\)"):
+        aided.tune_filter(scenario, aiding, knobs=knobs, gauss_markov=("yaw",))
+
+
 def test_robust_tuning_minimises_the_worst_truth_and_a_grid_finds_nothing_better():
     """Two truths (the spec sheet's typical and worst gyro bias instability) and two knobs:
     the worst of the two at the tuned point is within 1 % of the best on a 7 x 7 grid, and

@@ -57,7 +57,9 @@ __all__ = ["KNOBS", "PRIORS", "FilterTuning", "TruthResult", "imu_knob", "tune_f
 
 #: The IMU knobs of a tuning: name -> (triad, SensorSpec field, SI unit). Aids are knobs by
 #: their measurement names (the unit of their sigma).
-KNOBS = {s.knob: (s.triad, s.field, s.si_unit) for s in registry.IMU if s.knob}
+KNOBS = {
+    s.knob: (s.triad, s.field, s.si_unit) for s in registry.IMU + registry.PARAMETERS if s.knob
+}
 
 
 #: The filter's initial-uncertainty knobs: name -> (InitialUncertainty field, axes, SI unit).
@@ -266,16 +268,22 @@ def _filter_arrays(a: _assembly.RunArrays, plan: tuple, base: dict, log_x) -> _a
                 out = jnp.full((3,), v, DTYPE) if spec[2] is None else out.at[spec[2]].set(v)
         return out
 
-    p0, q = [], []
+    p0, q, decay = [], [], []
     for triad in ("gyro", "accel"):
         b, s, k = (
             field(triad, "bias"),
             field(triad, "instability"),
             field(triad, "rate_random_walk"),
         )
+        tau = field(triad, "correlation_time")
         p0.append(b**2 + s**2)
-        q.append(_linear.gauss_markov_psd(s, base[triad]["correlation_time"]) + k**2)
+        q.append(_linear.gauss_markov_psd(s, tau) + k**2)
+        decay.append(1.0 / tau)
     i = jnp.arange(lay.biases.start, lay.biases.stop)
+    # a Gauss-Markov bias state (as the start's model made it) decays at 1 / tau; a random
+    # constant does not (tau then only sets its process noise 2 instability^2 / tau)
+    gm = base["gauss_markov"]
+    decay_f = a.decay_f.at[i - lay.n_nav].set(jnp.where(gm, jnp.concatenate(decay), 0.0))
     df = a.d_f[lay.biases]
     r2 = [
         jnp.full((n,), value[name] ** 2, DTYPE) if name in value else base["aids"][j]
@@ -290,6 +298,7 @@ def _filter_arrays(a: _assembly.RunArrays, plan: tuple, base: dict, log_x) -> _a
         arw2_f=field("gyro", "random_walk") ** 2,
         vrw2_f=field("accel", "random_walk") ** 2,
         r_f=jnp.diag(jnp.concatenate(r2)) if rows else a.r_f,
+        decay_f=decay_f,
     )
 
 
@@ -333,6 +342,7 @@ def tune_filter(
     truths=(),
     robust: str = "worst",
     start: dict | None = None,
+    gauss_markov: tuple = (),
     max_iterations: int = 200,
     progress=None,
     **front_door,
@@ -354,6 +364,12 @@ def tune_filter(
             min / max or a temperature spread) the same filter must serve; ``robust``
             ``"worst"`` (default) or ``"mean"`` of their objectives.
         start: ``{knob: value}`` to start from instead of the given filter's values.
+        gauss_markov: the triads (``"gyro"``, ``"accel"``) whose bias states become
+            first-order Gauss-Markov processes instead of random constants: the assumed
+            turn-on bias and instability fold into one instability sqrt(b^2 + s^2) of the
+            assumed correlation time (:class:`FilterDesign`'s rule), then tuned by the
+            ``*_instability`` and ``*_correlation_time`` knobs (a filter that follows an
+            in-run drift it would otherwise average away).
         max_iterations: the optimiser's iteration limit.
         progress: a :class:`inspro.progress.ProgressMeter`, told of each evaluation.
 
@@ -392,16 +408,29 @@ def tune_filter(
             raise ValueError(f"truths[{k - 2}] must be an inspro.sensors.IMUSpec")
     filt = aiding.filter
     f_imu = filt.imu or scenario.imu  # one filter for every truth: the given assumption
+    given_filter = FilterDesign(f_imu, filt.initial, filt.measurement_sigma)  # as given
+    gm = tuple(gauss_markov)
+    bad = [t for t in gm if t not in ("gyro", "accel")]
+    if bad or len(set(gm)) != len(gm):
+        raise ValueError(f"gauss_markov={gauss_markov!r}; expected some of 'gyro', 'accel', once")
+    if gm:  # the bias states' model changed: this is the design the tuning starts from
+        f_imu = dataclasses.replace(f_imu, **{t: _as_gauss_markov(getattr(f_imu, t)) for t in gm})
+        filt = FilterDesign(f_imu, filt.initial, filt.measurement_sigma)
     f_init = filt.initial or scenario.initial
     names, units, lower, upper, x0, given = _knob_plan(knobs, aiding, f_imu, f_init, start)
     spans = list(aiding.outages)
     if time is None:
         time = spans[-1][1] if spans else scenario.end
     scenario = scenario.replace(duration=on_grid(time, scenario.step, scenario.end))
-    # the runs, prepared at the start's tuning (which fixes each bias state's model)
+    # the runs, prepared at the start's tuning (which fixes each bias state's model), a
+    # correlation time at its lower bound (the fastest decay: the series' plan covers it)
     start_filter = _tuned_filter(filt, f_imu, f_init, names, x0)
+    fastest = np.array(
+        [lo if "correlation_time" in n else x for n, x, lo in zip(names, x0, lower, strict=True)]
+    )
+    plan_filter = _tuned_filter(filt, f_imu, f_init, names, fastest)
     runs = [
-        lincov.prepare_run(scenario.replace(imu=imu), Aiding(aiding.measurements, start_filter))
+        lincov.prepare_run(scenario.replace(imu=imu), Aiding(aiding.measurements, plan_filter))
         for imu in truths
     ]
     run0 = runs[0]
@@ -429,6 +458,7 @@ def tune_filter(
         )
         for mz in aiding.measurements
     )
+    base["gauss_markov"] = jnp.asarray(_assembly.bias_model(spec_imu)[1] > 0)
     dnav = run0.d_f[lay.nav]
     base["priors"] = {}
     for name, x in zip(names, x0, strict=True):
@@ -531,8 +561,8 @@ def tune_filter(
     def combine(obj):
         return float(np.max(obj) if robust == "worst" else np.mean(obj))
 
-    # the given filter, as given (a knob it leaves at zero cannot start there in log space)
-    given_filter = FilterDesign(f_imu, filt.initial, filt.measurement_sigma)
+    # the given filter, as given (a knob it leaves at zero cannot start there in log space;
+    # Gauss-Markov bias states asked for are the tuning's, not the given design's)
     obj_given, ratio_given, given_runs = [], [], []
     for imu in truths:
         c = _total(scenario.replace(imu=imu), Aiding(aiding.measurements, given_filter))
@@ -572,6 +602,19 @@ def tune_filter(
         covariance_before=given_runs[0],
         covariance_after=_total(scenario, Aiding(aiding.measurements, tuned_filter)),
     )  # fmt: skip
+
+
+def _as_gauss_markov(spec):
+    """A SensorSpec whose bias states are Gauss-Markov: bias 0, instability
+    sqrt(bias^2 + instability^2) per axis (the same prior variance)."""
+    b, s = spec.axes("bias"), spec.axes("instability")
+    folded = np.sqrt(b**2 + s**2)
+    if not np.all(folded > 0):
+        raise ValueError(
+            "gauss_markov: the filter assumes no turn-on bias or instability on an axis: "
+            "nothing to model as a Gauss-Markov bias"
+        )
+    return dataclasses.replace(spec, bias=np.zeros(3), instability=folded)
 
 
 def _total(scenario: Scenario, aiding: Aiding) -> lincov.AidedCovariance:

@@ -15,6 +15,8 @@ with the tuned ``[filter]`` (which ``inspro aided`` runs to the tuned numbers).
       { knob = "GNSS position noise", lower = "0.5 m", upper = "20 m" },
     ]
     truths = [{ file = "imu-mems-hot.toml" }]   # more true IMUs, each as [imu]
+    gauss_markov = ["gyro"]    # the gyro bias states Gauss-Markov (tune *_instability and
+                               # *_correlation_time) instead of random constants
 
 A knob is one of :data:`inspro.aided.KNOBS` (the filter's assumed IMU; ``arw_z`` for one
 axis), of :data:`inspro.aided.tune.PRIORS` (its initial uncertainty) or an aid's name (its
@@ -37,7 +39,7 @@ __all__ = ["TunePlan", "load_tune", "tune_mission", "tuned_mission_text", "with_
 
 #: The dimension (units.parse) of each IMU knob's bounds.
 _DIMENSIONS = {
-    **{s.knob: s.dimension for s in registry.IMU if s.knob},
+    **{s.knob: s.dimension for s in registry.IMU + registry.PARAMETERS if s.knob},
     **{p.key: p.dimension for p in registry.PRIORS},
 }
 
@@ -54,6 +56,7 @@ class TunePlan:
     robust: str = "worst"
     truths: tuple = ()
     max_iterations: int = 200
+    gauss_markov: tuple = ()
 
 
 def load_tune(path) -> tuple[AidedMission, TunePlan]:
@@ -67,7 +70,17 @@ def load_tune(path) -> tuple[AidedMission, TunePlan]:
     table = raw["tune"]
     check_keys(
         table,
-        ("statistic", "over", "at", "consistency", "robust", "knobs", "truths", "max_iterations"),
+        (
+            "statistic",
+            "over",
+            "at",
+            "consistency",
+            "robust",
+            "knobs",
+            "truths",
+            "max_iterations",
+            "gauss_markov",
+        ),
         where,
     )
     rows = table.get("knobs")
@@ -128,7 +141,15 @@ def load_tune(path) -> tuple[AidedMission, TunePlan]:
     base = Path(path).parent
     truths = tuple(imu_of_table(t, f"{where}.truths[{k}]", base) for k, t in enumerate(truths_raw))
     at = parse_value(table, "at", "time", where) if "at" in table else None
-    plan = TunePlan(knobs, stat, at, over, consistency, robust, truths, iters)
+    gm = table.get("gauss_markov", [])
+    if not (
+        isinstance(gm, list) and all(t in ("gyro", "accel") for t in gm) and len(set(gm)) == len(gm)
+    ):
+        raise ValueError(
+            f"{where}.gauss_markov = {gm!r} must list the triads whose bias states become "
+            'Gauss-Markov, e.g. gauss_markov = ["gyro"]'
+        )
+    plan = TunePlan(knobs, stat, at, over, consistency, robust, truths, iters, tuple(gm))
     return mission, plan
 
 
@@ -137,7 +158,8 @@ def tune_mission(mission: AidedMission, plan: TunePlan, progress=None) -> Filter
     return tune_filter(
         mission.scenario, mission.aiding, knobs=plan.knobs, statistic=plan.statistic,
         time=plan.time, over=plan.over, consistency=plan.consistency, truths=plan.truths,
-        robust=plan.robust, max_iterations=plan.max_iterations, progress=progress,
+        robust=plan.robust, max_iterations=plan.max_iterations, gauss_markov=plan.gauss_markov,
+        progress=progress,
     )  # fmt: skip
 
 

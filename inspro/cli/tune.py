@@ -22,7 +22,7 @@ from .common import (
 
 #: How each IMU knob is shown (its datasheet unit); an aid's sigma in its SI unit.
 _SHOWN = {
-    **{s.knob: s.unit for s in registry.IMU if s.knob},
+    **{s.knob: s.unit for s in registry.IMU + registry.PARAMETERS if s.knob},
     **{p.key: p.unit for p in registry.PRIORS},
 }
 
