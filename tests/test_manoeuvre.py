@@ -413,3 +413,19 @@ def test_legs_tied_to_the_outage_share_the_time_to_it():
     assert inside and np.all(np.abs(d.gradient[inside]) < 1e-4)  # m/rad (of 6.2 m): settled
     with pytest.raises(ValueError, match="leg 1 ends at 30 s in the given legs but the outage"):
         aided.design_motion(IMU, STRAIGHT, free=free, outage_after_leg=0, **KW)
+
+
+def test_the_rms_while_aided_is_the_covariances_over_the_steps_no_outage_holds():
+    """over='aided': the RMS of R95 over the steps after the first that no outage holds
+    (a < t <= b), up to the end: the covariance's own (1e-12), and a tuning on it takes
+    the same objective for the filter as given."""
+    gnss = aided.GNSSPosition(sigma=1.0, rate=0.5, outages=[(20.0, 30.0), (60.0, 90.0)])
+    kw = {**KW, "measurements": [gnss]}
+    c = aided.aided_covariance(IMU, STRAIGHT, **kw)
+    aided_steps = (c.t > 0) & ~((c.t > 20.0) & (c.t <= 30.0)) & ~((c.t > 60.0) & (c.t <= 90.0))
+    expected = np.sqrt(np.mean(c.r95[aided_steps] ** 2))
+    value = aided.motion_statistic(IMU, STRAIGHT, over="aided", **kw)
+    assert float(value(STRAIGHT)) == pytest.approx(expected, rel=1e-12)
+    t = aided.tune_filter(IMU, STRAIGHT, knobs={GNSS.name: (0.3, 3.0)}, over="aided",
+                          consistency=None, max_iterations=1, **kw)  # fmt: skip
+    assert t.time == 90.0 and t.objective_before == pytest.approx(expected, rel=1e-12)

@@ -146,8 +146,8 @@ def load_design(path) -> tuple[AidedMission, DesignPlan]:
     except ValueError as err:
         raise ValueError(f"{where}: {err}") from None
     over = str(table.get("over", "end"))
-    if over not in ("end", "rms", "worst"):
-        raise ValueError(f"{where}.over = {over!r}; expected end, rms or worst")
+    if over not in ("end", "rms", "worst", "aided"):
+        raise ValueError(f"{where}.over = {over!r}; expected end, rms, worst or aided")
     retune: dict | None = None
     consistency: float | None = 0.0
     if table.get("retune", False) not in (True, False):

@@ -93,7 +93,9 @@ def motion_statistic(
 
     ``over``: ``"end"`` the statistic at ``time``; ``"rms"`` its RMS over the outage that
     ends at ``time`` (the steps after its start); ``"worst"`` its largest value at the end
-    of every outage up to ``time`` (default for both: the last outage's end).
+    of every outage up to ``time`` (default for both: the last outage's end); ``"aided"``
+    its RMS over the steps up to ``time`` (default: the end) that no outage holds (the
+    accuracy while aided).
 
     The motion it is given fixes the number of legs, the time grid (``duration``, default
     the legs' total, and ``step``) and the exact discretisation's plan (with a margin for
@@ -127,7 +129,7 @@ def motion_statistic(
     if over not in _OVER:
         raise ValueError(f"over={over!r}; expected one of {', '.join(_OVER)}")
     spans = list(aiding.outages)
-    if over != "end" and time is None:
+    if over in ("rms", "worst") and time is None:
         if not spans:
             raise ValueError(f"over={over!r} needs an outage: the aids have none")
         time = spans[-1][1]
@@ -231,11 +233,20 @@ def _reduce(values, reduce: str):
 
 
 def statistic_indices(t: np.ndarray, spans: list, over: str, step: float) -> tuple[tuple, str]:
-    """The grid indices a statistic ``over`` (``"end"``, ``"rms"``, ``"worst"``) is taken at
-    on the grid ``t`` [s] with the outages ``spans``, and how they combine."""
+    """The grid indices a statistic ``over`` (``"end"``, ``"rms"``, ``"worst"``,
+    ``"aided"``: every step after the first that no outage holds, a < t <= b) is taken at on
+    the grid ``t`` [s] with the outages ``spans``, and how they combine."""
     last = len(t) - 1
     if over == "end":
         return (last,), "max"
+    if over == "aided":
+        out = np.zeros(len(t), bool)
+        for a, b in spans:
+            out |= (t > a + 1e-9) & (t <= b + 1e-9)
+        ks = tuple(int(k) for k in np.flatnonzero(~out) if k >= 1)
+        if not ks:
+            raise ValueError(f"over='aided': no aided step by {t[-1]:g} s")
+        return ks, "rms"
     ends = [round(b / step) for _a, b in spans if round(b / step) <= last]
     if over == "worst":
         if not ends:
@@ -251,7 +262,7 @@ def statistic_indices(t: np.ndarray, spans: list, over: str, step: float) -> tup
     return tuple(range(first, last + 1)), "rms"
 
 
-_OVER = ("end", "rms", "worst")
+_OVER = ("end", "rms", "worst", "aided")
 _STATIC = ("spec", "n_nav", "ks", "reduce", "statistic", "state")
 _value_jit = jax.jit(_value, static_argnames=_STATIC)
 _value_and_grad_jit = jax.jit(jax.value_and_grad(_value), static_argnames=_STATIC)

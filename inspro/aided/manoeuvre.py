@@ -194,8 +194,9 @@ def design_motion(
             magnitude; with limits the optimiser is SLSQP (SciPy), whose multipliers give
             each active limit's shadow price.
         progress: a :class:`inspro.progress.ProgressMeter`, told of each start's end.
-        over: ``"end"``, ``"rms"`` (over the outage that ends at ``time``) or ``"worst"``
-            (of every outage's end up to ``time``): :func:`motion_statistic`.
+        over: ``"end"``, ``"rms"`` (over the outage that ends at ``time``), ``"worst"``
+            (of every outage's end up to ``time``) or ``"aided"`` (the RMS over the steps no
+            outage holds): :func:`motion_statistic`.
         outage_after_leg: the outage that ends at ``time`` (else the last) begins when leg
             ``outage_after_leg`` (0-based) ends, whatever the free durations: an equality
             constraint (the sum of the durations up to that leg = the outage's start; SLSQP;
@@ -301,7 +302,8 @@ def _design_once(
         raise ValueError(f"max_iterations={max_iterations!r}; expected an integer >= 1")
     before_cov = aided_covariance(scenario, aiding)
     if time is None:
-        time = before_cov.outages[-1].end if before_cov.outages else float(before_cov.t[-1])
+        last = before_cov.outages[-1].end if before_cov.outages and over != "aided" else None
+        time = float(before_cov.t[-1]) if last is None else last
     tie = _outage_tie(outage_after_leg, legs, spec, before_cov, time)
     first_free = tie[0] + 1 if tie is not None else 0  # the tied legs keep their total
     shortest = float(np.sum(legs.duration)) - sum(

@@ -392,8 +392,8 @@ def tune_filter(
 
     scenario, aiding = scenario_and_aiding(scenario, aiding, front_door, "tune_filter")
     statistic = statistic_name(statistic)
-    if over not in ("end", "rms", "worst"):
-        raise ValueError(f"over={over!r}; expected one of end, rms, worst")
+    if over not in ("end", "rms", "worst", "aided"):
+        raise ValueError(f"over={over!r}; expected one of end, rms, worst, aided")
     if robust not in ("worst", "mean"):
         raise ValueError(f"robust={robust!r}; expected 'worst' or 'mean'")
     if consistency is not None and not (
@@ -420,7 +420,7 @@ def tune_filter(
     names, units, lower, upper, x0, given = _knob_plan(knobs, aiding, f_imu, f_init, start)
     spans = list(aiding.outages)
     if time is None:
-        time = spans[-1][1] if spans else scenario.end
+        time = spans[-1][1] if spans and over != "aided" else scenario.end
     scenario = scenario.replace(duration=on_grid(time, scenario.step, scenario.end))
     # the runs, prepared at the start's tuning (which fixes each bias state's model), a
     # correlation time at its lower bound (the fastest decay: the series' plan covers it)

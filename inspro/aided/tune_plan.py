@@ -7,6 +7,7 @@ with the tuned ``[filter]`` (which ``inspro aided`` runs to the tuned numbers).
     [tune]
     statistic = "R95"          # R95 (default) | DRMS | CEP50, of the true error
     over = "end"               # end (default) | rms (over the outage) | worst (outages)
+                               # | aided (the RMS while aided, up to `at`: default the end)
     at = "3 min"               # default: the end of the last outage
     consistency = 0.0          # true / filter DRMS <= 1 + margin at every step; false: none
     robust = "worst"           # over the truths: worst (default) | mean
@@ -113,8 +114,8 @@ def load_tune(path) -> tuple[AidedMission, TunePlan]:
         knobs[name] = tuple(parse_value(row, key, dim, here) for key in ("lower", "upper"))
     stat = statistic_name(table.get("statistic", "R95"), f"{where}.statistic")
     over = str(table.get("over", "end"))
-    if over not in ("end", "rms", "worst"):
-        raise ValueError(f"{where}.over = {over!r}; expected end, rms or worst")
+    if over not in ("end", "rms", "worst", "aided"):
+        raise ValueError(f"{where}.over = {over!r}; expected end, rms, worst or aided")
     robust = str(table.get("robust", "worst"))
     if robust not in ("worst", "mean"):
         raise ValueError(f"{where}.robust = {robust!r}; expected worst or mean")

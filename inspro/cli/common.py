@@ -280,9 +280,11 @@ def objective_words(statistic: str, over: str, time: float) -> str:
             "end": f"the {stat} at {fmt_time(time)}",
             "rms": f"the RMS of the {stat} over the outage that ends at {fmt_time(time)}",
             "worst": f"the worst {stat} at the end of the outages up to {fmt_time(time)}",
+            "aided": f"the RMS of the {stat} while aided, up to {fmt_time(time)}",
         }[over]
     return {
         "end": f"{stat} at {fmt_time(time)}",
         "rms": f"the RMS of {stat} over the outage that ends at {fmt_time(time)}",
         "worst": f"the worst {stat} at the end of the outages up to {fmt_time(time)}",
+        "aided": f"the RMS of {stat} while aided, up to {fmt_time(time)}",
     }[over]
