@@ -14,6 +14,7 @@ from .._uncertainty import InitialUncertainty as InitialUncertainty
 from .aiding import Aiding as Aiding
 from .design import FilterDesign as FilterDesign
 from .gradient import motion_statistic as motion_statistic
+from .knobs import KNOBS as KNOBS
 from .lincov import AidedCovariance as AidedCovariance
 from .lincov import Outage as Outage
 from .lincov import aided_covariance as aided_covariance
@@ -38,7 +39,6 @@ from .mission import describe_aid as describe_aid
 from .mission import load_mission as load_mission
 from .montecarlo import AidedMonteCarlo as AidedMonteCarlo
 from .montecarlo import aided_monte_carlo as aided_monte_carlo
-from .tune import KNOBS as KNOBS
 from .tune import FilterTuning as FilterTuning
 from .tune import TruthResult as TruthResult
 from .tune import tune_filter as tune_filter

@@ -20,7 +20,7 @@ with the tuned ``[filter]`` (which ``inspro aided`` runs to the tuned numbers).
                                # *_correlation_time) instead of random constants
 
 A knob is one of :data:`inspro.aided.KNOBS` (the filter's assumed IMU; ``arw_z`` for one
-axis), of :data:`inspro.aided.tune.PRIORS` (its initial uncertainty) or an aid's name (its
+axis), of :data:`inspro.aided.knobs.PRIORS` (its initial uncertainty) or an aid's name (its
 assumed sigma), its bounds with their units.
 """
 
@@ -33,8 +33,9 @@ from pathlib import Path
 from .. import sources as registry
 from .._files import check_keys, dump_toml, parse_value, read_toml
 from .._uncertainty import statistic_name
+from .knobs import KNOBS, PRIORS
 from .mission import AidedMission, aid_sigma_dimension, imu_of_table, load_mission, rebase_files
-from .tune import KNOBS, PRIORS, FilterTuning, tune_filter
+from .tune import FilterTuning, tune_filter
 
 __all__ = ["TunePlan", "load_tune", "tune_mission", "tuned_mission_text", "with_tuned_filter"]
 
