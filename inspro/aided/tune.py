@@ -17,7 +17,9 @@ Knobs (:data:`inspro.aided.knobs.KNOBS`; SI; ``_x`` / ``_y`` / ``_z`` after a na
 priors ``gyro_bias`` / ``accel_bias``, the bias instabilities ``gyro_instability`` /
 ``accel_instability`` (Gauss-Markov of the assumed IMU's correlation time), the bias rate
 random walks ``gyro_rate_random_walk`` / ``accel_rate_random_walk`` (the process noise that
-lets the bias states follow a drift), the filter's initial uncertainty (:data:`inspro.aided.knobs.PRIORS`:
+lets the bias states follow a drift), the bias states' correlation times
+``gyro_correlation_time`` / ``accel_correlation_time`` (a Gauss-Markov state's decay and the
+process noise 2 instability^2 / tau), the filter's initial uncertainty (:data:`inspro.aided.knobs.PRIORS`:
 ``initial_tilt``, ``initial_heading``, ``initial_velocity``, ``initial_position``), and
 every aid's assumed sigma (by its name). A knob
 without an axis sets one value for the three (an aid's: for all its rows). The tuned filter is a
