@@ -32,7 +32,14 @@ import dataclasses
 from .._files import check_keys, dump_toml, parse_value, read_toml
 from ..local_level import Legs
 from .gradient import objective_name
-from .manoeuvre import LIMITS, MotionDesign, checked_limits, design_motion, free_parameters
+from .manoeuvre import (
+    LIMITS,
+    MotionDesign,
+    checked_limits,
+    design_motion,
+    free_parameters,
+    tied_outage,
+)  # fmt: skip
 from .mission import AidedMission, load_mission, rebase_files
 
 __all__ = ["DesignPlan", "design_mission", "designed_mission_text", "load_design"]
@@ -150,7 +157,7 @@ def load_design(path) -> tuple[AidedMission, DesignPlan]:
         raise ValueError(f"{where}.over = {over!r}; expected end, rms, worst or aided")
     retune: dict | None = None
     consistency: float | None = 0.0
-    if table.get("retune", False) not in (True, False):
+    if not isinstance(table.get("retune", False), bool):
         raise ValueError(f"{where}.retune = {table['retune']!r} must be true or false")
     if table.get("retune", False):
         from .tune_plan import load_tune
@@ -175,9 +182,7 @@ def load_design(path) -> tuple[AidedMission, DesignPlan]:
                     else f"there are {legs.duration.shape[0]} legs"
                 )
             )
-        target = [b for a, b in spans if at is not None and abs(b - at) < 1e-9]
-        start = [a for a, b in spans if b in target][-1] if target else spans[-1][0]
-        end = float(sum(float(x) for x in legs.duration[:tied]))
+        start, end = tied_outage(legs, spans, tied - 1, at)
         if abs(end - start) > 1e-9 * max(1.0, start):
             raise ValueError(
                 f"{where}.outage_after_leg = {tied}: leg {tied} ends at {end:g} s but the outage "

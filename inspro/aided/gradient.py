@@ -31,7 +31,14 @@ from ..sensors import IMUSpec
 from . import lincov
 from .aiding import Aiding, scenario_and_aiding
 
-__all__ = ["STATES", "MotionStatistic", "motion_statistic", "objective_name", "objective_series"]
+__all__ = [
+    "STATES",
+    "STATES_SHOWN",
+    "MotionStatistic",
+    "motion_statistic",
+    "objective_name",
+    "objective_series",
+]
 
 #: The state sigmas an objective may be instead of a horizontal statistic, and their SI
 #: units: the true 1-sigma error of the heading and of the filter's bias estimates.
@@ -40,6 +47,10 @@ STATES = {
     **{f"gyro {a} bias": "rad/s" for a in "xyz"},
     **{f"accel {a} bias": "m/s^2" for a in "xyz"},
 }
+#: The unit each state's sigma is shown in (what engineers read it in).
+STATES_SHOWN = {s: {"rad": "deg", "rad/s": "deg/h", "m/s^2": "ug"}[u] for s, u in STATES.items()}
+#: The filter's bias states among them, in the filter's order (gyro x y z, accel x y z).
+_BIASES = tuple(s for s in STATES if s != "heading")
 
 
 def objective_name(name, argument: str = "statistic") -> str:
@@ -71,7 +82,7 @@ def objective_series(covariance, statistic: str) -> np.ndarray:
     if statistic == "heading":
         j = covariance.outputs.index("psi_D")
         return np.sqrt(np.maximum(np.asarray(covariance.P[:, j, j]), 0.0))
-    return np.asarray(covariance.bias_sigma[:, list(STATES).index(statistic) - 1])
+    return np.asarray(covariance.bias_sigma[:, _BIASES.index(statistic)])
 
 
 def motion_statistic(
@@ -157,7 +168,7 @@ def _objective_scale(run, statistic: str):
     if statistic == "heading":
         j = lay.nav_index.index(_assembly.ATTITUDE.start + 2)
         return ("nav", j), jnp.asarray(1.0 / dn[j] ** 2, DTYPE)
-    j = lay.biases.start + list(STATES).index(statistic) - 1
+    j = lay.biases.start + _BIASES.index(statistic)
     return ("filter", j), jnp.asarray(1.0 / run.d_f[j] ** 2, DTYPE)
 
 

@@ -141,17 +141,12 @@ class MotionDesign:
         :attr:`learnt_at`): the heading [rad] and the gyro [rad/s] and accelerometer
         [m/s^2] bias estimation errors."""
         time = self.learnt_at if time is None else time
-        out: dict[str, list[float]] = {}
-        for label, cov in (("before", self.covariance_before), ("after", self.covariance_after)):
-            k = cov.index(time)
-            j = cov.outputs.index("psi_D")
-            values = {"heading": math.sqrt(max(float(cov.P[k, j, j]), 0.0))}
-            for i, name in enumerate(("gyro x", "gyro y", "gyro z", "accel x", "accel y",
-                                      "accel z")):  # fmt: skip
-                values[f"{name} bias"] = float(cov.bias_sigma[k, i])
-            for name, v in values.items():
-                out.setdefault(name, [0.0, 0.0])[0 if label == "before" else 1] = v
-        return {name: (v[0], v[1]) for name, v in out.items()}
+        covs = (self.covariance_before, self.covariance_after)
+        at = [c.index(time) for c in covs]
+        return {
+            name: tuple(float(objective_series(c, name)[k]) for c, k in zip(covs, at, strict=True))
+            for name in STATES
+        }
 
 
 def design_motion(
@@ -249,18 +244,17 @@ def design_motion(
     for _ in range(rounds):
         if not d.converged:
             break
+        here = scenario.replace(motion=d.legs, duration=scenario.duration)
         tuning = tune_filter(
-            scenario.replace(motion=d.legs, duration=scenario.duration),
-            Aiding(aiding.measurements, d.filter), knobs=retune, statistic=d.statistic,
+            here, Aiding(aiding.measurements, d.filter), knobs=retune, statistic=d.statistic,
             time=d.time, over=d.over, consistency=consistency, max_iterations=max_iterations,
         )  # fmt: skip
         if not tuning.converged:
             break
         given_knobs = tuning.before if given_knobs is None else given_knobs
         again = _design_once(
-            scenario.replace(motion=d.legs, duration=scenario.duration),
-            Aiding(aiding.measurements, tuning.filter), starts=1, seed=seed, progress=progress,
-            **run,
+            here, Aiding(aiding.measurements, tuning.filter), starts=1, seed=seed,
+            progress=progress, **run,
         )  # fmt: skip
         history.append((tuning.objective_after, again.objective_after))
         iterations, evaluations = iterations + again.iterations, evaluations + again.evaluations
@@ -425,6 +419,14 @@ def _design_once(
     )  # fmt: skip
 
 
+def tied_outage(legs: Legs, spans, leg: int, time: float | None) -> tuple[float, float]:
+    """(the start [s] of the outage of ``spans`` that ends at ``time``, else of the last;
+    the end [s] of leg ``leg`` (0-based) in ``legs``): what ``outage_after_leg`` ties."""
+    spans = sorted(spans)
+    ends = [a for a, b in spans if time is not None and abs(b - time) < 1e-9]
+    return (ends or [spans[-1][0]])[-1], float(np.sum(legs.duration[: leg + 1]))
+
+
 def _outage_tie(leg, legs: Legs, spec: tuple, cov: AidedCovariance, time: float):
     """(leg, the outage's start [s]) when the outage that ends at ``time`` (else the last)
     is tied to the end of ``leg`` and a duration up to it is free; None when there is no
@@ -436,9 +438,7 @@ def _outage_tie(leg, legs: Legs, spec: tuple, cov: AidedCovariance, time: float)
         raise ValueError(f"outage_after_leg={leg!r}; expected a leg, 0 to {n - 1}")
     if not cov.outages:
         raise ValueError("outage_after_leg: the aids have no outage to tie")
-    ends = [o for o in cov.outages if abs(o.end - time) < 1e-9]
-    start = (ends or cov.outages)[-1].start
-    end_of_leg = float(np.sum(legs.duration[: leg + 1]))
+    start, end_of_leg = tied_outage(legs, [(o.start, o.end) for o in cov.outages], leg, time)
     if abs(end_of_leg - start) > 1e-9 * max(1.0, start):
         raise ValueError(
             f"outage_after_leg={leg}: leg {leg + 1} ends at {end_of_leg:g} s in the given legs "

@@ -70,15 +70,13 @@ def _shown(name: str, value: float) -> float:
     return value / _SHOWN[name.split("[")[0]][1]
 
 
-#: How a state objective is shown (the unit engineers read it in).
-_STATE_SHOWN = {"heading": "deg", "gyro": "deg/h", "accel": "ug"}
-
-
 def _objective_unit(statistic: str, length_unit: str) -> tuple[str, float]:
     """(the unit the objective is shown in, SI per unit)."""
     if statistic in ("drms", "cep50", "r95"):
         return length_unit, LENGTH_UNITS[length_unit]
-    unit = _STATE_SHOWN[statistic.split()[0]]
+    from ..aided.gradient import STATES_SHOWN
+
+    unit = STATES_SHOWN[statistic]
     return unit, 1.0 / units.to(1.0, unit)
 
 

@@ -102,7 +102,9 @@ def motion_design(design, *, length_unit: str = "m", title: str | None = None) -
     if design.unit == "m":
         shown, label = scale, f"horizontal {design.statistic.upper()} [{length_unit}]"
     else:  # a state's 1-sigma, in the unit engineers read it in
-        unit = {"rad": "deg", "rad/s": "deg/h", "m/s^2": "ug"}[design.unit]
+        from ..aided.gradient import STATES_SHOWN
+
+        unit = STATES_SHOWN[design.statistic]
         shown, label = 1.0 / units.to(1.0, unit), f"{design.statistic} 1-sigma [{unit}]"
     given, designed = design.series()
     ax2.plot(th, given / shown, color="0.55", lw=1.4, label="as given")
