@@ -193,6 +193,52 @@ def test_robust_tuning_minimises_the_worst_truth_and_a_grid_finds_nothing_better
     assert worst(*t.after) == pytest.approx(t.objective_after, rel=1e-9)
 
 
+def test_robust_tuning_over_two_missions_serves_both_and_beats_each_missions_own_tuning():
+    """Two missions for one filter: the stationary one (GNSS 2 m, a 30 s outage) and one at
+    60 deg N with a better receiver (0.5 m) and a 50 s outage. The filter's assumed GNSS
+    noise cannot match both: the worst of the two, tuned, is each mission's own exact
+    covariance with the tuned filter (aided_covariance, at that mission's outage end), no
+    worse than either mission's own tuning flown on both, and a 5 x 5 grid finds nothing 1 %
+    better."""
+    typ = sensors.IMUSpec.from_datasheet(
+        gyro_bias="1 deg/h", gyro_instability="1 deg/h", gyro_correlation_time="60 s",
+        arw="0.1 deg/sqrt(h)", accel_bias="1 mg", vrw="0.05 m/s/sqrt(h)",
+    )  # fmt: skip
+    knobs = {NAME: (0.2, 8.0), "gyro_rate_random_walk": (1e-9, 1e-4)}
+    first = (STILL.replace(imu=typ), aided.Aiding([GNSS], aided.FilterDesign(imu=MATCHED)))
+    fine = aided.GNSSPosition(sigma=0.5, outages=[(100.0, 150.0)])
+    second = (Scenario(typ, 60 * units.DEG, duration=150.0, initial=INIT), aided.Aiding([fine]))
+    t = aided.tune_filter(*first, knobs=knobs, truths=[second], consistency=None)
+    assert t.converged, t.message
+    assert [r.name for r in t.truths] == ["truth", "mission 2"]
+    assert [r.time for r in t.truths] == [120.0, 150.0]
+
+    def on_both(sigma, k):
+        f = aided.FilterDesign(
+            imu=dataclasses.replace(MATCHED, gyro=dataclasses.replace(MATCHED.gyro,
+                                                                      rate_random_walk=k)),
+            measurement_sigma={NAME: sigma},
+        )  # fmt: skip
+        return [
+            aided.aided_covariance(s, aided.Aiding(a.measurements, f), budget=False).r95[-1]
+            for s, a in (first, second)
+        ]
+
+    np.testing.assert_allclose(on_both(*t.after), [r.objective_after for r in t.truths], rtol=1e-9)
+    assert t.objective_after == pytest.approx(max(r.objective_after for r in t.truths))
+    for alone in (first, second):
+        own = aided.tune_filter(*alone, knobs=knobs, consistency=None)
+        assert own.converged, own.message
+        assert t.objective_after <= max(on_both(*own.after)) * (1 + 1e-9)
+    grid = [
+        max(on_both(s, k)) for s in np.geomspace(0.2, 8.0, 5) for k in np.geomspace(1e-9, 1e-4, 5)
+    ]
+    assert t.objective_after <= 1.01 * min(grid)
+    assert t.after[0] > 0.5 * (1 + 1e-3)  # the compromise is not the fine receiver's own
+    with pytest.raises(ValueError, match=r"truths\[0\] = \(1, 2\); expected"):
+        aided.tune_filter(*first, knobs=knobs, truths=[(1, 2)])
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
@@ -202,7 +248,7 @@ def test_robust_tuning_minimises_the_worst_truth_and_a_grid_finds_nothing_better
         ({"knobs": {}}, "knobs={}; expected"),
         ({"consistency": -0.1}, "consistency=-0.1; expected a margin >= 0 or None"),
         ({"robust": "best"}, "robust='best'; expected 'worst' or 'mean'"),
-        ({"truths": ["tactical"]}, r"truths\[0\] must be an inspro.sensors.IMUSpec"),
+        ({"truths": ["tactical"]}, r"truths\[0\] = 'tactical'; expected an inspro.sensors.IMUSpec"),
         ({"start": {"vrw": 1.0}}, r"start names \['vrw'\], which are not knobs"),
         ({"statistic": "cep95"}, "statistic='cep95'; expected one of"),
         ({"time": 7.5}, r"time=7.5 s is not on the grid"),
@@ -300,6 +346,8 @@ def _loaded(path):
         (("[tune]", "[tune]\nconsistency = -1"), "consistency = -1 must be a margin >= 0"),
         (("[tune]", "[tune]\nrobust = 'best'"), "robust = 'best'; expected worst or mean"),
         (("[tune]", "[tune]\ntruths = [{grade = 'nope'}]"), r"truths\[0\]: unknown grade"),
+        (("[tune]", "[tune]\nmissions = ['m.toml']"), r"missions = \['m.toml'\] must be a list of"),
+        (("[tune]", "[tune]\nmissions = [{file = 'none.toml'}]"), r"none.toml"),
     ],
 )
 def test_inspro_tune_refuses_a_bad_tune_table_in_one_line(tmp_path, capsys, change, match):

@@ -27,7 +27,8 @@ without an axis sets one value for the three (an aid's: for all its rows). The t
 on it gives the tuned numbers.
 
 Stop rule: L-BFGS-B's (relative decrease below ``ftol`` = 1e-12 or projected gradient below
-``gtol`` = 1e-9 per unit of scaled knob), SLSQP's KKT test at ``ftol`` = 1e-12, within
+``gtol`` = 1e-9 per unit of scaled knob), SLSQP's KKT test at ``ftol`` = 1e-10 on the
+objective in units of its value at the start, within
 ``max_iterations``; anything else is reported as not converged and the given filter is
 kept as the answer (:attr:`FilterTuning.converged`).
 """
@@ -69,11 +70,13 @@ class TruthResult:
     """One truth's numbers before and after the tuning (SI).
 
     Attributes:
-        name: ``"truth"`` (the scenario's IMU) or ``"truth 2"``, ... (the extra truths).
+        name: ``"truth"`` (the scenario's IMU), ``"truth 2"``, ... (an extra true IMU on the
+            same mission) or ``"mission 2"``, ... (another mission), in the order given.
         objective_before, objective_after: the statistic [m] with the given and the tuned
             filter.
         ratio_before, ratio_after: the largest true / filter horizontal DRMS over the run
             after its start (<= 1 + margin: consistent).
+        time: the objective's time [s] on this truth's mission.
     """
 
     name: str
@@ -81,6 +84,7 @@ class TruthResult:
     objective_after: float
     ratio_before: float
     ratio_after: float
+    time: float
 
 
 @dataclasses.dataclass(frozen=True)
@@ -139,11 +143,13 @@ class FilterTuning:
         ]
 
 
-def _evaluate(log_x, arrays, *, specs, xs, base, plan, n_nav, ks, reduce, statistic, unscales):
-    """(per-truth objective, per-truth (1 + margin)-free consistency: true / filter
-    horizontal variance at every step but the first)."""
+def _evaluate(log_x, arrays, *, specs, xs, bases, plans, n_navs, kss, reduces, statistic, unscales):
+    """(per-truth objective, every truth's (1 + margin)-free consistency one after another:
+    true / filter horizontal variance at every step but the first)."""
     objs, ratios = [], []
-    for spec, x, a, unscale in zip(specs, xs, arrays, unscales, strict=True):
+    for spec, x, a, base, plan, n_nav, ks, reduce, unscale in zip(
+        specs, xs, arrays, bases, plans, n_navs, kss, reduces, unscales, strict=True
+    ):
         a = filter_arrays(a, plan, base, log_x)
         true, filt, _d, _df, _k = _assembly.run_steps(spec, x, a, n_nav, remat=False)
         objs.append(reduced_statistic(true, ks, unscale, statistic, reduce))
@@ -151,10 +157,10 @@ def _evaluate(log_x, arrays, *, specs, xs, base, plan, n_nav, ks, reduce, statis
         vt = _assembly.horizontal_variance(true.sum(axis=1)[1:, h, h] * unscale)
         vf = _assembly.horizontal_variance(filt[1:, h, h] * unscale)
         ratios.append(vt / jnp.maximum(vf, 1e-300))
-    return jnp.stack(objs), jnp.stack(ratios)
+    return jnp.stack(objs), jnp.concatenate(ratios)
 
 
-_STATIC = ("specs", "plan", "n_nav", "ks", "reduce", "statistic")  # structure, not numbers
+_STATIC = ("specs", "plans", "n_navs", "kss", "reduces", "statistic")  # structure, not numbers
 
 
 def _with_value(log_x, arrays, **kw):
@@ -197,9 +203,14 @@ def tune_filter(
             front door of :func:`inspro.aided.aided_covariance`); the filter design's
             assumed IMU (default: the scenario's) is the start.
         knobs: ``{name: (lower, upper)}`` (:data:`inspro.aided.KNOBS`, SI, or an aid's name: its sigma).
-        truths: more true IMUs (:class:`inspro.sensors.IMUSpec`, e.g. the spec sheet's
-            min / max or a temperature spread) the same filter must serve; ``robust``
-            ``"worst"`` (default) or ``"mean"`` of their objectives.
+        truths: more truths the same filter must serve: a true IMU
+            (:class:`inspro.sensors.IMUSpec`, e.g. the spec sheet's min / max or a
+            temperature spread) on the same mission, or a ``(Scenario, Aiding)`` pair:
+            another mission (its motion, true IMU, aids and outages; the filter's assumed
+            IMU and prior are the tuned ones, an aid knob sets the aid of its name, the
+            objective is at that mission's own default time: the end of its last outage,
+            else its end); ``robust`` ``"worst"`` (default) or ``"mean"`` of their
+            objectives.
         start: ``{knob: value}`` to start from instead of the given filter's values.
         gauss_markov: the triads (``"gyro"``, ``"accel"``) whose bias states become
             first-order Gauss-Markov processes instead of random constants: the assumed
@@ -239,10 +250,7 @@ def tune_filter(
         raise ValueError(f"consistency={consistency!r}; expected a margin >= 0 or None")
     if not (isinstance(max_iterations, int) and max_iterations >= 1):
         raise ValueError(f"max_iterations={max_iterations!r}; expected an integer >= 1")
-    truths = (scenario.imu, *tuple(truths))
-    for k, imu in enumerate(truths[1:], start=2):
-        if not isinstance(imu, IMUSpec):
-            raise ValueError(f"truths[{k - 2}] must be an inspro.sensors.IMUSpec")
+    cases = _cases(scenario, aiding, tuple(truths))
     filt = aiding.filter
     f_imu = filt.imu or scenario.imu  # one filter for every truth: the given assumption
     given_filter = FilterDesign(f_imu, filt.initial, filt.measurement_sigma)  # as given
@@ -255,71 +263,55 @@ def tune_filter(
         filt = FilterDesign(f_imu, filt.initial, filt.measurement_sigma)
     f_init = filt.initial or scenario.initial
     names, units, lower, upper, x0, given = knob_plan(knobs, aiding, f_imu, f_init, start)
-    spans = list(aiding.outages)
-    if time is None:
-        time = spans[-1][1] if spans and over != "aided" else scenario.end
-    scenario = scenario.replace(duration=on_grid(time, scenario.step, scenario.end))
-    # the runs, prepared at the start's tuning (which fixes each bias state's model), a
-    # correlation time at its lower bound (the fastest decay: the series' plan covers it)
+    if time is None:  # the first mission's; another mission's is its own default
+        time = _default_time(scenario, aiding, over)
+    # each case cut at its objective's time; its runs prepared at the start's tuning (which
+    # fixes each bias state's model), a correlation time at its lower bound (the fastest
+    # decay: the series' plan covers it)
     start_filter = tuned_filter(filt, f_imu, f_init, names, x0)
     fastest = np.array(
         [lo if "correlation_time" in n else x for n, x, lo in zip(names, x0, lower, strict=True)]
     )
     plan_filter = tuned_filter(filt, f_imu, f_init, names, fastest)
-    runs = [
-        lincov.prepare_run(scenario.replace(imu=imu), Aiding(aiding.measurements, plan_filter))
-        for imu in truths
-    ]
-    run0 = runs[0]
-    ks, reduce = statistic_indices(run0.t, spans, over, run0.step)
-    lay = run0.layout
-    n_nav = lay.n_nav
-    dn = run0.d[lay.nav]
-    dh = dn[lay.horizontal]
-    unscale = jnp.asarray(1.0 / (dh[:, None] * dh[None, :]), DTYPE)
     spec_imu = start_filter.imu
     assert spec_imu is not None
-    assumed = dict(start_filter.measurement_sigma or {})
-    vertical = scenario.vertical
-    base: dict = {
+    triads: dict = {
         t: {f: jnp.asarray(getattr(spec_imu, t).axes(f), DTYPE) for f in FIELDS}
         for t in ("gyro", "accel")
     }
-    base["aids"] = tuple(
-        jnp.asarray(
-            np.broadcast_to(
-                np.asarray(assumed.get(mz.name, mz.sigma), float), (mz.row_count(vertical),)
-            )
-            ** 2,
-            DTYPE,
+    triads["gauss_markov"] = jnp.asarray(_assembly.bias_model(spec_imu)[1] > 0)
+    runs, ks_all, reduces, bases, plans, unscales = [], [], [], [], [], []
+    for k, (name, sc, ai, first_mission) in enumerate(cases):
+        t_k = time if first_mission else _default_time(sc, ai, over)
+        sc = sc.replace(duration=on_grid(t_k, sc.step, sc.end))
+        cases[k] = (name, sc, ai, first_mission)
+        run = _assembly.merged(  # the total only: the tuning needs no per-source rows
+            lincov.prepare_run(sc, Aiding(ai.measurements, _for(plan_filter, ai)))
         )
-        for mz in aiding.measurements
-    )
-    base["gauss_markov"] = jnp.asarray(_assembly.bias_model(spec_imu)[1] > 0)
-    dnav = run0.d_f[lay.nav]
-    base["priors"] = {}
-    for name, x in zip(names, x0, strict=True):
-        if name in PRIORS:  # the filter's P0 (scaled) of a unit sigma on the knob's axes
-            field, axes, _unit = PRIORS[name]
-            unit = np.zeros(3)
-            unit[list(axes)] = 1.0
-            groups = local_level.augmented_model(
-                IMUSpec(), InitialUncertainty(**{field: unit}), vertical, scenario.earth
-            ).groups
-            p0 = sum(g.p0[lay.nav, lay.nav] for g in groups.values())
-            base["priors"][name] = (
-                jnp.asarray(dnav[:, None] * p0 * dnav[None, :], DTYPE),
-                float(x) ** 2,
+        ks, reduce = statistic_indices(run.t, list(ai.outages), over, run.step)
+        dh = run.d[run.layout.nav][run.layout.horizontal]
+        runs.append(run)
+        ks_all.append(ks)
+        reduces.append(reduce)
+        unscales.append(jnp.asarray(1.0 / (dh[:, None] * dh[None, :]), DTYPE))
+        bases.append(_base(triads, run, sc, ai, _for(start_filter, ai), names, x0))
+        plans.append(
+            (
+                names,
+                tuple((mz.name, mz.row_count(sc.vertical)) for mz in ai.measurements),
+                run.layout,
             )
-    plan = (names, tuple((mz.name, mz.row_count(vertical)) for mz in aiding.measurements), lay)
+        )
     static = dict(
-        specs=tuple(r.spec for r in runs), plan=plan, n_nav=n_nav, ks=ks, reduce=reduce,
+        specs=tuple(r.spec for r in runs), plans=tuple(plans),
+        n_navs=tuple(r.layout.n_nav for r in runs), kss=tuple(ks_all), reduces=tuple(reduces),
         statistic=statistic,
     )  # fmt: skip
     data = dict(
-        arrays=tuple(r.arrays for r in runs), xs=tuple(r.xs for r in runs), base=base,
-        unscales=tuple(unscale for _ in runs),
+        arrays=tuple(r.arrays for r in runs), xs=tuple(r.xs for r in runs), bases=tuple(bases),
+        unscales=tuple(unscales),
     )  # fmt: skip
+    splits = np.cumsum([len(r.t) - 1 for r in runs])[:-1]  # each case's consistency rows
     log_lo, log_hi = np.log(lower), np.log(upper)
     width = log_hi - log_lo
     meter = as_meter(progress)
@@ -338,9 +330,11 @@ def tune_filter(
             meter.update(1)
         return cache[key]
 
-    n_truths = len(truths)
+    n_truths = len(cases)
     epigraph = robust == "worst" and n_truths > 1
     bound = None if consistency is None else (1.0 + consistency) ** 2
+
+    ref = [1.0]  # SLSQP's objective in units of the start's (its stop rule is absolute)
 
     def objective(v):
         obj, _r, d_obj, _dr = evaluate(v[: len(names)])
@@ -349,8 +343,8 @@ def tune_filter(
             g[-1] = 1.0
             return float(v[-1]), g
         if robust == "mean":
-            return float(np.mean(obj)), np.mean(d_obj, axis=0)
-        return float(obj[0]), d_obj[0]
+            return float(np.mean(obj)) / ref[0], np.mean(d_obj, axis=0) / ref[0]
+        return float(obj[0]) / ref[0], d_obj[0] / ref[0]
 
     def cons(v):
         obj, ratio, _do, _dr = evaluate(v[: len(names)])
@@ -358,7 +352,7 @@ def tune_filter(
         if bound is not None:
             parts.append((bound - ratio).ravel())
         if epigraph:
-            parts.append(v[-1] - obj)
+            parts.append(v[-1] - obj / ref[0])
         return np.concatenate(parts)
 
     def cons_jac(v):
@@ -369,14 +363,16 @@ def tune_filter(
             j = -d_ratio.reshape(-1, len(names))
             parts.append(np.hstack([j, np.zeros((j.shape[0], extra))]))
         if epigraph:
-            parts.append(np.hstack([-d_obj, np.ones((n_truths, 1))]))
+            parts.append(np.hstack([-d_obj / ref[0], np.ones((n_truths, 1))]))
         return np.vstack(parts)
 
     u0 = (np.log(x0) - log_lo) / width
     meter.start(None, "tune: evaluations")
     try:
         obj0 = evaluate(u0)[0]
-        v0 = np.concatenate([u0, [float(np.max(obj0))]]) if epigraph else u0
+        if bound is not None or epigraph:  # SLSQP's stop rule is absolute in f
+            ref[0] = float(np.max(obj0) if robust == "worst" else np.mean(obj0)) or 1.0
+        v0 = np.concatenate([u0, [float(np.max(obj0)) / ref[0]]]) if epigraph else u0
         bounds = [(0.0, 1.0)] * len(names) + ([(None, None)] if epigraph else [])
         if bound is None and not epigraph:
             res = scipy.optimize.minimize(
@@ -387,7 +383,7 @@ def tune_filter(
             res = scipy.optimize.minimize(
                 objective, v0, jac=True, method="SLSQP", bounds=bounds,
                 constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
-                options={"maxiter": max_iterations, "ftol": 1e-12},
+                options={"maxiter": max_iterations, "ftol": 1e-10},
             )  # fmt: skip
         converged = bool(res.success)
         u = np.clip(np.asarray(res.x[: len(names)]), 0.0, 1.0) if converged else u0
@@ -401,8 +397,8 @@ def tune_filter(
     # the given filter, as given (a knob it leaves at zero cannot start there in log space;
     # Gauss-Markov bias states asked for are the tuning's, not the given design's)
     obj_given, ratio_given, given_runs = [], [], []
-    for imu in truths:
-        c = _total(scenario.replace(imu=imu), Aiding(aiding.measurements, given_filter))
+    for (_n, sc, ai, _f), ks, reduce in zip(cases, ks_all, reduces, strict=True):
+        c = _total(sc, Aiding(ai.measurements, _for(given_filter, ai)))
         given_runs.append(c)
         values = {"drms": c.drms, "cep50": c.cep50, "r95": c.r95}[statistic][list(ks)]
         obj_given.append(float(np.sqrt(np.mean(values**2)) if reduce == "rms" else np.max(values)))
@@ -418,13 +414,16 @@ def tune_filter(
     )
     results = tuple(
         TruthResult(
-            "truth" if k == 0 else f"truth {k + 1}",
+            name,
             obj_given[k],
             float(obj1[k]),
             ratio_given[k],
-            math.sqrt(float(np.max(ratio1[k]))),
+            math.sqrt(float(np.max(r))),
+            float(sc.end),
         )
-        for k in range(n_truths)
+        for k, ((name, sc, _a, _f), r) in enumerate(
+            zip(cases, np.split(ratio1, splits), strict=True)
+        )
     )
     tuned = tuned_filter(filt, f_imu, f_init, names, after) if converged else filt
     return FilterTuning(
@@ -437,7 +436,7 @@ def tune_filter(
         gradient=grad, active=active, converged=converged, message=str(res.message),
         iterations=int(getattr(res, "nit", 0)), evaluations=int(getattr(res, "nfev", 0)),
         covariance_before=given_runs[0],
-        covariance_after=_total(scenario, Aiding(aiding.measurements, tuned)),
+        covariance_after=_total(cases[0][1], Aiding(aiding.measurements, tuned)),
     )  # fmt: skip
 
 
@@ -447,3 +446,78 @@ def _total(scenario: Scenario, aiding: Aiding) -> lincov.AidedCovariance:
     return lincov.covariance_of(
         _assembly.merged(lincov.prepare_run(scenario, aiding)), budget=False
     )
+
+
+def _cases(scenario: Scenario, aiding: Aiding, truths: tuple) -> list:
+    """[(name, scenario, aiding, on the first mission), ...]: the scenario's mission, then
+    each truth: an IMUSpec flies the same mission, a (Scenario, Aiding) pair is a mission of
+    its own."""
+    cases = [("truth", scenario, aiding, True)]
+    for k, truth in enumerate(truths):
+        if isinstance(truth, IMUSpec):
+            cases.append((f"truth {k + 2}", scenario.replace(imu=truth), aiding, True))
+        elif (
+            isinstance(truth, tuple)
+            and len(truth) == 2
+            and isinstance(truth[0], Scenario)
+            and isinstance(truth[1], Aiding)
+        ):
+            cases.append((f"mission {k + 2}", truth[0], truth[1], False))
+        else:
+            raise ValueError(
+                f"truths[{k}] = {truth!r}; expected an inspro.sensors.IMUSpec (the same "
+                "mission, another true IMU) or a (Scenario, Aiding) pair (another mission)"
+            )
+    return cases
+
+
+def _default_time(scenario: Scenario, aiding: Aiding, over: str) -> float:
+    """The objective's default time [s]: the end of the last outage (but over the aided
+    steps), else the end."""
+    spans = aiding.outages
+    return spans[-1][1] if spans and over != "aided" else scenario.end
+
+
+def _for(filt: FilterDesign, aiding: Aiding) -> FilterDesign:
+    """The filter design ``filt`` on a mission of ``aiding``'s aids: its assumed IMU and
+    prior, each aid's assumed sigma from ``filt`` where it names the aid, else from the
+    mission's own filter."""
+    own = dict(aiding.filter.measurement_sigma or {})
+    names = {mz.name for mz in aiding.measurements}
+    own.update({k: v for k, v in (filt.measurement_sigma or {}).items() if k in names})
+    return FilterDesign(filt.imu, filt.initial, own or None)
+
+
+def _base(triads: dict, run, scenario: Scenario, aiding: Aiding, start: FilterDesign, names, x0):
+    """The numbers :func:`inspro.aided.knobs.filter_arrays` starts from on one case: the
+    assumed triads, each aid's assumed row variances, each prior knob's unit P0 (scaled)."""
+    vertical = scenario.vertical
+    assumed = dict(start.measurement_sigma or {})
+    base = dict(triads)
+    base["aids"] = tuple(
+        jnp.asarray(
+            np.broadcast_to(
+                np.asarray(assumed.get(mz.name, mz.sigma), float), (mz.row_count(vertical),)
+            )
+            ** 2,
+            DTYPE,
+        )
+        for mz in aiding.measurements
+    )
+    lay = run.layout
+    dnav = run.d_f[lay.nav]
+    base["priors"] = {}
+    for name, x in zip(names, x0, strict=True):
+        if name in PRIORS:  # the filter's P0 (scaled) of a unit sigma on the knob's axes
+            field, axes, _unit = PRIORS[name]
+            unit = np.zeros(3)
+            unit[list(axes)] = 1.0
+            groups = local_level.augmented_model(
+                IMUSpec(), InitialUncertainty(**{field: unit}), vertical, scenario.earth
+            ).groups
+            p0 = sum(g.p0[lay.nav, lay.nav] for g in groups.values())
+            base["priors"][name] = (
+                jnp.asarray(dnav[:, None] * p0 * dnav[None, :], DTYPE),
+                float(x) ** 2,
+            )
+    return base

@@ -16,6 +16,9 @@ with the tuned ``[filter]`` (which ``inspro aided`` runs to the tuned numbers).
       { knob = "GNSS position noise", lower = "0.5 m", upper = "20 m" },
     ]
     truths = [{ file = "imu-mems-hot.toml" }]   # more true IMUs, each as [imu]
+    missions = [{ file = "uav-gnss-aided.toml" }]  # more missions the filter must serve
+                               # (their motion, true IMU, aids; objective at each one's own
+                               # last outage end; an aid knob sets the aid of its name)
     gauss_markov = ["gyro"]    # the gyro bias states Gauss-Markov (tune *_instability and
                                # *_correlation_time) instead of random constants
 
@@ -59,6 +62,7 @@ class TunePlan:
     truths: tuple = ()
     max_iterations: int = 200
     gauss_markov: tuple = ()
+    labels: tuple = ()  # each extra truth's file, in the order of ``truths``
 
 
 def load_tune(path) -> tuple[AidedMission, TunePlan]:
@@ -80,6 +84,7 @@ def load_tune(path) -> tuple[AidedMission, TunePlan]:
             "robust",
             "knobs",
             "truths",
+            "missions",
             "max_iterations",
             "gauss_markov",
         ),
@@ -142,6 +147,18 @@ def load_tune(path) -> tuple[AidedMission, TunePlan]:
         raise ValueError(f"{where}.truths = {truths_raw!r} must be a list of [imu]-like tables")
     base = Path(path).parent
     truths = tuple(imu_of_table(t, f"{where}.truths[{k}]", base) for k, t in enumerate(truths_raw))
+    missions_raw = table.get("missions", [])
+    if not (
+        isinstance(missions_raw, list)
+        and all(isinstance(m, dict) and set(m) == {"file"} for m in missions_raw)
+    ):
+        raise ValueError(
+            f'{where}.missions = {missions_raw!r} must be a list of {{ file = "mission.toml" }}'
+        )
+    others = tuple(
+        (o.scenario, o.aiding) for o in (load_mission(base / m["file"]) for m in missions_raw)
+    )
+    truths = (*truths, *others)
     at = parse_value(table, "at", "time", where) if "at" in table else None
     gm = table.get("gauss_markov", [])
     if not (
@@ -151,7 +168,10 @@ def load_tune(path) -> tuple[AidedMission, TunePlan]:
             f"{where}.gauss_markov = {gm!r} must list the triads whose bias states become "
             'Gauss-Markov, e.g. gauss_markov = ["gyro"]'
         )
-    plan = TunePlan(knobs, stat, at, over, consistency, robust, truths, iters, tuple(gm))
+    labels = tuple(str(t["file"]) if "file" in t else "inline" for t in truths_raw) + tuple(
+        str(m["file"]) for m in missions_raw
+    )
+    plan = TunePlan(knobs, stat, at, over, consistency, robust, truths, iters, tuple(gm), labels)
     return mission, plan
 
 

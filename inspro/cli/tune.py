@@ -98,6 +98,10 @@ def _run_tune(args) -> int:
         fig = plots.filter_tuning(t, length_unit=u, title=f"Tuned filter: {mission.name}")
         save_figure(fig, plot, dpi=120)
 
+    def label(k, r):
+        """A truth's name, with the file it came from."""
+        return f"{r.name} ({plan.labels[k - 1]})" if 0 < k <= len(plan.labels) else r.name
+
     def as_json():
         result = {
             "mission": mission.name,
@@ -129,12 +133,14 @@ def _run_tune(args) -> int:
             "truths": [
                 {
                     "truth": r.name,
+                    "file": plan.labels[k - 1] if 0 < k <= len(plan.labels) else None,
+                    "time_s": r.time,
                     "objective_before_m": r.objective_before,
                     "objective_after_m": r.objective_after if t.converged else None,
                     "ratio_before": r.ratio_before,
                     "ratio_after": r.ratio_after if t.converged else None,
                 }
-                for r in t.truths
+                for k, r in enumerate(t.truths)
             ],
         }
         if out is not None and t.converged:
@@ -180,13 +186,14 @@ def _run_tune(args) -> int:
         lines += text_table(["knob", "unit", "lower", "upper", "given", "tuned", "bounds"], rows, 2)
         lines += ["", f"per truth: {stat} [{u}] and the largest true / filter DRMS"]
         lines += text_table(
-            ["truth", "given", "tuned", "ratio given", "ratio tuned"],
+            ["truth", "at", "given", "tuned", "ratio given", "ratio tuned"],
             [
                 [
-                    r.name, f"{r.objective_before / scale:.4g}", f"{r.objective_after / scale:.4g}",
-                    f"{r.ratio_before:.3f}", f"{r.ratio_after:.3f}",
+                    label(k, r), units.show_time(r.time), f"{r.objective_before / scale:.4g}",
+                    f"{r.objective_after / scale:.4g}", f"{r.ratio_before:.3f}",
+                    f"{r.ratio_after:.3f}",
                 ]
-                for r in t.truths
+                for k, r in enumerate(t.truths)
             ],
             1,
         )  # fmt: skip
