@@ -146,7 +146,9 @@ def load_tune(path) -> tuple[AidedMission, TunePlan]:
     if not isinstance(truths_raw, list):
         raise ValueError(f"{where}.truths = {truths_raw!r} must be a list of [imu]-like tables")
     base = Path(path).parent
-    truths = tuple(imu_of_table(t, f"{where}.truths[{k}]", base) for k, t in enumerate(truths_raw))
+    truths: tuple = tuple(
+        imu_of_table(t, f"{where}.truths[{k}]", base) for k, t in enumerate(truths_raw)
+    )
     missions_raw = table.get("missions", [])
     if not (
         isinstance(missions_raw, list)
