@@ -69,6 +69,7 @@ nav:
       - 05 Aided trade-offs: notebooks/05_aided_tradeoffs.ipynb
       - 06 From an Allan log to a budget: notebooks/06_allan_to_budget.ipynb
       - 07 Designing the manoeuvre: notebooks/07_designing_the_manoeuvre.ipynb
+      - 08 Tuning the filter: notebooks/08_tuning_the_filter.ipynb
   - Physics: physics.md
   - API reference:
       - inspro, scenario, units, earth: api/core.md
