@@ -10,8 +10,8 @@ the example's tuning, and the 1 h car with 6 knobs and 3 truths, in the same run
 2. the example's whole tuning, first (compiling) and again;
 3. (--car) the 1 h car of bench_aided.py as closed-form legs (bench_design.py), GNSS at 1 Hz
    with a 60 s outage every 10 min, 6 knobs, 3 truths (the IMU and its gyro instability
-   at 0.5x and 2x), the worst of the three, 2 iterations (a whole tuning takes too long to
-   measure routinely: its time projected from the evaluations'): target <= 2 min on 2 cores.
+   at 0.5x and 2x), the worst of the three, consistent at every step, the whole tuning,
+   first and again (~5 min each): target <= 2 min on 2 cores.
 """
 
 from __future__ import annotations
@@ -79,14 +79,15 @@ def main() -> None:
         t0 = time.perf_counter()
         c = aided.tune_filter(
             scenario, aided.Aiding([gnss]), knobs=knobs, truths=truths, over="worst",
-            time=outages[-1][1], max_iterations=2,
+            time=outages[-1][1],
         )  # fmt: skip
         took = time.perf_counter() - t0
         print(
-            f"3) the 1 h car, 6 knobs, 3 truths (worst), 2 iterations only ({label}): {took:.0f} s, "
-            f"{c.evaluations} evaluations: {took / max(c.evaluations, 1):.1f} s an evaluation "
-            f"(with the given and tuned runs); a tuning of ~30 evaluations ~ "
-            f"{30 * took / max(c.evaluations, 1):.0f} s (target 120 s)"
+            f"3) the 1 h car, 6 knobs, 3 truths (worst), the whole tuning ({label}): {took:.0f} s "
+            f"(target 120 s); {c.iterations} iterations, {c.evaluations} evaluations, "
+            f"{took / max(c.evaluations, 1):.1f} s an evaluation (with the given and tuned "
+            f"runs); converged {c.converged}; worst R95 {c.objective_before:.4f} -> "
+            f"{c.objective_after:.4f} m"
         )
 
 

@@ -143,32 +143,29 @@ class FilterTuning:
         ]
 
 
-def _evaluate(log_x, arrays, *, specs, xs, bases, plans, n_navs, kss, reduces, statistic, unscales):
-    """(per-truth objective, every truth's (1 + margin)-free consistency one after another:
-    true / filter horizontal variance at every step but the first)."""
-    objs, ratios = [], []
-    for spec, x, a, base, plan, n_nav, ks, reduce, unscale in zip(
-        specs, xs, arrays, bases, plans, n_navs, kss, reduces, unscales, strict=True
-    ):
-        a = filter_arrays(a, plan, base, log_x)
-        true, filt, _d, _df, _k = _assembly.run_steps(spec, x, a, n_nav, remat=False)
-        objs.append(reduced_statistic(true, ks, unscale, statistic, reduce))
-        h = _assembly.HORIZONTAL
-        vt = _assembly.horizontal_variance(true.sum(axis=1)[1:, h, h] * unscale)
-        vf = _assembly.horizontal_variance(filt[1:, h, h] * unscale)
-        ratios.append(vt / jnp.maximum(vf, 1e-300))
-    return jnp.stack(objs), jnp.concatenate(ratios)
+def _evaluate(log_x, a, base, x, unscale, *, spec, plan, n_nav, ks, reduce, statistic):
+    """(one case's objective, its consistency without the margin: true / filter horizontal
+    variance at every step but the first)."""
+    a = filter_arrays(a, plan, base, log_x)
+    true, filt, _d, _df, _k = _assembly.run_steps(spec, x, a, n_nav, remat=False)
+    obj = reduced_statistic(true, ks, unscale, statistic, reduce)
+    h = _assembly.HORIZONTAL
+    vt = _assembly.horizontal_variance(true.sum(axis=1)[1:, h, h] * unscale)
+    vf = _assembly.horizontal_variance(filt[1:, h, h] * unscale)
+    return obj, vt / jnp.maximum(vf, 1e-300)
 
 
-_STATIC = ("specs", "plans", "n_navs", "kss", "reduces", "statistic")  # structure, not numbers
+_STATIC = ("spec", "plan", "n_nav", "ks", "reduce", "statistic")  # structure, not numbers
 
 
-def _with_value(log_x, arrays, **kw):
-    out = _evaluate(log_x, arrays, **kw)
+def _with_value(log_x, *args, **kw):
+    out = _evaluate(log_x, *args, **kw)
     return out, out
 
 
-# the values and their Jacobian by forward mode (one pass per knob), one compiled program
+# one case's values and their Jacobian by forward mode (one pass per knob): one compiled
+# program per case structure, so truths of one structure (the IMUs of a spread) and a
+# mission tuned alone and then among others share it
 _jacobian_jit = jax.jit(jax.jacfwd(_with_value, has_aux=True), static_argnames=_STATIC)
 
 
@@ -302,15 +299,17 @@ def tune_filter(
                 run.layout,
             )
         )
-    static = dict(
-        specs=tuple(r.spec for r in runs), plans=tuple(plans),
-        n_navs=tuple(r.layout.n_nav for r in runs), kss=tuple(ks_all), reduces=tuple(reduces),
-        statistic=statistic,
-    )  # fmt: skip
-    data = dict(
-        arrays=tuple(r.arrays for r in runs), xs=tuple(r.xs for r in runs), bases=tuple(bases),
-        unscales=tuple(unscales),
-    )  # fmt: skip
+    programs = [
+        (
+            (r.arrays, base, r.xs, unscale),
+            dict(
+                spec=r.spec, plan=plan, n_nav=r.layout.n_nav, ks=ks, reduce=red, statistic=statistic
+            ),
+        )
+        for r, base, unscale, plan, ks, red in zip(
+            runs, bases, unscales, plans, ks_all, reduces, strict=True
+        )
+    ]
     splits = np.cumsum([len(r.t) - 1 for r in runs])[:-1]  # each case's consistency rows
     log_lo, log_hi = np.log(lower), np.log(upper)
     width = log_hi - log_lo
@@ -321,12 +320,14 @@ def tune_filter(
         key = tuple(np.asarray(u, float))
         if key not in cache:
             lx = jnp.asarray(log_lo + width * np.asarray(u, float), DTYPE)
-            (d_obj, d_ratio), (obj, ratio) = _jacobian_jit(lx, **data, **static)
+            parts = [_jacobian_jit(lx, *args, **kw) for args, kw in programs]
             cache.clear()
             cache[key] = (
-                np.asarray(obj), np.asarray(ratio), np.asarray(d_obj) * width,
-                np.asarray(d_ratio) * width,
-            )  # fmt: skip
+                np.array([float(v[0]) for _d, v in parts]),
+                np.concatenate([np.asarray(v[1]) for _d, v in parts]),
+                np.stack([np.asarray(d[0]) for d, _v in parts]) * width,
+                np.concatenate([np.asarray(d[1]) for d, _v in parts]) * width,
+            )
             meter.update(1)
         return cache[key]
 

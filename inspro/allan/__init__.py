@@ -2,6 +2,8 @@
 
 - :func:`deviation` (:mod:`.deviation`): overlapping Allan deviation per axis, gaps, EDF and
   chi-square intervals, in bounded memory;
+- :func:`deviations` (:mod:`.variances`): the non-overlapping and overlapping Allan,
+  modified, time, Hadamard and total deviations, with their EDF and intervals (NBS14-checked);
 - :func:`fit` (:mod:`.fit`): quantization, random walk, bias instability, rate random walk
   and rate ramp by generalised least squares (the estimates' correlation included), with
   score-type intervals and which terms the data constrain;
@@ -33,9 +35,12 @@ from .spec import (
     notes,
     term_table,
 )
+from .variances import KINDS as DEVIATIONS
+from .variances import Deviations, deviation_edf, deviations
 
 __all__ = [
     "ACCEL_AXES",
+    "DEVIATIONS",
     "GM_PEAK",
     "GYRO_AXES",
     "MAX_PER_OCTAVE",
@@ -43,11 +48,14 @@ __all__ = [
     "TERMS",
     "TERM_UNITS",
     "AllanDeviation",
+    "Deviations",
     "Log",
     "NoiseFit",
     "basis",
     "chi2_interval",
     "deviation",
+    "deviation_edf",
+    "deviations",
     "edf",
     "fit",
     "floor_departure",

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..progress import as_meter
 
-__all__ = ["AllanDeviation", "chi2_interval", "deviation", "edf", "tau_grid"]
+__all__ = ["AllanDeviation", "chi2_interval", "deviation", "edf", "slope_alpha", "tau_grid"]
 
 _CHUNK = 1 << 16
 #: alpha (the frequency-PSD exponent of S_y ~ f^alpha) of each power-law noise type.
@@ -152,8 +152,8 @@ class AllanDeviation:
         return dataclasses.replace(self, alpha=np.array(alpha), edf=e)
 
 
-def _slope_alpha(tau: np.ndarray, avar: np.ndarray) -> np.ndarray:
-    """Noise type from the local log-log slope mu of the Allan variance (AVAR ~ tau^mu,
+def slope_alpha(tau: np.ndarray, avar: np.ndarray) -> np.ndarray:
+    """Noise type (alpha of S_y ~ f^alpha, per point) from the local log-log slope mu of the Allan variance (AVAR ~ tau^mu,
     alpha = -mu - 1 for flicker PM to random-walk FM; mu = -2 read as white PM, the gyro's
     quantization; slopes above +1, a ramp, as random-walk FM)."""
     if len(tau) < 2:
@@ -276,7 +276,7 @@ def deviation(
     m_grid, avar, used = m_grid[some], avar[:, some], used[:, some]
     tau = m_grid / float(rate_hz)
     if alpha is None:
-        alphas = _slope_alpha(tau, avar)
+        alphas = slope_alpha(tau, avar)
     else:
         alphas = np.broadcast_to(np.asarray(alpha), avar.shape)
     with np.errstate(invalid="ignore"):
