@@ -138,3 +138,34 @@ def test_bad_input_is_a_value_error_naming_it(call, match):
 
 def test_the_module_lists_what_it_defines():
     assert set(variances.__all__) == {"KINDS", "Deviations", "deviation_edf", "deviations"}
+
+
+def test_inspro_allan_prints_the_deviation_asked_for_as_the_api_computes_it(tmp_path, capsys):
+    """--deviation hdev: the JSON's values and intervals are the API's; a log with a gap is
+    refused in one line (exit 2), naming the flag."""
+    import json
+
+    from inspro import units
+    from inspro.cli import main
+
+    rng = np.random.default_rng(9)
+    rates = 0.1 * rng.standard_normal((4096, 3))  # deg/s, white
+    path = tmp_path / "log.npy"
+    np.save(path, rates)
+    argv = ["allan", str(path), "--rate", "100Hz", "--columns", "gx,gy,gz", "--units",
+            "gyro=deg/s", "--deviation", "hdev"]  # fmt: skip
+    assert main([*argv, "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)["deviation"]
+    d = deviations(rates * units.DEG, 100.0, "hdev", axes=("gx", "gy", "gz"))
+    lo, hi = d.interval(0.95)
+    assert got["kind"] == "hdev" and got["axes"]["gy"]["unit"] == "rad/s"
+    np.testing.assert_allclose(got["axes"]["gy"]["value"], d.deviation[1], rtol=1e-12)
+    np.testing.assert_allclose(got["axes"]["gy"]["low"], lo[1], rtol=1e-12)
+    np.testing.assert_allclose(got["axes"]["gy"]["high"], hi[1], rtol=1e-12)
+    assert main(argv) == 0
+    assert "Hadamard deviation (non-overlapping) (hdev), 95 % intervals" in capsys.readouterr().out
+    rates[100, 0] = np.nan
+    np.save(path, rates)
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--deviation hdev: data has NaN" in err and len(err.splitlines()) == 1

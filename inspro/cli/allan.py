@@ -58,6 +58,13 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--confidence", type=float, default=0.95, help="confidence of the intervals [0.95]"
     )
+    p.add_argument(
+        "--deviation",
+        default=None,
+        choices=("adev", "oadev", "mdev", "tdev", "hdev", "ohdev", "totdev"),
+        help="also print this deviation per axis with its intervals (modified, time, "
+        "Hadamard, total ...; the fit stays on the overlapping Allan deviation)",
+    )
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.add_argument(
         "--plot", default=None, metavar="FILE", help="write the deviations, fits and spec curves"
@@ -159,6 +166,14 @@ def _run_allan(args) -> int:
     if csv is not None:
         write_csv(csv, _csv_columns(adev, fits, kinds, args.confidence))
     tables = {a: spec.term_table(f, kinds[a], args.confidence) for a, f in fits.items()}
+    extra = None
+    if args.deviation is not None:
+        try:
+            extra = allan.deviations(
+                log.data, log.rate_hz, args.deviation, axes=log.axes, per_octave=args.per_octave
+            )
+        except ValueError as err:
+            raise UsageError(f"--deviation {args.deviation}: {err}") from None
 
     def make_json():
         lo, hi = adev.interval(args.confidence)
@@ -191,6 +206,7 @@ def _run_allan(args) -> int:
                 for i, a in enumerate(log.axes)
             },
             "imu": sensors.datasheet(imu) if imu is not None else None,
+            "deviation": None if extra is None else _deviation_json(extra, kinds, args.confidence),
             "notes": notes,
             "written": [str(p) for p in (imu_out, kalibr_out, matlab_out) if p is not None],
         }
@@ -222,6 +238,8 @@ def _run_allan(args) -> int:
                 rows.append(row)
             rows.append(["floor at tau", *(fmt_time(fits[a].floor_tau) for a in group)])
             lines += ["", *text_table([f"{kind} term", *group], rows, 1)]
+        if extra is not None:
+            lines += ["", *_deviation_text(extra, kinds, args.confidence)]
         if imu is not None:
             lines += ["", "spec (bias instability as Gauss-Markov sigma, T):"]
             lines += [f"  {line}" for line in sensors.describe(imu).splitlines()]
@@ -290,3 +308,54 @@ def _csv_columns(adev, fits, kinds, confidence) -> dict:
         cols[f"{a} high [{u}]"] = units.to(1.0, u) * hi[i]
         cols[f"{a} fit [{u}]"] = units.to(1.0, u) * fits[a].model(adev.tau)
     return cols
+
+
+def _deviation_unit(kind: str, sensor: str) -> str:
+    """The unit a deviation of ``kind`` is shown in for a gyro or an accelerometer axis (the
+    time deviation is of the integrated signal: angle, velocity)."""
+    from ..allan.spec import RATE_UNITS
+
+    if kind == "tdev":
+        return "arcsec" if sensor == "gyro" else "mm/s"
+    return RATE_UNITS[sensor]
+
+
+def _deviation_json(d, kinds, confidence) -> dict:
+    lo, hi = d.interval(confidence)
+    si = {"gyro": ("rad" if d.kind == "tdev" else "rad/s"),
+          "accel": ("m/s" if d.kind == "tdev" else "m/s^2")}  # fmt: skip
+    return {
+        "kind": d.kind,
+        "tau_s": d.tau.tolist(),
+        "axes": {
+            a: {
+                "value": d.deviation[i].tolist(),
+                "low": lo[i].tolist(),
+                "high": hi[i].tolist(),
+                "edf": d.edf[i].tolist(),
+                "unit": si[kinds[a]],
+            }
+            for i, a in enumerate(d.axes)
+        },
+    }
+
+
+def _deviation_text(d, kinds, confidence) -> list[str]:
+    from .. import units
+    from ..allan import DEVIATIONS
+
+    lo, hi = d.interval(confidence)
+    lines = [f"{DEVIATIONS[d.kind][2]} ({d.kind}), {100 * confidence:g} % intervals:"]
+    for sensor in ("gyro", "accel"):
+        group = [i for i, a in enumerate(d.axes) if kinds[a] == sensor]
+        if not group:
+            continue
+        u = _deviation_unit(d.kind, sensor)
+        k = units.to(1.0, u)
+        rows = [
+            [fmt_time(float(t)), *(f"{k * d.deviation[i, j]:.3g} ({k * lo[i, j]:.3g}-"
+                                   f"{k * hi[i, j]:.3g})" for i in group)]
+            for j, t in enumerate(d.tau)
+        ]  # fmt: skip
+        lines += text_table([f"tau ({u})", *(d.axes[i] for i in group)], rows, 1)
+    return lines
