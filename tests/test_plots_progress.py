@@ -118,3 +118,30 @@ def test_a_bad_progress_argument_is_refused():
         progress.as_meter("yes")
     assert isinstance(progress.as_meter(None), progress.NoProgress)
     assert isinstance(progress.as_meter(True), progress.TqdmProgress)
+
+
+def test_the_allan_figure_reads_n_at_one_second_on_its_line_and_prints_the_terms():
+    """A white-rate gyro log of known N: the N read-out (a diamond) sits at tau = 1 s on the
+    fitted N line (N / sqrt(1 s) in deg/h), a dotted slope -1/2 line is drawn, the estimates
+    have their interval band, and the panel prints N with its interval in deg/sqrt(h)."""
+    from inspro import allan
+
+    n = 0.15 * units.DEG_PER_SQRT_HOUR
+    y = allan.simulate(1 << 15, 100.0, random_walk=n, seed=4)
+    adev = allan.deviation(y, 100.0, axes=("gx",))
+    f = allan.fit(adev, "gx")
+    fig = plots.allan_fit(adev, {"gx": f}, {"gx": "gyro"})
+    ax = fig.axes[0]
+    diamonds = [ln for ln in ax.get_lines() if ln.get_marker() == "D"]
+    at_one = [ln for ln in diamonds if ln.get_xdata()[0] == 1.0]
+    assert len(at_one) == 1
+    got = at_one[0].get_ydata()[0]
+    assert got == pytest.approx(units.to(f.values["random_walk"], "deg/h"), rel=1e-12)
+    assert got == pytest.approx(units.to(n, "deg/h"), rel=0.05)  # N of the log, in deg/h at 1 s
+    dotted = [ln for ln in ax.get_lines() if ln.get_linestyle() == ":"]
+    x, v = dotted[0].get_xdata(), dotted[0].get_ydata()
+    assert np.polyfit(np.log(x), np.log(v), 1)[0] == pytest.approx(-0.5, abs=1e-9)
+    assert ax.collections  # the interval band
+    text = "\n".join(t.get_text() for t in ax.texts)
+    assert f"N {units.to(f.values['random_walk'], 'deg/sqrt(h)'):.3g} (" in text
+    assert "deg/sqrt(h)" in text

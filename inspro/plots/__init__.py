@@ -9,9 +9,9 @@ drawn (:func:`time_axis`); legends stand beside the axes, never over the curves.
 """
 
 from .aided import aided_errors as aided_errors
-from .aided import allan_fit as allan_fit
 from .aided import filter_tuning as filter_tuning
 from .aided import motion_design as motion_design
+from .allan import allan_fit as allan_fit
 from .free import budget_allocation as budget_allocation
 from .free import channel_responses as channel_responses
 from .free import error_budget as error_budget

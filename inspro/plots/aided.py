@@ -1,4 +1,4 @@
-"""Figures of the aided analyses, the designs and tunings, and the Allan fit."""
+"""Figures of the aided analyses, the designs and the tunings."""
 
 from __future__ import annotations
 
@@ -169,52 +169,4 @@ def filter_tuning(tuning, *, length_unit: str = "m", title: str | None = None) -
         ax.legend(fontsize=8, loc="upper left")
     if title:
         fig.suptitle(title)
-    return fig
-
-
-def allan_fit(adev, fits, kinds, spec=None, *, confidence: float = 0.95) -> Figure:
-    """Allan deviation of a log, one panel per kind of sensor (gyros in deg/h, accelerometers
-    in ug): the estimates with their ``confidence`` intervals (bars), the fitted IEEE 952
-    model (dashed) and, when ``spec`` is given, the theoretical curve of the spec made from
-    the fit (thin; :func:`inspro.sensors.allan_deviation`, bias instability as Gauss-Markov).
-
-    Args:
-        adev: an :class:`inspro.allan.AllanDeviation`.
-        fits: ``{axis: NoiseFit}``.
-        kinds: ``{axis: "gyro" | "accel"}``.
-        spec: an :class:`inspro.sensors.IMUSpec` (axes named gx..gz, ax..az), optional.
-    """
-    from ..allan.spec import RATE_UNITS
-    from ..sensors import allan_deviation
-
-    groups = [k for k in ("gyro", "accel") if k in kinds.values()]
-    fig = Figure(figsize=(6.0 * len(groups) + 1.5, 4.8), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(1, len(groups)))
-    lo, hi = adev.interval(confidence)
-    dense = np.geomspace(adev.tau[0], adev.tau[-1], 200)
-    for ax, kind in zip(axes, groups, strict=True):
-        scale = units.to(1.0, RATE_UNITS[kind])
-        for n, (i, a) in enumerate((i, a) for i, a in enumerate(adev.axes) if kinds[a] == kind):
-            c = f"C{n}"
-            d = adev.deviation[i] * scale
-            err = np.stack([d - lo[i] * scale, hi[i] * scale - d])
-            ax.errorbar(adev.tau, d, yerr=err, fmt="o", ms=3, color=c, lw=0.8, label=a)
-            if a in fits:
-                ax.loglog(dense, fits[a].model(dense) * scale, color=c, ls="--", lw=1.0)
-            if spec is not None and a[-1:] in "xyz" and a[:1] in "ga":
-                sensor = spec.gyro if kind == "gyro" else spec.accel
-                curve = allan_deviation(sensor, dense, axis="xyz".index(a[-1]))
-                ax.loglog(dense, curve * scale, color=c, lw=0.6, alpha=0.7)
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("averaging time tau [s]")
-        ax.set_ylabel(f"Allan deviation [{RATE_UNITS[kind]}]")
-        ax.set_title(f"{'gyros' if kind == 'gyro' else 'accelerometers'}")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8, loc="upper right")
-    fig.suptitle(
-        f"points: estimates with {100 * confidence:g} % intervals; dashed: IEEE 952 fit"
-        + ("; thin: the spec (Gauss-Markov instability)" if spec is not None else ""),
-        fontsize=9,
-    )
     return fig
