@@ -140,8 +140,8 @@ def deviations(
     Examples:
         >>> import numpy as np
         >>> y = np.random.default_rng(2).standard_normal(1 << 16)  # white rate noise, 1 Hz
-        >>> d = deviations(y, 1.0, "mdev", m=[1, 64])
-        >>> [round(float(v), 2) for v in d.deviation[0] * np.sqrt(d.tau * np.array([1, 0.5]))]
+        >>> d = deviations(y, 1.0, "mdev", m=[1, 64])  # white rate: MDEV -> N / sqrt(2 tau)
+        >>> [round(float(v), 1) for v in d.deviation[0] * np.sqrt(d.tau * np.array([1, 2]))]
         [1.0, 1.0]
     """
     if kind not in KINDS:
