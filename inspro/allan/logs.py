@@ -1,4 +1,5 @@
-"""Static IMU logs from CSV or NumPy files, in SI rates, with their units checked.
+"""Static IMU logs from CSV or NumPy files, ROS bags and PX4 ULogs, in SI rates, with their
+units checked.
 
 A log is a table of samples, one column per axis, optionally a time column. Each data
 column needs a unit, from the header (``gx [deg/s]`` or ``gx (deg/s)``) or from ``units``;
@@ -8,6 +9,14 @@ the unit's dimension says what the column holds: an angular rate (``deg/s``, ``r
 (delta-angle, delta-velocity) and is divided by it. A time column (``t``, ``time``, in s or
 a unit given the same way) sets the sample rate when none is given and marks missing samples
 as gaps (NaN), which the Allan deviation skips.
+
+ROS 1 bags (``.bag``) and ROS 2 bags (a bag directory with its ``metadata.yaml``, or its
+``.db3`` / ``.mcap`` file) are read through the ``rosbags`` package (no ROS install): the
+``sensor_msgs/Imu`` topic (``topic=`` when there are several), time from each message's
+header stamp (the bag's receive time where the driver leaves it zero), axes gx, gy, gz
+(angular_velocity, rad/s) and ax, ay, az (linear_acceleration, m/s^2). PX4 ULogs (``.ulg``)
+through ``pyulog``: the ``sensor_combined`` topic (gyro_rad, accelerometer_m_s2, timestamp
+in us). Both are the ``logs`` extra: ``pip install 'inspro[logs]'``.
 """
 
 from __future__ import annotations
@@ -18,6 +27,7 @@ import math
 import re
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -197,29 +207,120 @@ def _mean_interval(t: np.ndarray, median: float) -> float:
     return float(t[-1] - t[0]) / k if k > 0 else median
 
 
+_IMU_AXES = ["t", "gx", "gy", "gz", "ax", "ay", "az"]
+_IMU_UNITS = {
+    "t": "s",
+    **dict.fromkeys(_IMU_AXES[1:4], "rad/s"),
+    **dict.fromkeys(_IMU_AXES[4:], "m/s^2"),
+}
+
+
+def _is_bag(p: Path) -> bool:
+    return p.suffix in (".bag", ".db3", ".mcap") or (p.is_dir() and (p / "metadata.yaml").is_file())
+
+
+def _read_bag(p: Path, topic: str | None) -> np.ndarray:
+    """(n, 7) t [s], angular velocity [rad/s], linear acceleration [m/s^2] of a bag's Imu topic."""
+    try:
+        from rosbags.highlevel import AnyReader
+        from rosbags.typesys import Stores, get_typestore
+    except ImportError:
+        raise ValueError(
+            f"{p}: reading ROS bags needs the rosbags package: pip install 'inspro[logs]'"
+        ) from None
+    bag = p.parent if p.suffix in (".db3", ".mcap") else p
+    try:
+        with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
+            imus = sorted({c.topic for c in reader.connections if c.msgtype.endswith("/Imu")})
+            topics = sorted({c.topic for c in reader.connections})
+            if not imus:
+                raise ValueError(
+                    f"{p}: no sensor_msgs/Imu topic (topics: {', '.join(topics) or 'none'})"
+                )
+            if topic is None and len(imus) > 1:
+                raise ValueError(
+                    f"{p}: several Imu topics ({', '.join(imus)}); choose one with topic"
+                )
+            chosen = topic or imus[0]
+            if chosen not in imus:
+                raise ValueError(f"{p}: topic {chosen!r} is not an Imu topic ({', '.join(imus)})")
+            rows, stamps = [], []
+            for conn, received, raw in reader.messages(
+                connections=[c for c in reader.connections if c.topic == chosen]
+            ):
+                msg: Any = reader.deserialize(raw, conn.msgtype)
+                st = msg.header.stamp
+                ns = st.sec * 1_000_000_000 + (st.nanosec if hasattr(st, "nanosec") else st.nsec)
+                w, a = msg.angular_velocity, msg.linear_acceleration
+                stamps.append(ns or received)  # integer ns: an epoch in float64 is 256 ns
+                rows.append((0.0, w.x, w.y, w.z, a.x, a.y, a.z))
+    except ValueError:
+        raise
+    except Exception as err:  # the reader's own errors: a file that is not a bag
+        raise ValueError(f"{p}: not a readable ROS bag ({type(err).__name__}: {err})") from None
+    table = np.array(rows, dtype=float).reshape(-1, 7)
+    if stamps:
+        table[:, 0] = (np.array(stamps, dtype=np.int64) - stamps[0]) * 1e-9
+    return table
+
+
+def _read_ulog(p: Path) -> np.ndarray:
+    """(n, 7) the same from a PX4 ULog's sensor_combined topic."""
+    try:
+        from pyulog import ULog
+    except ImportError:
+        raise ValueError(
+            f"{p}: reading ULogs needs the pyulog package: pip install 'inspro[logs]'"
+        ) from None
+    try:
+        log = ULog(str(p), ["sensor_combined"])
+    except Exception as err:
+        raise ValueError(f"{p}: not a readable ULog ({type(err).__name__}: {err})") from None
+    if not log.data_list:
+        raise ValueError(f"{p}: no sensor_combined topic in this ULog")
+    d = log.data_list[0].data
+    cols = [d["timestamp"] * 1e-6]
+    cols += [d[f"gyro_rad[{k}]"] for k in range(3)]
+    cols += [d[f"accelerometer_m_s2[{k}]"] for k in range(3)]
+    return np.column_stack(cols).astype(float)
+
+
 def read_log(
     path,
     *,
     rate_hz: float | None = None,
     columns: list[str] | None = None,
     units: dict[str, str] | None = None,
+    topic: str | None = None,
 ) -> Log:
-    """Read a static log (``.csv`` / ``.txt`` with an optional header row, or ``.npy``).
+    """Read a static log (``.csv`` / ``.txt`` with an optional header row, ``.npy``, a ROS
+    bag or a PX4 ``.ulg``: the module docstring).
 
     Args:
-        path: the file.
-        rate_hz: sample rate [Hz]; needed unless the log has a time column.
+        path: the file (a ROS 2 bag: its directory or its storage file).
+        rate_hz: sample rate [Hz]; needed unless the log has a time column (bags and ULogs
+            have one).
         columns: names of the file's columns in order (``-`` skips one, ``t`` is time);
             default: the header's.
         units: ``{column: unit}`` for columns whose header carries none (see
             :func:`parse_units`).
+        topic: a bag's Imu topic, when it has several.
     """
     p = Path(path)
-    if p.is_dir():
-        raise ValueError(f"log {str(path)!r} is a directory, not a log file")
-    if not p.is_file():
+    messages = _is_bag(p) or p.suffix == ".ulg"
+    if p.is_dir() and not messages:
+        raise ValueError(f"log {str(path)!r} is a directory, not a log file (nor a ROS 2 bag)")
+    if not p.exists():
         raise ValueError(f"log {str(path)!r}: no such file")
-    table, header = _read_table(p)
+    if messages:
+        if columns is not None or units is not None:
+            raise ValueError(f"{p}: a bag or ULog names its own columns and units")
+        table = _read_ulog(p) if p.suffix == ".ulg" else _read_bag(p, topic)
+        header, columns, units = None, list(_IMU_AXES), dict(_IMU_UNITS)
+    elif topic is not None:
+        raise ValueError(f"{p}: topic is for ROS bags; this is a {p.suffix or 'plain'} file")
+    else:
+        table, header = _read_table(p)
     head_units: dict[str, str] = {}
     names: list[str]
     if header is not None:

@@ -39,7 +39,12 @@ def add_parser(sub) -> None:
             "MATLAB gyroparams / accelparams JSON)."
         ),
     )
-    p.add_argument("log", help="the log: .csv / .txt (header 'gx [deg/s], ...') or .npy")
+    p.add_argument(
+        "log",
+        help="the log: .csv / .txt (header 'gx [deg/s], ...'), .npy, a ROS 1 .bag or ROS 2 bag "
+        "directory (sensor_msgs/Imu) or a PX4 .ulg (sensor_combined)",
+    )
+    p.add_argument("--topic", default=None, help="a bag's Imu topic, when it has several")
     p.add_argument("--rate", default=None, help="sample rate, e.g. 100Hz (or a time column)")
     p.add_argument(
         "--columns",
@@ -110,7 +115,9 @@ def _run_allan(args) -> int:
     if args.units and not columns:
         unit_map = _units_for_header(args)
     try:
-        log = logs.read_log(args.log, rate_hz=rate, columns=columns, units=unit_map)
+        log = logs.read_log(
+            args.log, rate_hz=rate, columns=columns, units=unit_map, topic=args.topic
+        )
     except ValueError as err:
         raise UsageError(str(err)) from None
     from ..progress import TqdmProgress
