@@ -167,6 +167,43 @@ def _with_value(log_x, *args, **kw):
 # program per case structure, so truths of one structure (the IMUs of a spread) and a
 # mission tuned alone and then among others share it
 _jacobian_jit = jax.jit(jax.jacfwd(_with_value, has_aux=True), static_argnames=_STATIC)
+# cases of one structure (the IMUs of a spread on one mission) batched in one program
+def _batched(log_x, *args, **static):
+    def one(*a):
+        return jax.jacfwd(_with_value, has_aux=True)(*a, **static)
+
+    return jax.vmap(one, in_axes=(None, 0, 0, 0, 0))(log_x, *args)
+
+
+_batched_jit = jax.jit(_batched, static_argnames=_STATIC)
+
+
+def _batches(programs) -> list:
+    """The cases grouped by structure: [(case indices, arguments, keywords)], a group's
+    arguments stacked along a leading axis when it has more than one case."""
+    groups: dict = {}
+    for k, (_args, kw) in enumerate(programs):
+        groups.setdefault(tuple(kw.items()), []).append(k)
+    out = []
+    for members in groups.values():
+        args = programs[members[0]][0]
+        if len(members) > 1:
+            args = jax.tree.map(lambda *x: jnp.stack(x), *(programs[k][0] for k in members))
+        out.append((members, args, programs[members[0]][1]))
+    return out
+
+
+def _evaluations(lx, batches, count: int) -> list:
+    """Each of ``count`` cases' ((d obj, d ratio), (obj, ratio)) at the knobs ``lx``."""
+    out: list = [None] * count
+    for members, args, kw in batches:
+        if len(members) == 1:
+            out[members[0]] = _jacobian_jit(lx, *args, **kw)
+            continue
+        (d_obj, d_ratio), (obj, ratio) = _batched_jit(lx, *args, **kw)
+        for j, k in enumerate(members):
+            out[k] = ((d_obj[j], d_ratio[j]), (obj[j], ratio[j]))
+    return out
 
 
 def tune_filter(
@@ -310,6 +347,7 @@ def tune_filter(
             runs, bases, unscales, plans, ks_all, reduces, strict=True
         )
     ]
+    batches = _batches(programs)
     splits = np.cumsum([len(r.t) - 1 for r in runs])[:-1]  # each case's consistency rows
     log_lo, log_hi = np.log(lower), np.log(upper)
     width = log_hi - log_lo
@@ -320,7 +358,7 @@ def tune_filter(
         key = tuple(np.asarray(u, float))
         if key not in cache:
             lx = jnp.asarray(log_lo + width * np.asarray(u, float), DTYPE)
-            parts = [_jacobian_jit(lx, *args, **kw) for args, kw in programs]
+            parts = _evaluations(lx, batches, len(programs))
             cache.clear()
             cache[key] = (
                 np.array([float(v[0]) for _d, v in parts]),
