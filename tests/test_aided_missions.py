@@ -350,10 +350,11 @@ upper = "3 deg/sqrt(h)"
 
 def test_an_aided_infeasibility_speaks_the_missions_units(tmp_path):
     """Issue 32: the aided budget's diagnosis spoke nmi and hours, and showed the groups it
-    does not budget as 'initial position = 1 (SI)' or 'accel random walk = 60 m/s/sqrt(h)'."""
+    does not budget as 'initial position = 1 (SI)' or 'accel random walk = 60 m/s/sqrt(h)';
+    its bound (R95 <= 1 m over 1.96) is said to be a DRMS."""
     mission = aided.load_mission(write(tmp_path, MISSION.replace("BOUND", "1 m")))
     why = budget.allocate_aided(mission).allocation.diagnosis
-    assert re.match(r"infeasible: at t = 5 min the bound is 0\.5\d* m, but the fixed", why), why
+    assert re.match(r"infeasible: at t = 5 min the bound is 0\.5\d* m DRMS \(the requirement", why)
     assert "GNSS position noise = as in the mission: " in why
     assert "nmi" not in why and "(SI)" not in why and "m/s/sqrt(h)" not in why
 

@@ -509,6 +509,8 @@ class Allocator:
             float(t), float(bound[i]), {s: float(c[i]) for s, c in best_contrib.items()},
             float(best_err[i]), fixed_err, lambda s: self._show(s, best[s]), self.fixed,
             self._model.length,
+            "DRMS (the requirement over its statistic's factor on the DRMS)"
+            if self._radial and self.requirement.statistic == "1-sigma" else "",
         )  # fmt: skip
         return Allocation(
             feasible=False,

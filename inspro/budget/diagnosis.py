@@ -11,17 +11,19 @@ __all__ = ["infeasible"]
 
 def infeasible(
     t: float, bound: float, errors: dict, total: float, fixed_total: float | None, show,
-    fixed: tuple, length: str = "nmi",
+    fixed: tuple, length: str = "nmi", statistic: str = "",
 ) -> str:  # fmt: skip
     """The reason at the worst time ``t`` [s]: the bound [m] there, and either the fixed
     sources alone (``fixed_total`` [m], when they exceed it) or every source at its best
     spec (``total`` [m]), with each one's contribution (``errors``: ``{source: m}``) and
-    spec (``show(source)``), in ``length`` units."""
+    spec (``show(source)``), in ``length`` units; ``statistic`` names what the bound and
+    the errors are when they are not the requirement's own (an aided mission's: the DRMS)."""
 
     def ln(m: float, digits: int = 4) -> str:
         return f"{units.to(m, length):.{digits}g} {length}"
 
-    where = f"at t = {units.show_time(t)} the bound is {ln(bound)}"
+    what = f" {statistic}" if statistic else ""
+    where = f"at t = {units.show_time(t)} the bound is {ln(bound)}{what}"
     if fixed_total is not None and fixed_total > bound:
         shares = sorted(fixed, key=lambda s: -errors[s])
         parts = ", ".join(f"{s} = {show(s)}: {ln(errors[s], 3)}" for s in shares)
