@@ -167,6 +167,8 @@ def _with_value(log_x, *args, **kw):
 # program per case structure, so truths of one structure (the IMUs of a spread) and a
 # mission tuned alone and then among others share it
 _jacobian_jit = jax.jit(jax.jacfwd(_with_value, has_aux=True), static_argnames=_STATIC)
+
+
 # cases of one structure (the IMUs of a spread on one mission) batched in one program
 def _batched(log_x, *args, **static):
     def one(*a):
