@@ -17,6 +17,7 @@ from .common import (
     plot_path,
     text_table,
     warn_if_nonlinear,
+    warn_if_off_model,
 )
 
 
@@ -50,8 +51,16 @@ def add_parser(sub) -> None:
 def _warn_if_nonlinear(mission, run, command: str = "aided") -> None:
     """The linear-regime warnings of the free-inertial commands, for an aided run: the
     largest R95 and the largest initial attitude sigma (the priors the filter starts from)."""
-    attitude = float(np.max(mission.scenario.initial.axes("attitude")))
+    from ..local_level import Motion
+
+    s = mission.scenario
+    attitude = float(np.max(s.initial.axes("attitude")))
     warn_if_nonlinear(command, float(np.max(run.r95)), attitude)
+    if isinstance(s.motion, Motion):
+        t = s.times
+        altitude = float(np.max(np.abs(s.motion.sample(t, s.earth)["alt"])))
+        rate = float(np.max(np.linalg.norm(s.motion.turn_rate(t, s.earth, 1e-4), axis=-1)))
+        warn_if_off_model(command, altitude, rate * s.step, s.step)
 
 
 def _run_aided(args) -> int:

@@ -111,6 +111,40 @@ def warn_if_nonlinear(command: str, position_m: float, angle_rad: float = 0.0) -
         )
 
 
+#: A step's rotation above which its constant (mean) environment no longer describes the
+#: motion within it [deg].
+TURN_PER_STEP_LIMIT_DEG = 45.0
+
+
+def warn_if_off_model(
+    command: str, altitude_m: float, turn_per_step_rad: float, step: float
+) -> None:
+    """One warning line on stderr when the motion leaves what the models describe: an
+    altitude above 1 % of the Earth radius (the near-Earth gravity and curvature are
+    extrapolated there), a turn that rotates the vehicle more than
+    :data:`TURN_PER_STEP_LIMIT_DEG` within one step."""
+    import sys
+
+    from ..earth import WGS84
+
+    limit = POSITION_LIMIT * WGS84.radius
+    if abs(altitude_m) > limit:
+        print(
+            f"inspro {command}: warning: an altitude of {abs(altitude_m) / 1000:.4g} km exceeds "
+            f"{limit / 1000:.0f} km ({100 * POSITION_LIMIT:g} % of the Earth radius), where the "
+            "near-Earth gravity and curvature of the model hold; treat the numbers as indicative",
+            file=sys.stderr,
+        )
+    turn = math.degrees(abs(turn_per_step_rad))
+    if turn > TURN_PER_STEP_LIMIT_DEG:
+        print(
+            f"inspro {command}: warning: the vehicle turns at up to {turn / step:.4g} deg/s, "
+            f"{turn:.4g} deg within one {step:g} s step (over {TURN_PER_STEP_LIMIT_DEG:g} deg), "
+            "where a step's mean environment describes the motion; take a shorter step",
+            file=sys.stderr,
+        )
+
+
 #: Memory a run keeps per output time [bytes], measured on this project's runs with a
 #: margin (``drift`` single channel / 3D, ``covariance`` and ``montecarlo``), per
 #: constraint time of a budget, and the runtime's own footprint.
