@@ -121,9 +121,19 @@ def test_intervals_and_noise_types_read_from_the_curves():
     assert np.all(lo < white.deviation) and np.all(white.deviation < hi)
 
 
+def test_decade_and_all_taus_are_the_estimates_at_those_factors():
+    y = np.random.default_rng(8).standard_normal(1200)
+    decade = deviations(y, 10.0, "ohdev", taus="decade")
+    assert decade.m.tolist() == [1, 2, 5, 10, 20, 50, 100, 200]  # 3 m <= 1200
+    every = deviations(y, 10.0, "ohdev", taus="all")
+    assert every.m.tolist() == list(range(1, 401))
+    np.testing.assert_array_equal(every.deviation[0, decade.m - 1], decade.deviation[0])
+
+
 @pytest.mark.parametrize(
     ("call", "match"),
     [
+        (lambda: deviations(NBS14, 1.0, "mdev", taus="decades"), "taus='decades'; expected"),
         (lambda: deviations(np.r_[NBS14, np.nan], 1.0, "mdev"), "NaN or infinite values; mdev"),
         (lambda: deviations(NBS14, 1.0, "avar"), "kind='avar'; expected one of adev"),
         (lambda: deviations(NBS14, 1.0, "mdev", m=[4]), r"m=\[4\]; expected integers in \[1, 3\]"),

@@ -120,6 +120,7 @@ def deviations(
     *,
     axes: tuple[str, ...] | None = None,
     per_octave: int = 1,
+    taus: str = "octave",
     m=None,
     alpha=None,
 ) -> Deviations:
@@ -131,7 +132,10 @@ def deviations(
         kind: ``"adev"``, ``"oadev"``, ``"mdev"``, ``"tdev"``, ``"hdev"``, ``"ohdev"``,
             ``"totdev"``.
         axes: axis names (default ``"0", "1", ...``).
-        per_octave: averaging times per octave (octaves: 1; "all taus": ``m=range(...)``).
+        per_octave: averaging times per octave (``taus="octave"``).
+        taus: ``"octave"`` (1, 2, 4, ... tau0, ``per_octave`` a factor of two), ``"decade"``
+            (1, 2, 5, 10, 20, 50, ... tau0, as frequency-stability tables give them) or
+            ``"all"`` (every averaging factor the estimator allows: slow on long logs).
         m: explicit averaging factors instead, integers >= 1 within what ``kind`` allows.
         alpha: the noise type for the EDF, one for all or (A, K); default: read from the
             local log-log slope of each curve (the modified variances' slopes are one lower
@@ -166,7 +170,14 @@ def deviations(
     if m is None:
         if top < 1:
             raise ValueError(f"data has {n} samples; {kind} needs at least {2 if top else 3}")
-        grid = tau_grid(n, per_octave)
+        if taus == "octave":
+            grid = tau_grid(n, per_octave)
+        elif taus == "decade":
+            grid = np.array([k * 10**e for e in range(int(math.log10(top)) + 1) for k in (1, 2, 5)])
+        elif taus == "all":
+            grid = np.arange(1, top + 1)
+        else:
+            raise ValueError(f"taus={taus!r}; expected 'octave', 'decade' or 'all'")
         grid = grid[grid <= top]
     else:
         grid = np.asarray(m)

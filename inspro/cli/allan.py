@@ -70,6 +70,13 @@ def add_parser(sub) -> None:
         help="also print this deviation per axis with its intervals (modified, time, "
         "Hadamard, total ...; the fit stays on the overlapping Allan deviation)",
     )
+    p.add_argument(
+        "--taus",
+        default="octave",
+        choices=("octave", "decade", "all"),
+        help="the averaging times of --deviation: octave (with --per-octave), decade "
+        "(1, 2, 5, 10 ... samples) or all [octave]",
+    )
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.add_argument(
         "--plot", default=None, metavar="FILE", help="write the deviations, fits and spec curves"
@@ -177,8 +184,9 @@ def _run_allan(args) -> int:
     if args.deviation is not None:
         try:
             extra = allan.deviations(
-                log.data, log.rate_hz, args.deviation, axes=log.axes, per_octave=args.per_octave
-            )
+                log.data, log.rate_hz, args.deviation, axes=log.axes,
+                per_octave=args.per_octave, taus=args.taus,
+            )  # fmt: skip
         except ValueError as err:
             raise UsageError(f"--deviation {args.deviation}: {err}") from None
 
