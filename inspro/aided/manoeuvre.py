@@ -475,12 +475,11 @@ def _leg_quantities(m: Legs, name: str) -> list:
     a weave adds +-|A| 2 pi / P to the turn rate at its peaks (the lateral acceleration
     takes them at the speed of either end: a bound where the speed ramps)."""
     v_start = jnp.concatenate([m.speed[None], m.end_speed[:-1]])
-    rate = m.turn / m.duration
-    peak = jnp.abs(m.weave) * 2 * jnp.pi / m.weave_period
+    high, low = m.turn_rate_extremes()
     if name == "turn_rate":
-        return [(rate + peak, rate - peak)]
+        return [(high, low)]
     if name == "lateral_acceleration":
-        return [(v * (rate + peak), v * (rate - peak)) for v in (v_start, m.end_speed)]
+        return [(v * high, v * low) for v in (v_start, m.end_speed)]
     a = (m.end_speed - v_start) / m.duration
     return [(a, a)]
 

@@ -50,17 +50,27 @@ def add_parser(sub) -> None:
 
 def _warn_if_nonlinear(mission, run, command: str = "aided") -> None:
     """The linear-regime warnings of the free-inertial commands, for an aided run: the
-    largest R95 and the largest initial attitude sigma (the priors the filter starts from)."""
-    from ..local_level import Motion
+    largest R95 and the largest initial attitude sigma (the priors the filter starts from);
+    on a moving vehicle its highest altitude and fastest turn (the legs' own extremes, or a
+    sampled trajectory's at the steps)."""
+    from ..local_level import Legs, Motion
 
     s = mission.scenario
     attitude = float(np.max(s.initial.axes("attitude")))
     warn_if_nonlinear(command, float(np.max(run.r95)), attitude)
-    if isinstance(s.motion, Motion):
+    if not isinstance(s.motion, Motion):
+        return  # a stationary vehicle
+    if isinstance(s.motion, Legs):
+        import jax
+
+        legs = jax.tree.map(np.asarray, s.motion)  # NumPy leaves: nothing to compile
+        altitude = float(np.max(np.abs(legs.leg_end_altitudes())))
+        rate = float(np.max(np.abs(legs.turn_rate_extremes())))
+    else:
         t = s.times
         altitude = float(np.max(np.abs(s.motion.sample(t, s.earth)["alt"])))
         rate = float(np.max(np.linalg.norm(s.motion.turn_rate(t, s.earth, 1e-4), axis=-1)))
-        warn_if_off_model(command, altitude, rate * s.step, s.step)
+    warn_if_off_model(command, altitude, rate * s.step, s.step)
 
 
 def _run_aided(args) -> int:

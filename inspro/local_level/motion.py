@@ -153,6 +153,21 @@ class Legs(Motion):
         """The legs' total duration [s] (a JAX scalar: it may be traced)."""
         return jnp.sum(self.duration)
 
+    def turn_rate_extremes(self):
+        """(highest, lowest) heading rate [rad/s] of each leg, (L,) each: its turn over its
+        duration, and with a weave +-|A| 2 pi / P at the weave's peaks (JAX on JAX leaves,
+        which may be traced; NumPy on NumPy leaves, ``jax.tree.map(np.asarray, legs)``, with
+        nothing to compile)."""
+        rate = self.turn / self.duration
+        peak = abs(self.weave) * (2 * math.pi) / self.weave_period
+        return rate + peak, rate - peak
+
+    def leg_end_altitudes(self):
+        """(L + 1,) the altitude [m] at the start and at each leg's end (it changes
+        linearly within a leg: these are its extremes); JAX or NumPy as the leaves are."""
+        xp = np if isinstance(self.climb, np.ndarray) else jnp
+        return self.altitude + xp.concatenate([xp.zeros(1), xp.cumsum(self.climb)])
+
     @property
     def constant(self) -> bool:  # type: ignore[override]
         """True when nothing moves (zero speeds, turns, climbs and weaves): the error
