@@ -160,6 +160,15 @@ def test_gauss_markov_bias_states_tuned_are_the_matched_filter():
         aided.tune_filter(scenario, aiding, knobs=knobs, gauss_markov=("yaw",))
 
 
+def _matched_with(sigma, k):
+    """The matched filter assuming GNSS noise ``sigma`` [m] and gyro bias rate random walk
+    ``k`` [SI]: a point of the two-knob grids."""
+    gyro = dataclasses.replace(MATCHED.gyro, rate_random_walk=k)
+    return aided.FilterDesign(
+        imu=dataclasses.replace(MATCHED, gyro=gyro), measurement_sigma={NAME: sigma}
+    )
+
+
 def test_robust_tuning_minimises_the_worst_truth_and_a_grid_finds_nothing_better():
     """Two truths (the spec sheet's typical and worst gyro bias instability) and two knobs:
     the worst of the two at the tuned point is within 1 % of the best on a 7 x 7 grid, and
@@ -178,11 +187,7 @@ def test_robust_tuning_minimises_the_worst_truth_and_a_grid_finds_nothing_better
     assert t.objective_after < t.objective_before
 
     def worst(sigma, k):
-        f = aided.FilterDesign(
-            imu=dataclasses.replace(MATCHED, gyro=dataclasses.replace(MATCHED.gyro,
-                                                                      rate_random_walk=k)),
-            measurement_sigma={NAME: sigma},
-        )  # fmt: skip
+        f = _matched_with(sigma, k)
         return max(
             aided.aided_covariance(s, aided.Aiding([GNSS], f), budget=False).r95[-1]
             for s in (scenario, scenario.replace(imu=hot))
@@ -214,11 +219,7 @@ def test_robust_tuning_over_two_missions_serves_both_and_beats_each_missions_own
     assert [r.time for r in t.truths] == [120.0, 150.0]
 
     def on_both(sigma, k):
-        f = aided.FilterDesign(
-            imu=dataclasses.replace(MATCHED, gyro=dataclasses.replace(MATCHED.gyro,
-                                                                      rate_random_walk=k)),
-            measurement_sigma={NAME: sigma},
-        )  # fmt: skip
+        f = _matched_with(sigma, k)
         return [
             aided.aided_covariance(s, aided.Aiding(a.measurements, f), budget=False).r95[-1]
             for s, a in (first, second)

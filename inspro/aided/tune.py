@@ -316,7 +316,7 @@ def tune_filter(
         for t in ("gyro", "accel")
     }
     triads["gauss_markov"] = jnp.asarray(_assembly.bias_model(spec_imu)[1] > 0)
-    runs, ks_all, reduces, bases, plans, unscales = [], [], [], [], [], []
+    runs, programs = [], []
     for k, (name, sc, ai, first_mission) in enumerate(cases):
         t_k = time if first_mission else _default_time(sc, ai, over)
         sc = sc.replace(duration=on_grid(t_k, sc.step, sc.end))
@@ -326,29 +326,14 @@ def tune_filter(
         )
         ks, reduce = statistic_indices(run.t, list(ai.outages), over, run.step)
         dh = run.d[run.layout.nav][run.layout.horizontal]
+        unscale = jnp.asarray(1.0 / (dh[:, None] * dh[None, :]), DTYPE)
+        base = _base(triads, run, sc, ai, _for(start_filter, ai), names, x0)
+        rows = tuple((mz.name, mz.row_count(sc.vertical)) for mz in ai.measurements)
+        static: dict = dict(spec=run.spec, plan=(names, rows, run.layout),
+                            n_nav=run.layout.n_nav, ks=ks, reduce=reduce,
+                            statistic=statistic)  # fmt: skip
+        programs.append(((run.arrays, base, run.xs, unscale), static))
         runs.append(run)
-        ks_all.append(ks)
-        reduces.append(reduce)
-        unscales.append(jnp.asarray(1.0 / (dh[:, None] * dh[None, :]), DTYPE))
-        bases.append(_base(triads, run, sc, ai, _for(start_filter, ai), names, x0))
-        plans.append(
-            (
-                names,
-                tuple((mz.name, mz.row_count(sc.vertical)) for mz in ai.measurements),
-                run.layout,
-            )
-        )
-    programs = [
-        (
-            (r.arrays, base, r.xs, unscale),
-            dict(
-                spec=r.spec, plan=plan, n_nav=r.layout.n_nav, ks=ks, reduce=red, statistic=statistic
-            ),
-        )
-        for r, base, unscale, plan, ks, red in zip(
-            runs, bases, unscales, plans, ks_all, reduces, strict=True
-        )
-    ]
     batches = _batches(programs)
     splits = np.cumsum([len(r.t) - 1 for r in runs])[:-1]  # each case's consistency rows
     log_lo, log_hi = np.log(lower), np.log(upper)
@@ -438,11 +423,12 @@ def tune_filter(
     # the given filter, as given (a knob it leaves at zero cannot start there in log space;
     # Gauss-Markov bias states asked for are the tuning's, not the given design's)
     obj_given, ratio_given, given_runs = [], [], []
-    for (_n, sc, ai, _f), ks, reduce in zip(cases, ks_all, reduces, strict=True):
+    for (_n, sc, ai, _f), (_args, kw) in zip(cases, programs, strict=True):
         c = _total(sc, Aiding(ai.measurements, _for(given_filter, ai)))
         given_runs.append(c)
-        values = {"drms": c.drms, "cep50": c.cep50, "r95": c.r95}[statistic][list(ks)]
-        obj_given.append(float(np.sqrt(np.mean(values**2)) if reduce == "rms" else np.max(values)))
+        values = {"drms": c.drms, "cep50": c.cep50, "r95": c.r95}[statistic][list(kw["ks"])]
+        rms = kw["reduce"] == "rms"
+        obj_given.append(float(np.sqrt(np.mean(values**2)) if rms else np.max(values)))
         ratio_given.append(float(np.max(c.consistency[1:])))
     after = np.exp(log_lo + width * u)
     worst = int(np.argmax(obj1))
