@@ -98,9 +98,13 @@ def _run_tune(args) -> int:
         fig = plots.filter_tuning(t, length_unit=u, title=f"Tuned filter: {mission.name}")
         save_figure(fig, plot, dpi=120)
 
+    def file_of(k):
+        """The file the k-th truth came from (None: the mission itself)."""
+        return plan.labels[k - 1] if 0 < k <= len(plan.labels) else None
+
     def label(k, r):
         """A truth's name, with the file it came from."""
-        return f"{r.name} ({plan.labels[k - 1]})" if 0 < k <= len(plan.labels) else r.name
+        return r.name if file_of(k) is None else f"{r.name} ({file_of(k)})"
 
     def as_json():
         result = {
@@ -133,7 +137,7 @@ def _run_tune(args) -> int:
             "truths": [
                 {
                     "truth": r.name,
-                    "file": plan.labels[k - 1] if 0 < k <= len(plan.labels) else None,
+                    "file": file_of(k),
                     "time_s": r.time,
                     "objective_before_m": r.objective_before,
                     "objective_after_m": r.objective_after if t.converged else None,
