@@ -44,13 +44,46 @@ from .progress import ProgressMeter, as_meter
 from .scenario import Scenario, refuse_front_door
 from .sensors import IMUSpec
 
-__all__ = ["MonteCarlo", "monte_carlo"]
+__all__ = ["MonteCarlo", "monte_carlo", "work_seconds"]
 
 _BINS = 1024
 _BLOCK = 32  # steps per block matrix in the noise simulation
 _SEGMENTS = 8  # calls per chunk in the noise simulation (progress, bounded output)
 _PIECE = 512  # samples per matrix product in the linear path
 _SPAN = 6.0  # histogram range in units of the predicted DRMS
+
+
+#: Sample-times a second a run keeps up, per path and model, measured on a 2-core AMD EPYC
+#: (2026-12-18, 65,536 to 262,144 samples, 1 h at 1 s and 10 s steps; rounded down): the
+#: random-constant path 5.5e7-1.2e8, the noise path 1.2e7-1.8e7 (single channel) and
+#: 5.1e6-9.5e6 (3D).
+_SAMPLE_TIMES_PER_SECOND = {
+    ("linear", "single-channel"): 5e7,
+    ("linear", "local-level"): 5e7,
+    ("simulation", "single-channel"): 1e7,
+    ("simulation", "local-level"): 5e6,
+}
+
+
+def work_seconds(imu: IMUSpec, n_times: int, n_samples: int, model: covariance.Model) -> float:
+    """About how long :func:`monte_carlo` takes for ``n_samples`` samples of ``imu`` at
+    ``n_times`` output times on a 2-core CPU [s] (a deterministic estimate, the same on
+    every machine: the work over the measured throughput of the path the IMU takes; more
+    cores or a GPU are faster). For refusing a run before it starts and for saying how long
+    a long one will be.
+
+    Example:
+        >>> from inspro import sensors
+        >>> round(work_seconds(sensors.from_grade("tactical"), 241, 10**8, "local-level"))
+        4820
+    """
+    noisy = any(
+        getattr(s, name) > 0
+        for s in (imu.gyro, imu.accel)
+        for name in ("random_walk", "instability", "rate_random_walk")
+    )
+    path = "simulation" if noisy else "linear"
+    return n_samples * n_times / _SAMPLE_TIMES_PER_SECOND[path, model]
 
 
 @dataclasses.dataclass(frozen=True)

@@ -94,6 +94,9 @@ ROWS = [
     ("seed beyond 64 bits", ["montecarlo", "--seed", str(2**70), "--duration", "10min"], {},
      2, "--seed: 1180591620717411303424 must be an integer in [0, 2^63)"),
     ("negative seed", ["montecarlo", "--seed", "-1", "--duration", "10min"], {}, 2, "--seed: -1"),
+    ("a Monte Carlo of hours", ["montecarlo", "--samples", "100000000", "--duration", "24h"], {},
+     2, "--samples: 100,000,000 samples x 1,441 output times is about 8 h of work on 2 cores "
+     "(at most 1 h): use fewer --samples"),
     # --- results that cannot be trusted are not printed as numbers
     ("overflowing tilt", ["drift", "--tilt", "1e308 rad", "--duration", "1h", "--step", "60s"], {},
      2, "the result is not finite (NaN or inf)"),

@@ -381,6 +381,33 @@ def _covariance_csv(path, cov) -> None:
     write_csv(path, cols)
 
 
+#: The longest Monte Carlo the command starts [s of estimated work on 2 cores]; the API
+#: (inspro.montecarlo.monte_carlo) runs any.
+MAX_WORK_SECONDS = 3600.0
+
+
+def _check_work(seconds: float, args, n_times: int) -> None:
+    """Refuse a run estimated past :data:`MAX_WORK_SECONDS`, saying what to change; say how
+    long one of over a minute will be before it starts."""
+    import sys
+
+    work = f"{args.samples:,} samples x {n_times:,} output times"
+    span, unit = next((seconds / d, u) for d, u in ((3600, "h"), (60, "min"), (1, "s"))
+                      if seconds >= 2 * d or d == 1)  # fmt: skip
+    about = f"{span:.2g} {unit}"  # 1441 s: "24 min"
+    if seconds > MAX_WORK_SECONDS:
+        raise UsageError(
+            f"--samples: {work} is about {about} of work on 2 cores (at most "
+            f"{units.show_time(MAX_WORK_SECONDS)}): use fewer --samples (10^6 give the DRMS to "
+            "0.1 %) or a coarser --step; the API (inspro.montecarlo.monte_carlo) runs any"
+        )
+    if seconds > 60.0:
+        print(
+            f"inspro montecarlo: {work}, about {about} of work on 2 cores; Ctrl-C stops it",
+            file=sys.stderr,
+        )
+
+
 def _run_montecarlo(args) -> int:
     import jax
 
@@ -394,6 +421,7 @@ def _run_montecarlo(args) -> int:
         raise UsageError(f"--samples: {args.samples} must be between 2 and 1e8")
     if not 0 <= args.seed < 2**63:
         raise UsageError(f"--seed: {args.seed} must be an integer in [0, 2^63)")
+    _check_work(montecarlo.work_seconds(imu, len(t), args.samples, args.model), args, len(t))
     try:
         mc = montecarlo.monte_carlo(
             jax.random.PRNGKey(args.seed),
