@@ -236,10 +236,42 @@ def test_a_fit_where_the_rate_random_walk_governs_many_octaves_settles_or_says_s
         assert v["random_walk"] == pytest.approx(n, rel=0.02)
         assert v["bias_instability"] == pytest.approx(b, rel=0.02)
         assert v["rate_random_walk"] == pytest.approx(k, rel=0.25)
+    one = allan.simulate(4 * 3600 * 100, 100.0, seed=2, random_walk=n, bias_instability=b,
+                         rate_random_walk=k)  # fmt: skip
+    slow = allan.fit(allan.deviation(one, 100.0))  # its fallback takes 32 iterations
+    assert slow.converged and slow.iterations > 30 + 30, slow.iterations
+    lo, hi = slow.spans()["rate_random_walk"]
+    assert math.log2(hi / lo) >= 6  # K governs the long taus (82 s to 5,243 s)
     stuck = allan.fit(adev, "gz", max_iterations=1)
-    assert not stuck.converged and stuck.iterations == 2
+    assert not stuck.converged and stuck.iterations == 1 + 4  # the fallback: 4x as many
     quiet = allan.simulate(1 << 16, 100.0, random_walk=n, seed=4)
     assert allan.fit(allan.deviation(quiet[:, 0], 100.0)).weighting == "correlated"
+
+
+def test_the_independent_fit_states_the_spread_its_estimates_have_under_correlation():
+    """Where the fit falls back to independent weights, its estimates' covariance is the
+    sandwich (A^T A)^-1 A^T C A (A^T A)^-1 with C the estimates' correlation, not the
+    generalised fit's (A^T C^-1 A)^-1, which is smaller and made the intervals of a rate
+    random walk or ramp too narrow (an absent ramp was called constrained in 18 % of 60
+    K-dominated logs, 13 % now). Checked against the spread of the weighted least-squares
+    estimates over 20,000 draws of correlated errors (relative SE of a variance ~1 %: 5 %
+    allowed), on the basis curves of five octave taus."""
+    import importlib
+
+    fit_module = importlib.import_module("inspro.allan.fit")  # (allan.fit is the function)
+    tau = 2.0 ** np.arange(5)
+    design = allan.basis(tau)[:, 1:4]  # N, B, K
+    lag = np.abs(np.subtract.outer(np.arange(5), np.arange(5)))
+    c = 0.7**lag  # neighbours correlated as the overlapping estimates are
+    sd = 0.1 * (design @ np.array([1.0, 0.3, 0.05]))
+    aw = design / sd[:, None]
+    sandwich = fit_module._estimator_covariance(aw, c)
+    rng = np.random.default_rng(3)
+    errors = rng.standard_normal((20_000, 5)) @ np.linalg.cholesky(c).T  # whitened rows
+    estimates = np.linalg.lstsq(aw, errors.T, rcond=None)[0].T
+    np.testing.assert_allclose(sandwich, np.cov(estimates.T), rtol=0.05, atol=0)
+    gls = fit_module._estimator_covariance(np.linalg.solve(np.linalg.cholesky(c), aw), None)
+    assert np.all(np.diag(sandwich) > np.diag(gls))  # the generalised fit's, smaller
 
 
 def test_inspro_allan_offers_no_answer_from_a_fit_that_did_not_converge(tmp_path, capsys,

@@ -21,8 +21,10 @@ weights settle (iteratively re-weighted). The overlapping estimates at neighbour
 are correlated, and the weights model it (:mod:`.correlation`: the between-tau covariance
 of the estimates from the current model); where that reweighting does not settle the fit
 falls back to independent weights and says so (``NoiseFit.weighting``). Standard errors
-come from the inverse of the weighted normal matrix; the coverage of the stated intervals
-is tested on simulated logs.
+come from the inverse of the weighted normal matrix, or, for independent weights, from the
+sandwich (A^T A)^-1 A^T C A (A^T A)^-1 with C the estimates' correlation at the answer (the
+generalised fit's smaller covariance made the intervals of a rate random walk or ramp too
+narrow there); the coverage of the stated intervals is tested on simulated logs.
 
 A term is *constrained* when the interval on its coefficient excludes zero; otherwise the
 fit states an upper bound only.
@@ -133,8 +135,8 @@ class NoiseFit:
             together). A fit that did not converge is the last iterate, not an answer.
         weighting: ``"correlated"`` (the estimates' variances and their correlation between
             taus) or ``"independent"`` (each tau's variance alone: the fallback where the
-            correlated reweighting does not settle; the intervals then still take the
-            correlation at the answer into account, through the profile).
+            correlated reweighting does not settle; the intervals then take the
+            correlation at the answer into account through the sandwich covariance).
     """
 
     axis: str
@@ -173,17 +175,17 @@ class NoiseFit:
         c[k] = value
         others = self.free.copy()
         others[k] = False
+        correlated = self.weighting == "correlated"
         for _ in range(2):
             model = np.maximum(design @ c, 1e-3 * avar)
-            whiten = _whitener(self.correlation, self.edf, model)
+            whiten = _weights(self.correlation if correlated else None, self.edf, model)
             if others.any():
                 c[others] = _nnls(
                     whiten @ design[:, others], whiten @ (avar - value * design[:, k])
                 )
         model = np.maximum(design @ c, 1e-3 * avar)
-        cov = _inverse_information(
-            _whitener(self.correlation, self.edf, model) @ design[:, self.free]
-        )
+        aw = _weights(self.correlation if correlated else None, self.edf, model) @ design
+        cov = _estimator_covariance(aw[:, self.free], None if correlated else self.correlation)
         i = int(np.sum(self.free[:k]))
         return float(math.sqrt(max(cov[i, i], 0.0)))
 
@@ -273,6 +275,16 @@ class NoiseFit:
         b = basis(tau)
         return tau[b[:, 2] * c[2] / (b @ c) >= 0.25]
 
+    def spans(self) -> dict[str, tuple[float, float]]:
+        """The averaging times [s] (first, last of the fitted ones) where each term makes the
+        largest share of the fitted variance, for the terms that govern any."""
+        top = np.argmax(basis(self.tau) * self.coefficients, axis=1)
+        return {
+            _NAMES[k]: (float(self.tau[top == k][0]), float(self.tau[top == k][-1]))
+            for k in range(5)
+            if np.any(top == k) and self.coefficients[k] > 0
+        }
+
     def dominant_alpha(self, tau) -> np.ndarray:
         """The noise type (:data:`TERMS`' alpha) of the term that dominates the fitted
         variance at each ``tau`` [s]: what the EDF of the estimates there should assume."""
@@ -317,19 +329,38 @@ def _whitener(corr: np.ndarray, e: np.ndarray, model: np.ndarray) -> np.ndarray:
     return np.linalg.inv(np.linalg.cholesky(corr * np.outer(sd, sd)))
 
 
-def _inverse_information(aw: np.ndarray) -> np.ndarray:
-    """(A^T A)^-1 of a whitened design, through the QR factor of its column-scaled copy (the
-    basis curves differ by tens of orders of magnitude: the normal matrix itself would lose
-    them all)."""
+def _weights(corr: np.ndarray | None, e: np.ndarray, model: np.ndarray) -> np.ndarray:
+    """The whitener of a weighted fit: with ``corr``, :func:`_whitener`; without, each
+    estimate's own weight (its standard deviation sqrt(2 / edf) x model, no correlation)."""
+    if corr is None:
+        return np.diag(np.sqrt(e / 2) / model)
+    return _whitener(corr, e, model)
+
+
+def _estimator_covariance(aw: np.ndarray, corr: np.ndarray | None = None) -> np.ndarray:
+    """Covariance of the least-squares coefficients of a weighted design ``aw`` (rows over
+    each estimate's standard deviation). Without ``corr`` the rows are whitened (the
+    generalised fit): (A^T A)^-1. With it, the rows are independently weighted estimates
+    whose correlation is ``corr``: the sandwich (A^T A)^-1 A^T C A (A^T A)^-1, which holds
+    where the independent weights are not the estimates' full covariance. Through the QR
+    factor of the column-scaled copy (the basis curves differ by tens of orders of
+    magnitude: the normal matrix itself would lose them all)."""
     scale = np.linalg.norm(aw, axis=0)
     scale[scale == 0] = 1.0
-    r = np.asarray(np.linalg.qr(aw / scale, mode="r"))
+    q, r = np.linalg.qr(aw / scale)
     try:
         rinv = np.linalg.inv(r)
-        inner = rinv @ rinv.T
     except np.linalg.LinAlgError:
-        inner = np.linalg.pinv(r.T @ r)
-    return inner / np.outer(scale, scale)
+        rinv = np.linalg.pinv(r)
+    left = rinv if corr is None else rinv @ (q.T @ corr @ q)
+    return left @ rinv.T / np.outer(scale, scale)
+
+
+def _least_squares(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """min |a x - b| without constraints, on the column-scaled copy of ``a``."""
+    scale = np.linalg.norm(a, axis=0)
+    scale[scale == 0] = 1.0
+    return np.linalg.lstsq(a / scale, b, rcond=None)[0] / scale
 
 
 def _nnls(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -359,8 +390,10 @@ def fit(
         tau_range: (lo, hi) [s] of the averaging times to use (default: all).
         min_edf: points with fewer equivalent degrees of freedom are left out (their
             estimate is little more than one squared number).
-        max_iterations: reweighting iterations of each weighting (correlated, then the
-            independent fallback); a fit that has not settled by then says so
+        max_iterations: reweighting iterations of the correlated weighting, and four
+            times as many of the independent fallback (it converges linearly: on a 4 h log
+            a rate random walk governs over 7 octaves of, its error halves per iteration,
+            ~30 to the 1e-9 of the stop rule); a fit that has not settled by then says so
             (:attr:`NoiseFit.converged` False).
     """
     if (
@@ -432,18 +465,21 @@ def fit(
     coef, e, whiten, last_corr, converged, iterations = settle(True, *start, max_iterations)
     weighting = "correlated"
     if not converged:
-        coef, e, whiten, _c, converged, more = settle(False, *start, max_iterations)
+        coef, e, whiten, _c, converged, more = settle(False, *start, 4 * max_iterations)
         iterations += more
         weighting = "independent"
         if converged:  # the intervals: the estimates' correlation at the answer
             last_corr = correlation(moments, coef, terms_used)
     aw = whiten @ design
     # the intervals: the same weighted fit without the sign constraint (clipping the terms
-    # that sit at zero would bias the others, as the positive ones take what they cannot)
+    # that sit at zero would bias the others, as the positive ones take what they cannot);
+    # its covariance the sandwich where the weights left the correlation out
     cov = np.zeros((5, 5))
-    cov[np.ix_(free, free)] = _inverse_information(aw[:, free])
+    cov[np.ix_(free, free)] = _estimator_covariance(
+        aw[:, free], last_corr if weighting == "independent" else None
+    )
     free_coef = np.zeros(5)
-    free_coef[free] = cov[np.ix_(free, free)] @ (aw[:, free].T @ (whiten @ avar))
+    free_coef[free] = _least_squares(aw[:, free], whiten @ avar)
     active = free & (coef > 0)
     resid = whiten @ (avar - design @ coef)
     return NoiseFit(

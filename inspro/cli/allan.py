@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 
 import numpy as np
@@ -148,7 +149,8 @@ def _run_allan(args) -> int:
         f = fits[unsettled[0]]
         print(
             f"inspro allan: the noise fit of {', '.join(unsettled)} did not converge "
-            f"({f.iterations} reweighting iterations, correlated and independent weights): "
+            f"({f.iterations} reweighting iterations, correlated and independent weights; "
+            f"{_long_spans(f)}): "
             "no terms or spec are offered; fit fewer terms or a tau range (the API's "
             "allan.fit terms=, tau_range=)",
             file=sys.stderr,
@@ -164,8 +166,9 @@ def _run_allan(args) -> int:
             "--columns)"
         )
     notes = spec.notes(fits, args.confidence) + [
-        f"{a}: the correlated reweighting did not settle (a random walk or ramp governs many "
-        "octaves): fitted with independent weights, the intervals with the correlation"
+        f"{a}: the correlated reweighting did not settle ({_long_spans(f)}, whose estimates "
+        "are strongly correlated): fitted with independent weights, the intervals with the "
+        "correlation"
         for a, f in fits.items()
         if f.weighting != "correlated"
     ]
@@ -299,6 +302,18 @@ def _spec_or_none(spec, fits):
         return spec.imu_spec(fits)
     except ValueError as err:
         raise UsageError(str(err)) from None
+
+
+def _long_spans(f) -> str:
+    """'the rate random walk governs 7.2 octaves (28 s to 4,096 s)': the long-tau terms of a
+    fit and the octaves they govern."""
+    parts = [
+        f"the {name.replace('_', ' ')} governs {math.log2(hi / lo):.1f} octaves "
+        f"({lo:,.3g} s to {hi:,.0f} s)"
+        for name, (lo, hi) in f.spans().items()
+        if name in ("rate_random_walk", "rate_ramp")
+    ]
+    return "; ".join(parts) or "a random walk or ramp governs many octaves"
 
 
 def _write_specs(args, formats, imu, log, imu_out, kalibr_out, matlab_out, notes) -> None:
