@@ -94,19 +94,39 @@ def test_a_bag_with_several_imu_topics_needs_one_named(tmp_path):
         allan.read_log(path, topic="/imu/c")
 
 
+def _ulog_message(kind, payload):
+    return struct.pack("<HB", len(payload), ord(kind)) + payload
+
+
+def _ulog_start(t0_us):
+    """The 16-byte header and the flag-bits message (nothing set)."""
+    out = b"ULog\x01\x12\x35" + bytes([1]) + struct.pack("<Q", int(t0_us))
+    return out + _ulog_message("B", bytes(8) + bytes(8) + bytes(24))
+
+
 def _ulog(path, t_us, w, a):
     """A ULog of sensor_combined (timestamp, gyro_rad[3], accelerometer_m_s2[3])."""
-
-    def message(kind, payload):
-        return struct.pack("<HB", len(payload), ord(kind)) + payload
-
     fmt = b"sensor_combined:uint64_t timestamp;float[3] gyro_rad;float[3] accelerometer_m_s2;"
-    out = b"ULog\x01\x12\x35" + bytes([1]) + struct.pack("<Q", int(t_us[0]))
-    out += message("B", bytes(8) + bytes(8) + bytes(24))  # flag bits: nothing set
-    out += message("F", fmt)
-    out += message("A", struct.pack("<BH", 0, 7) + b"sensor_combined")
+    out = _ulog_start(t_us[0]) + _ulog_message("F", fmt)
+    out += _ulog_message("A", struct.pack("<BH", 0, 7) + b"sensor_combined")
     for tk, wk, ak in zip(t_us, w, a, strict=True):
-        out += message("D", struct.pack("<HQ6f", 7, int(tk), *wk, *ak))
+        out += _ulog_message("D", struct.pack("<HQ6f", 7, int(tk), *wk, *ak))
+    path.write_bytes(out)
+
+
+def _ulog_split(path, gyro, accel):
+    """A ULog of newer PX4 firmware: sensor_gyro and sensor_accel, each (timestamp,
+    timestamp_sample, device_id, x, y, z) at its own stamps; ``gyro`` / ``accel`` are
+    (t_us, xyz) pairs."""
+    out = _ulog_start(min(gyro[0][0], accel[0][0]))
+    for name in (b"sensor_gyro", b"sensor_accel"):
+        fields = b"uint64_t timestamp;uint64_t timestamp_sample;uint32_t device_id;float x;float y;float z;"
+        out += _ulog_message("F", name + b":" + fields)
+    for msg_id, name in ((1, b"sensor_gyro"), (2, b"sensor_accel")):
+        out += _ulog_message("A", struct.pack("<BH", 0, msg_id) + name)
+    for msg_id, (t_us, xyz) in ((1, gyro), (2, accel)):
+        for tk, v in zip(t_us, xyz, strict=True):  # sampled 200 us before it is published
+            out += _ulog_message("D", struct.pack("<HQQI3f", msg_id, int(tk) + 200, int(tk), 7, *v))
     path.write_bytes(out)
 
 
@@ -123,6 +143,32 @@ def test_a_px4_ulog_reads_back_sensor_combined_at_its_rate():
     assert log.rate_hz == pytest.approx(RATE, rel=1e-9)
     np.testing.assert_allclose(log.data[:, :3], w.astype(np.float32), rtol=0, atol=0)
     np.testing.assert_allclose(log.data[:, 3:], a.astype(np.float32), rtol=0, atol=0)
+
+
+def test_a_px4_ulog_of_separate_gyro_and_accel_topics(tmp_path):
+    """Sampled together: the six axes at the gyro's timestamp_sample; at other rates the
+    reader asks for one and reads the one named; a topic it does not have is refused."""
+    t, w, a = _samples(300)
+    t_us = (t - t[0]) // 1000 + 5_000_000
+    together = tmp_path / "together.ulg"
+    _ulog_split(together, (t_us, w), (t_us, a))
+    log = allan.read_log(together)
+    assert log.axes == ("gx", "gy", "gz", "ax", "ay", "az")
+    assert log.rate_hz == pytest.approx(RATE, rel=1e-9)
+    np.testing.assert_array_equal(log.data, np.hstack([w, a]).astype(np.float32))
+    apart = tmp_path / "apart.ulg"
+    _ulog_split(apart, (t_us, w), (t_us[::2], a[::2]))
+    with pytest.raises(ValueError, match=r"sensor_gyro \(200 Hz, 300 samples\) and sensor_accel "
+                       r"\(100 Hz, 150\) are not sampled together: read one"):  # fmt: skip
+        allan.read_log(apart)
+    accel = allan.read_log(apart, topic="sensor_accel")
+    assert accel.axes == ("ax", "ay", "az") and accel.rate_hz == pytest.approx(RATE / 2)
+    np.testing.assert_array_equal(accel.data, a[::2].astype(np.float32))
+    with pytest.raises(ValueError, match=r"no sensor_gyro:1 in this ULog \(its IMU topics: "
+                       r"sensor_accel:0, sensor_gyro:0\)"):  # fmt: skip
+        allan.read_log(apart, topic="sensor_gyro:1")
+    with pytest.raises(ValueError, match="topic 'imu' is not a ULog IMU topic"):
+        allan.read_log(apart, topic="imu")
 
 
 @pytest.mark.parametrize(

@@ -16,7 +16,9 @@ ROS 1 bags (``.bag``) and ROS 2 bags (a bag directory with its ``metadata.yaml``
 header stamp (the bag's receive time where the driver leaves it zero), axes gx, gy, gz
 (angular_velocity, rad/s) and ax, ay, az (linear_acceleration, m/s^2). PX4 ULogs (``.ulg``)
 through ``pyulog``: the ``sensor_combined`` topic (gyro_rad, accelerometer_m_s2, timestamp
-in us). Both are the ``logs`` extra: ``pip install 'inspro[logs]'``.
+in us), or the ``sensor_gyro`` and ``sensor_accel`` topics (x, y, z; time from
+``timestamp_sample`` where the log has it) together where they are sampled together, else
+the one named by ``topic``. Both are the ``logs`` extra: ``pip install 'inspro[logs]'``.
 """
 
 from __future__ import annotations
@@ -264,25 +266,71 @@ def _read_bag(p: Path, topic: str | None) -> np.ndarray:
     return table
 
 
-def _read_ulog(p: Path) -> np.ndarray:
-    """(n, 7) the same from a PX4 ULog's sensor_combined topic."""
+#: A ULog's IMU topics: the fields each holds, and the axes they are.
+_ULOG_TOPICS = {
+    "sensor_combined": (
+        [f"gyro_rad[{k}]" for k in range(3)] + [f"accelerometer_m_s2[{k}]" for k in range(3)],
+        _IMU_AXES[1:],
+    ),
+    "sensor_gyro": (["x", "y", "z"], _IMU_AXES[1:4]),
+    "sensor_accel": (["x", "y", "z"], _IMU_AXES[4:]),
+}
+
+
+def _read_ulog(p: Path, topic: str | None) -> tuple[np.ndarray, list[str]]:
+    """(n, 1 + axes) time [s] and rates from a PX4 ULog, and the column names: the topic
+    named (``sensor_combined``, ``sensor_gyro``, ``sensor_accel``; ``NAME:K`` for the K-th
+    instance of several IMUs), or by default ``sensor_combined``, else ``sensor_gyro`` and
+    ``sensor_accel`` together where they are sampled together (else one must be named)."""
     try:
         from pyulog import ULog
     except ImportError:
         raise ValueError(
             f"{p}: reading ULogs needs the pyulog package: pip install 'inspro[logs]'"
         ) from None
+    name, _, instance = (topic or "").partition(":")
+    if topic is not None and (name not in _ULOG_TOPICS or not (instance or "0").isdigit()):
+        raise ValueError(
+            f"{p}: topic {topic!r} is not a ULog IMU topic; expected one of "
+            f"{', '.join(_ULOG_TOPICS)} (NAME:K for the K-th instance)"
+        )
     try:
-        log = ULog(str(p), ["sensor_combined"])
+        log = ULog(str(p), list(_ULOG_TOPICS))
     except Exception as err:
         raise ValueError(f"{p}: not a readable ULog ({type(err).__name__}: {err})") from None
-    if not log.data_list:
-        raise ValueError(f"{p}: no sensor_combined topic in this ULog")
-    d = log.data_list[0].data
-    cols = [d["timestamp"] * 1e-6]
-    cols += [d[f"gyro_rad[{k}]"] for k in range(3)]
-    cols += [d[f"accelerometer_m_s2[{k}]"] for k in range(3)]
-    return np.column_stack(cols).astype(float)
+    found = {(d.name, d.multi_id): d.data for d in log.data_list}
+
+    def table(topic_name: str, k: int) -> np.ndarray:
+        d = found[topic_name, k]
+        fields, _axes = _ULOG_TOPICS[topic_name]
+        stamp = d["timestamp_sample"] if "timestamp_sample" in d else d["timestamp"]
+        return np.column_stack([stamp * 1e-6] + [d[f] for f in fields]).astype(float)
+
+    if topic is not None:
+        if (name, int(instance or 0)) not in found:
+            have = ", ".join(f"{n}:{k}" for n, k in sorted(found)) or "none"
+            raise ValueError(f"{p}: no {topic} in this ULog (its IMU topics: {have})")
+        return table(name, int(instance or 0)), ["t", *_ULOG_TOPICS[name][1]]
+    if ("sensor_combined", 0) in found:
+        return table("sensor_combined", 0), list(_IMU_AXES)
+    gyro, accel = (("sensor_gyro", 0) in found), (("sensor_accel", 0) in found)
+    if not (gyro or accel):
+        raise ValueError(f"{p}: no sensor_combined, sensor_gyro or sensor_accel topic in this ULog")
+    if not (gyro and accel):
+        only = "sensor_gyro" if gyro else "sensor_accel"
+        return table(only, 0), ["t", *_ULOG_TOPICS[only][1]]
+    g, a = table("sensor_gyro", 0), table("sensor_accel", 0)
+    n = min(len(g), len(a))
+    step = float(np.median(np.diff(g[:, 0]))) if len(g) > 1 else 0.0
+    if abs(len(g) - len(a)) > 1 or np.max(np.abs(g[:n, 0] - a[:n, 0])) > step / 2:
+        rates = [f"{1 / np.median(np.diff(x[:, 0])):,.0f} Hz" if len(x) > 1 else "one sample"
+                 for x in (g, a)]  # fmt: skip
+        raise ValueError(
+            f"{p}: sensor_gyro ({rates[0]}, {len(g):,} samples) and sensor_accel ({rates[1]}, "
+            f"{len(a):,}) are not sampled together: read one (topic 'sensor_gyro' or "
+            "'sensor_accel')"
+        )
+    return np.column_stack([g[:n], a[:n, 1:]]), list(_IMU_AXES)
 
 
 def read_log(
@@ -304,7 +352,9 @@ def read_log(
             default: the header's.
         units: ``{column: unit}`` for columns whose header carries none (see
             :func:`parse_units`).
-        topic: a bag's Imu topic, when it has several.
+        topic: a bag's Imu topic, when it has several; a ULog's topic
+            (``sensor_combined``, ``sensor_gyro``, ``sensor_accel``, ``NAME:K`` for the K-th
+            instance), when its gyro and accelerometer topics are not sampled together.
     """
     p = Path(path)
     messages = _is_bag(p) or p.suffix == ".ulg"
@@ -315,10 +365,15 @@ def read_log(
     if messages:
         if columns is not None or units is not None:
             raise ValueError(f"{p}: a bag or ULog names its own columns and units")
-        table = _read_ulog(p) if p.suffix == ".ulg" else _read_bag(p, topic)
-        header, columns, units = None, list(_IMU_AXES), dict(_IMU_UNITS)
+        if p.suffix == ".ulg":
+            table, columns = _read_ulog(p, topic)
+        else:
+            table, columns = _read_bag(p, topic), list(_IMU_AXES)
+        header, units = None, {c: _IMU_UNITS[c] for c in columns}
     elif topic is not None:
-        raise ValueError(f"{p}: topic is for ROS bags; this is a {p.suffix or 'plain'} file")
+        raise ValueError(
+            f"{p}: topic is for ROS bags and ULogs; this is a {p.suffix or 'plain'} file"
+        )
     else:
         table, header = _read_table(p)
     head_units: dict[str, str] = {}

@@ -45,7 +45,11 @@ def add_parser(sub) -> None:
         help="the log: .csv / .txt (header 'gx [deg/s], ...'), .npy, a ROS 1 .bag or ROS 2 bag "
         "directory (sensor_msgs/Imu) or a PX4 .ulg (sensor_combined)",
     )
-    p.add_argument("--topic", default=None, help="a bag's Imu topic, when it has several")
+    p.add_argument(
+        "--topic",
+        default=None,
+        help="a bag's Imu topic, when it has several; a ULog's sensor_combined, sensor_gyro or sensor_accel (NAME:K: the K-th instance)",
+    )
     p.add_argument("--rate", default=None, help="sample rate, e.g. 100Hz (or a time column)")
     p.add_argument(
         "--columns",
