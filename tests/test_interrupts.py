@@ -17,7 +17,7 @@ CASES = [
     (0.3, ["budget", str(ROOT / "examples" / "ship-24h.toml"), "--pareto", "300"]),
     (1.5, ["budget", str(ROOT / "examples" / "ship-24h.toml"), "--pareto", "300"]),
     (4.0, ["budget", str(ROOT / "examples" / "ship-24h.toml"), "--pareto", "300"]),
-    (5.0, ["montecarlo", "--duration", "1h", "--step", "1s", "--samples", "5000000"]),
+    (5.0, ["montecarlo", "--duration", "1h", "--step", "1s", "--samples", "2000000"]),
 ]
 
 
@@ -34,7 +34,11 @@ def _interrupted(command: list, delay: float, tmp_path) -> None:
     _out, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, (proc.returncode, err[-2000:])
     assert "Traceback" not in err
-    lines = err.strip().splitlines()
+    lines = [
+        line  # a long run's work estimate comes first ("about 24 min of work ...")
+        for line in err.strip().splitlines()
+        if not line.endswith("of work on 2 cores; Ctrl-C stops it")
+    ]
     assert len(lines) == 1 and lines[0].endswith("interrupted"), lines
     assert list(tmp_path.iterdir()) == []  # neither the plot nor a temporary
 

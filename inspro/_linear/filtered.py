@@ -52,12 +52,11 @@ class FilteredSteps(NamedTuple):
 
 
 def initial(p0s, p0_f, tmap):
-    """The carry before the first step: the covariance of y = [x; e] per group (the
-    estimate starts at zero, so e = T x) and the filter's own covariance. ``p0s`` (G, n, n),
-    ``p0_f`` (m, m), ``tmap`` (m, n)."""
-    n = p0s.shape[1]
-    lift = jnp.concatenate([jnp.eye(n, dtype=tmap.dtype), tmap], axis=0)  # y = lift x
-    return lift @ p0s @ lift.T, p0_f
+    """The carry before the first step: the blocks (xx, ex, ee) of the covariance of
+    y = [x; e] per group (the estimate starts at zero, so e = T x) and the filter's own
+    covariance. ``p0s`` (G, n, n), ``p0_f`` (m, m), ``tmap`` (m, n)."""
+    pex = tmap @ p0s
+    return (p0s, pex, pex @ tmap.T), p0_f
 
 
 def report(carry, n_keep: int):
@@ -65,10 +64,13 @@ def report(carry, n_keep: int):
     estimation error covariance of the first ``n_keep`` filter states per group, the
     filter's own, and the diagonals of the true (summed over groups) and the filter's
     covariance of every filter state."""
-    py, pf = carry
-    m = pf.shape[0]
-    e = py[:, -m:, -m:]
-    return e[:, :n_keep, :n_keep], pf[:n_keep, :n_keep], jnp.diagonal(e.sum(0)), jnp.diagonal(pf)
+    (_pxx, _pex, pee), pf = carry
+    return (
+        pee[:, :n_keep, :n_keep],
+        pf[:n_keep, :n_keep],
+        jnp.diagonal(pee.sum(0)),
+        jnp.diagonal(pf),
+    )
 
 
 def advance(carry, s: FilteredSteps, tmap, noisy: tuple[int, ...] | None = None):
@@ -78,27 +80,48 @@ def advance(carry, s: FilteredSteps, tmap, noisy: tuple[int, ...] | None = None)
     The recursion runs on y = [x; e] with e = T x - x^ itself a state, not on [x; x^]: the
     truth x of a free-inertial error model grows without bound while e stays small, and
     forming e = T x - x^ from the covariance of [x; x^] would cancel almost every digit. In
-    these coordinates the propagation is [[Phi, 0], [T Phi - Phi_f T, Phi_f]] (noise
-    [I; T] w) and the update [[I, 0], [-K (H - H_f T), I - K H_f]] (noise [0; -K] v): the
-    off-diagonal blocks carry only what the filter's model leaves out. ``noisy`` (static):
-    the groups ``s.qd`` belongs to (None: every group, in order)."""
-    py, pf = carry
-    n, m = s.phi.shape[0], s.phi_f.shape[0]
-    zero_nm = jnp.zeros((n, m), py.dtype)
-    a = jnp.block([[s.phi, zero_nm], [tmap @ s.phi - s.phi_f @ tmap, s.phi_f]])
-    lift = jnp.concatenate([jnp.eye(n, dtype=py.dtype), tmap], axis=0)
-    py = a @ py @ a.T
-    if noisy is None:
-        py = py + lift @ s.qd @ lift.T
-    elif noisy:
-        py = py.at[np.asarray(noisy, dtype=int)].add(lift @ s.qd @ lift.T)
-    pf = s.phi_f @ pf @ s.phi_f.T + s.qd_f
+    these coordinates the propagation is [[Phi, 0], [C, Phi_f]] with C = T Phi - Phi_f T
+    (noise [I; T] w) and the update [[I, 0], [M, N]] with M = -K (H - H_f T), N = I - K H_f
+    (noise [0; -K] v): the off-diagonal blocks carry only what the filter's model leaves
+    out. The covariance is kept as its blocks (xx, ex, ee), each product formed on the
+    blocks it involves: the truth's own block P_xx never sees the filter (Phi P_xx Phi^T +
+    Q, no update), so a derivative with respect to the filter's tuning carries none of it,
+    and a step costs about a third of the dense (n + m)^3 products. ``noisy`` (static): the
+    groups ``s.qd`` belongs to (None: every group, in order)."""
+    (pxx, pex, pee), pf = carry
+    if pxx.shape[0] == 1 and (noisy is None or noisy):  # one group: plain matrix products
+        one = s._replace(qd=s.qd[0], r=s.r[0])
+        ((pxx, pex, pee), pf), k = _advance((pxx[0], pex[0], pee[0]), pf, one, tmap)
+        return ((pxx[None], pex[None], pee[None]), pf), k
+    return _advance((pxx, pex, pee), pf, s, tmap, noisy)
+
+
+def _advance(blocks, pf, s, tmap, noisy=None):
+    pxx, pex, pee = blocks
+    phi, phi_f = s.phi, s.phi_f
+    c = tmap @ phi - phi_f @ tmap
+    u = c @ pxx + phi_f @ pex  # (G, m, n): the e rows of A P over the x columns
+    v = c @ jnp.swapaxes(pex, -1, -2) + phi_f @ pee  # over the e columns
+    pxx = phi @ pxx @ phi.T
+    pex = u @ phi.T
+    pee = u @ c.T + v @ phi_f.T
+    if noisy is None or noisy:
+        tq = tmap @ s.qd  # (G', m, n)
+        adds = (s.qd, tq, tq @ tmap.T)
+        if noisy is None:
+            pxx, pex, pee = (b + q for b, q in zip((pxx, pex, pee), adds, strict=True))
+        else:
+            at = np.asarray(noisy, dtype=int)
+            pxx, pex, pee = (b.at[at].add(q) for b, q in zip((pxx, pex, pee), adds, strict=True))
+    pf = phi_f @ pf @ phi_f.T + s.qd_f
     pf, k, h_f, _r = filter_update(pf, s.h_f, s.r_f, s.mask)  # k (m, r)
     h = s.h * s.mask[:, None]
-    ikh = jnp.eye(m, dtype=pf.dtype) - k @ h_f
-    b = jnp.block([[jnp.eye(n, dtype=py.dtype), zero_nm], [-k @ (h - h_f @ tmap), ikh]])
-    kz = jnp.concatenate([jnp.zeros((n, k.shape[1]), py.dtype), -k], axis=0)
+    m_rows = -k @ (h - h_f @ tmap)  # (m, n)
+    n_rows = jnp.eye(pf.shape[0], dtype=pf.dtype) - k @ h_f  # (m, m)
     rg = s.r * (s.mask[:, None] * s.mask[None, :])  # unmeasured rows carry no noise
-    py = b @ py @ b.T + kz @ rg @ kz.T
-    py = 0.5 * (py + jnp.swapaxes(py, -1, -2))
-    return (py, pf), k
+    pex_new = m_rows @ pxx + n_rows @ pex
+    pee = pex_new @ m_rows.T + (m_rows @ jnp.swapaxes(pex, -1, -2) + n_rows @ pee) @ n_rows.T
+    pee = pee + k @ rg @ k.T
+    pxx = 0.5 * (pxx + jnp.swapaxes(pxx, -1, -2))
+    pee = 0.5 * (pee + jnp.swapaxes(pee, -1, -2))
+    return ((pxx, pex_new, pee), pf), k

@@ -27,7 +27,8 @@ without an axis sets one value for the three (an aid's: for all its rows). The t
 on it gives the tuned numbers.
 
 Stop rule: L-BFGS-B's (relative decrease below ``ftol`` = 1e-12 or projected gradient below
-``gtol`` = 1e-9 per unit of scaled knob), SLSQP's KKT test at ``ftol`` = 1e-10 on the
+``gtol`` = 1e-9 of the objective at the start per unit of scaled knob; where its line search
+stalls on the objective's round-off, a projected gradient within 1e-7 of it), SLSQP's KKT test at ``ftol`` = 1e-10 on the
 objective in units of its value at the start, within
 ``max_iterations``; anything else is reported as not converged and the given filter is
 kept as the answer (:attr:`FilterTuning.converged`).
@@ -401,10 +402,20 @@ def tune_filter(
         v0 = np.concatenate([u0, [float(np.max(obj0)) / ref[0]]]) if epigraph else u0
         bounds = [(0.0, 1.0)] * len(names) + ([(None, None)] if epigraph else [])
         if bound is None and not epigraph:
+            scale = abs(float(np.max(obj0) if robust == "worst" else np.mean(obj0))) or 1.0
             res = scipy.optimize.minimize(
                 objective, v0, jac=True, method="L-BFGS-B", bounds=bounds,
-                options={"maxiter": max_iterations, "ftol": 1e-12, "gtol": 1e-9},
+                options={"maxiter": max_iterations, "ftol": 1e-12, "gtol": 1e-9 * scale},
             )  # fmt: skip
+            if not res.success and "ABNORMAL" in str(res.message):
+                # the line search stalls where the objective changes by its round-off: an
+                # optimum all the same when the projected gradient is that small
+                g = np.asarray(res.jac, dtype=float)
+                x = np.asarray(res.x, dtype=float)
+                g = np.where(((x <= 0.0) & (g > 0)) | ((x >= 1.0) & (g < 0)), 0.0, g)
+                if np.max(np.abs(g)) <= 1e-7 * scale:
+                    res.success = True
+                    res.message = "CONVERGENCE: PROJECTED GRADIENT AT THE OBJECTIVE'S ROUND-OFF"
         else:
             res = scipy.optimize.minimize(
                 objective, v0, jac=True, method="SLSQP", bounds=bounds,
