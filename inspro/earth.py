@@ -20,7 +20,7 @@ correction (TR8350.2 eqs. 4-1 and 4-3),
 k = b gamma_p / (a gamma_e) - 1, m = Omega^2 a^2 b / GM. The 3D model, the covariance, the
 Monte Carlo and the aided analysis use it when given ``earth=WGS84_ELLIPSOID``: the transport
 rate and the positions with R_N and R_E, the gravity at the latitude and altitude, the
-gravity gradient with sqrt(R_N R_E). The single-channel model keeps the seed's sphere.
+gravity gradient with sqrt(R_N R_E). The single-channel model keeps the sphere.
 """
 
 from __future__ import annotations

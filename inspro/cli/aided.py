@@ -21,6 +21,11 @@ from .common import (
 )
 
 
+def _above_one(ratio: float) -> str:
+    """A ratio just above 1 with the digits that show it is above ('1 + 3.2e-06', not '1')."""
+    return f"1 + {ratio - 1:.2g}" if 1 < ratio < 1.0005 else f"{ratio:.4g}"
+
+
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "aided",
@@ -209,7 +214,8 @@ def _run_aided(args) -> int:
         overall = (
             "never above 1 (+1e-6): the filter is nowhere overconfident"
             if peak_at is None
-            else f"largest {peak:.4g} at {fmt_time(peak_at)} (> 1: the filter is overconfident)"
+            else f"largest {_above_one(peak)} at {fmt_time(peak_at)} (> 1: the filter is "
+            "overconfident)"
         )
         lines += [
             "",

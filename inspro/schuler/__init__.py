@@ -37,7 +37,7 @@ With w0 = sqrt(g/R) and c = Omega cos(lat), the closed forms (:func:`closed_form
 Mapping onto the 3D phi-angle model (errors computed minus true, sensor errors measured minus
 true): psi = phi_E, eps_a = nabla_N, eps_g = -eps_E, psi_z = phi_D, eps_gz = -eps_D.
 
-What the model leaves out (see ``inspro.local_level`` when it lands): the coupling of the two
+What the model leaves out (:mod:`inspro.local_level` models it): the coupling of the two
 horizontal channels through Earth rate (Foucault modulation, the 24 h mode). It holds for
 t well below a few hours; after 4-8 h the gyro-drift responses are off by tens of percent,
 and an east gyro bias, "linear" here, is bounded in 3D.
@@ -48,7 +48,8 @@ the result does not depend on the step. Internally the states are scaled to radi
 (x / R, v / (R w0), eps_a / g, eps_g / w0, eps_gz / w0) so the matrix exponential is
 well conditioned; inputs and outputs are SI.
 
-References: the source lecture notes (``shared/seed``); K. R. Britting, *Inertial Navigation
+References: the project's source lecture notes (Italian; restated on the docs' physics
+page); K. R. Britting, *Inertial Navigation
 Systems Analysis*, Wiley 1971, ch. 5-6; D. H. Titterton and J. L. Weston, *Strapdown Inertial
 Navigation Technology*, 2nd ed., IET 2004, sec. 12.2.
 """
