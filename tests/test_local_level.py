@@ -257,6 +257,23 @@ def test_east_gyro_single_channel_linear_but_3d_bounded():
     assert 3600.0 < cmp_.divergence_time["eps_g"] < 8 * 3600.0
 
 
+def test_the_single_channels_stated_range_is_the_3d_models_verdict():
+    """What the docs and the CLI note say (SINGLE_CHANNEL_VALID, the physics page): within
+    10 % of the 3D model for 2 h at 45 deg (the initial tilt parts first, at 2.0-2.2 h;
+    every source by 4.9 h), within 1 % for the first 0.6 h."""
+    from inspro.local_level.analysis import SINGLE_CHANNEL_VALID
+
+    t = np.arange(0.0, 6 * units.HOUR + 1, 60.0)
+    errors = schuler.ChannelErrors(eps_a=1e-3, eps_g=0.01 * DEG_H, eps_gz=0.01 * DEG_H,
+                                   psi0=1e-5, v0=0.1)  # fmt: skip
+    ten = compare_models(errors, t, LAT, fraction=0.1).divergence_time
+    one = compare_models(errors, t, LAT, fraction=0.01).divergence_time
+    assert SINGLE_CHANNEL_VALID == 2 * units.HOUR
+    assert 2.0 * units.HOUR <= min(ten.values()) <= 2.2 * units.HOUR, ten
+    assert min(ten, key=ten.get) == "psi0" and max(ten.values()) <= 4.9 * units.HOUR
+    assert 0.6 * units.HOUR <= min(one.values()) <= 0.8 * units.HOUR, one
+
+
 # --- trajectories ---------------------------------------------------------------------------
 
 

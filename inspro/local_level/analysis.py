@@ -136,9 +136,10 @@ def to_ins_errors(errors: schuler.ChannelErrors) -> INSErrors:
     )
 
 
-#: How long the single channel holds [s]: its gyro-drift responses are good to about a
-#: percent for 1-2 h at mid latitudes and off by tens of percent after 4-8 h (Earth-rate
-#: coupling, Foucault; tested in tests/test_local_level.py and by :func:`compare_models`).
+#: How long the single channel holds [s]: within 10 % of the 3D model for 2 h (measured with
+#: :func:`compare_models` at 30-60 deg: the initial tilt's response parts by 10 % first, at
+#: 2.0-2.2 h, the gyro drift's at 3.0-3.1 h, every source's by 4.9 h; within 1 % only for
+#: the first 0.6-0.8 h; tested in tests/test_local_level.py).
 SINGLE_CHANNEL_VALID = 2 * 3600.0
 
 
@@ -148,7 +149,7 @@ def single_channel_note(duration: float) -> str | None:
         return None
     return (
         f"single channel past {SINGLE_CHANNEL_VALID / 3600:g} h: the 3D model (Earth-rate "
-        "coupling, Foucault, the 24 h mode) differs by tens of percent here; "
+        "coupling, Foucault, the 24 h mode) differs by more than 10 % here; "
         "--model local-level gives it"
     )
 

@@ -38,9 +38,9 @@ Mapping onto the 3D phi-angle model (errors computed minus true, sensor errors m
 true): psi = phi_E, eps_a = nabla_N, eps_g = -eps_E, psi_z = phi_D, eps_gz = -eps_D.
 
 What the model leaves out (:mod:`inspro.local_level` models it): the coupling of the two
-horizontal channels through Earth rate (Foucault modulation, the 24 h mode). It holds for
-t well below a few hours; after 4-8 h the gyro-drift responses are off by tens of percent,
-and an east gyro bias, "linear" here, is bounded in 3D.
+horizontal channels through Earth rate (Foucault modulation, the 24 h mode). It holds to
+10 % of the 3D model for 2 h at mid latitudes (the initial tilt's response parts first; to 1
+% only for the first 0.6 h), and an east gyro bias, "linear" here, is bounded in 3D.
 
 :func:`propagate` integrates the model by exact zero-order-hold transitions (the matrix
 exponential of the system augmented with its constant inputs), scanned with ``lax.scan``:
