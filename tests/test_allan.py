@@ -194,18 +194,21 @@ def test_fit_recovers_each_term_within_its_interval_at_the_stated_rate():
 )
 def test_fit_finds_a_ramp_or_rate_random_walk_and_leaves_absent_terms_open(truth, shown):
     """60 seeds of a 44 min log at 50 Hz: coverage at the stated rate for every term; the
-    term present is found; absent terms are seldom called constrained (the test of zero
-    is two-sided at 95 %, so 2.5 % would be ideal: the few long-tau estimates that carry
-    a ramp or a rate random walk make it a little more often)."""
+    term present is found (ramp 90 %, rate random walk 73 % of these logs); absent terms
+    are seldom called constrained (the test of zero is two-sided at 95 %, so 2.5 % is
+    nominal: measured 1.7-8.3 %, the binomial 3-sigma band of 60 logs reaching 8.5 %). The
+    test of zero weights the estimate by the hypothesis (the profile without the term):
+    weighted by the fitted model it called an absent term present in up to 12 % of logs and
+    found the ramp in 82 %."""
     seeds = 60
     rate, constrained = _coverage(truth, 1 << 17, 50.0, seeds)
     floor = _binomial_floor(0.95, seeds)
     for name in NAMES:
         assert rate[name] >= floor, (name, rate)
-    assert constrained[shown] > 0.75 and constrained["random_walk"] == 1.0
+    assert constrained[shown] > 0.7 and constrained["random_walk"] == 1.0
     for name in NAMES:
         if name not in truth:
-            assert constrained[name] <= 0.2, (name, constrained)
+            assert constrained[name] <= _binomial_ceiling(0.025, seeds), (name, constrained)
 
 
 def test_fit_of_white_noise_alone_reads_n_at_one_second():

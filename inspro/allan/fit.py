@@ -164,11 +164,13 @@ class NoiseFit:
         """Standard errors of the coefficients (variances of the terms)."""
         return np.sqrt(np.diag(self.covariance))
 
-    def _stderr_at(self, k: int, value: float) -> float:
-        """Standard error of coefficient ``k`` with the estimates' variances taken from the
-        model in which that coefficient is ``value`` and the other terms are fitted again
-        (>= 0) with it held there: the profile, so that under "no such term" the others
-        take what it would have carried, as they would in a fit without it."""
+    def _profile(self, k: int, value: float) -> tuple[float, float]:
+        """(estimate, standard error) of coefficient ``k`` with the estimates' variances
+        taken from the model in which that coefficient is ``value`` and the other terms are
+        fitted again (>= 0) with it held there: the profile, so that under "no such term"
+        the others take what it would have carried, as they would in a fit without it. The
+        estimate is the fit without the sign constraint under those weights: a score test
+        of ``value`` (its spread and its centre both from the hypothesis)."""
         design = basis(self.tau)
         avar = self.deviation**2
         c = self.coefficients.copy()
@@ -184,18 +186,21 @@ class NoiseFit:
                     whiten @ design[:, others], whiten @ (avar - value * design[:, k])
                 )
         model = np.maximum(design @ c, 1e-3 * avar)
-        aw = _weights(self.correlation if correlated else None, self.edf, model) @ design
-        cov = _estimator_covariance(aw[:, self.free], None if correlated else self.correlation)
+        whiten = _weights(self.correlation if correlated else None, self.edf, model)
+        aw = whiten @ design[:, self.free]
+        cov = _estimator_covariance(aw, None if correlated else self.correlation)
         i = int(np.sum(self.free[:k]))
-        return float(math.sqrt(max(cov[i, i], 0.0)))
+        centre = float(_least_squares(aw, whiten @ avar)[i])
+        return centre, float(math.sqrt(max(cov[i, i], 0.0)))
 
     def _bounds(self, k: int, z: float) -> tuple[float, float]:
-        """The values v of coefficient ``k`` with ``|c_k - v| <= z se(v)`` (a score-type
-        interval: the spread is the one the hypothesised value implies)."""
+        """The values v of coefficient ``k`` with ``|c_k(v) - v| <= z se(v)`` (a score-type
+        interval: the centre and the spread the hypothesised value implies)."""
         c = float(self.unconstrained[k])
 
         def excess(v: float) -> float:  # <= 0 inside; continuous (the profile refit is)
-            return abs(c - v) - z * self._stderr_at(k, v)
+            centre, se = self._profile(k, v)
+            return abs(centre - v) - z * se
 
         def inside(v: float) -> bool:
             return excess(v) <= 0.0
@@ -230,12 +235,15 @@ class NoiseFit:
     def interval(self, confidence: float = 0.95) -> dict[str, tuple[float, float]]:
         """Two-sided interval of each term's value (Q, N, B, K, R; SI) at ``confidence``.
 
-        The coefficient's interval is the set of values v with ``|c - v| <= z se(v)``, the
-        standard error computed from the model in which the coefficient is v (a score-type
-        interval, as Wilson's for a proportion): where few long-tau estimates carry a term,
-        a low estimate comes with a small spread of its own, and the interval built from
-        it alone (c +- z se(c)) would miss the truth too often. ``c`` is the fit without the
-        sign constraint. Square roots give the values' interval; terms not fitted: (0, 0).
+        The coefficient's interval is the set of values v with ``|c(v) - v| <= z se(v)``,
+        the estimate c(v) (the fit without the sign constraint) and its standard error both
+        weighted by the model in which the coefficient is v (a score-type interval, as
+        Wilson's for a proportion): where few long-tau estimates carry a term, a low
+        estimate comes with a small spread of its own, and the interval built from it alone
+        (c +- z se(c)) would miss the truth too often; weighting the estimate by the fitted
+        model instead of the hypothesis called an absent ramp present too often (6.7 %
+        against 5.3 % of 150 logs, 2.5 % nominal) and found a present one less (83 against
+        94 %). Square roots give the values' interval; terms not fitted: (0, 0).
         """
         z = _z(confidence)
         out = {}
@@ -251,10 +259,11 @@ class NoiseFit:
         """Whether the data constrain each term: zero lies outside its interval (the term's
         absence is rejected at ``confidence``, the other terms refitted without it)."""
         z = _z(confidence)
-        return {
-            n: bool(self.free[k] and self.unconstrained[k] > z * self._stderr_at(k, 0.0))
-            for k, n in enumerate(_NAMES)
-        }
+        out = {}
+        for k, n in enumerate(_NAMES):
+            centre, se = self._profile(k, 0.0) if self.free[k] else (0.0, 0.0)
+            out[n] = bool(self.free[k] and centre > z * se)
+        return out
 
     def model(self, tau) -> np.ndarray:
         """The fitted Allan deviation at ``tau`` [s]."""
