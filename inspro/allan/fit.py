@@ -130,8 +130,9 @@ class NoiseFit:
         chi2: weighted sum of squared residuals, and ``dof`` its degrees of freedom.
         correlation: the correlation matrix of the estimates used in the fit.
         free: which terms were fitted.
-        converged: whether the reweighting reached its fixed point (the coefficients equal
-            to 1e-9 between iterations); iterations: how many it took (both weightings
+        converged: whether the reweighting reached its fixed point (the fitted Allan
+            variance at every averaging time equal to 1e-9 of itself between iterations);
+            iterations: how many it took (both weightings
             together). A fit that did not converge is the last iterate, not an answer.
         weighting: ``"correlated"`` (the estimates' variances and their correlation between
             taus) or ``"independent"`` (each tau's variance alone: the fallback where the
@@ -399,11 +400,11 @@ def fit(
         tau_range: (lo, hi) [s] of the averaging times to use (default: all).
         min_edf: points with fewer equivalent degrees of freedom are left out (their
             estimate is little more than one squared number).
-        max_iterations: reweighting iterations of the correlated weighting, and four
-            times as many of the independent fallback (it converges linearly: on a 4 h log
-            a rate random walk governs over 7 octaves of, its error halves per iteration,
-            ~30 to the 1e-9 of the stop rule); a fit that has not settled by then says so
-            (:attr:`NoiseFit.converged` False).
+        max_iterations: reweighting iterations of the correlated weighting, and 20 times
+            as many of the independent fallback (cheap, and it converges linearly: where a
+            rate random walk and a ramp share the longest taus their split settles by ~10 %
+            an iteration, ~130 iterations to the 1e-9 of the stop rule); a fit that has not
+            settled by then says so (:attr:`NoiseFit.converged` False).
     """
     if (
         isinstance(max_iterations, bool)
@@ -465,7 +466,10 @@ def fit(
                     whiten = np.diag(np.sqrt(e / 2) / model)
             new = np.zeros(5)
             new[free] = _nnls(whiten @ design[:, free], whiten @ avar)
-            if coef.any() and np.allclose(new, coef, rtol=1e-9, atol=0):
+            # the stop rule: the fitted variance at every tau moves by under 1e-9 of itself
+            # (a term that carries nothing there, a ramp of 1e-8 of its bound, may creep on)
+            fitted = np.maximum(design @ new, np.finfo(float).tiny)
+            if coef.any() and np.all(np.abs(design @ (new - coef)) <= 1e-9 * fitted):
                 return new, e, whiten, corr, True, k + 1
             coef, model = new, np.maximum(design @ new, np.finfo(float).tiny)
         return coef, e, whiten, corr, False, limit
@@ -474,7 +478,7 @@ def fit(
     coef, e, whiten, last_corr, converged, iterations = settle(True, *start, max_iterations)
     weighting = "correlated"
     if not converged:
-        coef, e, whiten, _c, converged, more = settle(False, *start, 4 * max_iterations)
+        coef, e, whiten, _c, converged, more = settle(False, *start, 20 * max_iterations)
         iterations += more
         weighting = "independent"
         if converged:  # the intervals: the estimates' correlation at the answer
