@@ -343,6 +343,21 @@ def test_intervals_hold_where_a_rate_random_walk_governs_seven_octaves():
     assert np.mean([f.constrained()["rate_ramp"] for f in fits]) <= ceiling
 
 
+def test_a_fit_that_does_not_describe_the_log_says_so_and_where_each_term_governs():
+    """White rate noise with a 20 s periodic error (none of the five terms): chi^2/dof far
+    above 1, and the spec's notes say so, naming the averaging times each fitted term
+    governs."""
+    from inspro.allan import spec as allan_spec_notes
+
+    t = np.arange(360_000) / 100.0
+    y = 1e-4 * np.random.default_rng(3).standard_normal(t.size) + 6e-6 * np.sin(2 * np.pi * t / 20)
+    f = allan.fit(allan.deviation(y, 100.0))
+    assert f.chi2 / f.dof > 4
+    note = allan_spec_notes.notes({"gx": f}, 0.95)[-1]
+    assert note.startswith(f"gx: the five-term model fits poorly (chi2/dof = {f.chi2 / f.dof:.1f}")
+    assert "the terms govern N 0.01-" in note and "B " in note
+
+
 def test_inspro_allan_offers_no_answer_from_a_fit_that_did_not_converge(tmp_path, capsys,
                                                                        monkeypatch):  # fmt: skip
     from inspro import cli

@@ -13,7 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..sensors import IMUSpec, SensorSpec
-from .fit import NoiseFit
+from .fit import TERMS, NoiseFit
+
+_SYMBOL = {name: symbol for name, symbol, _alpha in TERMS}  # quantization: "Q", ...
 
 __all__ = [
     "ACCEL_AXES",
@@ -109,9 +111,13 @@ def notes(fits: dict[str, NoiseFit], confidence: float = 0.95) -> list[str]:
                 f"x{gap:.2f} (one Gauss-Markov bump cannot follow a floor this wide)"
             )
         if f.dof > 0 and f.chi2 / f.dof > 4:
+            spans = ", ".join(
+                f"{_SYMBOL[name]} {lo:.3g}-{hi:.3g} s" for name, (lo, hi) in f.spans().items()
+            )
             out.append(
-                f"{a}: the five-term model fits poorly (chi2/dof = {f.chi2 / f.dof:.1f}): "
-                "look at the plot for a bump (a periodic error, a temperature cycle)"
+                f"{a}: the five-term model fits poorly (chi2/dof = {f.chi2 / f.dof:.1f}; the "
+                f"terms govern {spans}): look at the plot for a bump (a periodic error, a "
+                "temperature cycle) or terms it cannot separate there"
             )
     return out
 
