@@ -336,9 +336,9 @@ def test_intervals_hold_where_a_rate_random_walk_governs_seven_octaves():
     lo, hi = fits[0].spans()["rate_random_walk"]
     assert math.log2(hi / lo) > 6.5
     floor, ceiling = _binomial_floor(0.95, len(fits)), _binomial_ceiling(0.025, len(fits))
+    intervals = [f.interval() for f in fits]
     for name in ("random_walk", "bias_instability", "rate_random_walk", "rate_ramp"):
-        inside = [f.interval()[name][0] <= truth.get(name, 0.0) <= f.interval()[name][1]
-                  for f in fits]  # fmt: skip
+        inside = [iv[name][0] <= truth.get(name, 0.0) <= iv[name][1] for iv in intervals]
         assert np.mean(inside) >= floor, (name, np.mean(inside))
     assert np.mean([f.constrained()["rate_ramp"] for f in fits]) <= ceiling
 
