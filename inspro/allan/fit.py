@@ -453,7 +453,7 @@ def fit(
     # tau's variance from the model, no correlation), which settles in a few iterations;
     # ``weighting`` says which, and a fit that settles under neither says so.
     def settle(correlated: bool, coef, model, e, limit: int):
-        whiten, corr = np.diag(np.sqrt(e / 2) / model), np.eye(len(tau))
+        whiten, corr = _weights(None, e, model), np.eye(len(tau))
         for k in range(limit):
             if coef.any():
                 share = design * coef
@@ -461,9 +461,7 @@ def fit(
                 e = 1.0 / np.sum(share / per_term_edf, axis=1)  # shares add in 1/edf
                 if correlated:
                     corr = correlation(moments, coef, terms_used)
-                    whiten = _whitener(corr, e, model)
-                else:
-                    whiten = np.diag(np.sqrt(e / 2) / model)
+                whiten = _weights(corr if correlated else None, e, model)
             new = np.zeros(5)
             new[free] = _nnls(whiten @ design[:, free], whiten @ avar)
             # the stop rule: the fitted variance at every tau moves by under 1e-9 of itself
@@ -471,7 +469,7 @@ def fit(
             fitted = np.maximum(design @ new, np.finfo(float).tiny)
             if coef.any() and np.all(np.abs(design @ (new - coef)) <= 1e-9 * fitted):
                 return new, e, whiten, corr, True, k + 1
-            coef, model = new, np.maximum(design @ new, np.finfo(float).tiny)
+            coef, model = new, fitted
         return coef, e, whiten, corr, False, limit
 
     start = (np.zeros(5), avar.copy(), per_term_edf[:, 1])

@@ -43,12 +43,14 @@ def add_parser(sub) -> None:
     p.add_argument(
         "log",
         help="the log: .csv / .txt (header 'gx [deg/s], ...'), .npy, a ROS 1 .bag or ROS 2 bag "
-        "directory (sensor_msgs/Imu) or a PX4 .ulg (sensor_combined)",
+        "directory (sensor_msgs/Imu) or a PX4 .ulg (sensor_combined, or sensor_gyro and "
+        "sensor_accel)",
     )
     p.add_argument(
         "--topic",
         default=None,
-        help="a bag's Imu topic, when it has several; a ULog's sensor_combined, sensor_gyro or sensor_accel (NAME:K: the K-th instance)",
+        help="a bag's Imu topic, when it has several; a ULog's sensor_combined, sensor_gyro "
+        "or sensor_accel (NAME:K: the K-th instance)",
     )
     p.add_argument("--rate", default=None, help="sample rate, e.g. 100Hz (or a time column)")
     p.add_argument(
