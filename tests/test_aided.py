@@ -4,6 +4,8 @@ the truth, superposition of sources with fixed gains, the observability of a sta
 position-aided INS (physics.md section 6), manoeuvres, and the Monte Carlo of the actual
 filter within chi-square bounds."""
 
+import dataclasses
+
 import jax
 import numpy as np
 import pytest
@@ -341,3 +343,40 @@ def test_the_filters_monte_carlo_does_not_depend_on_the_device_count(on_four_hos
     )
     res = on_four_host_devices(code)
     assert res["p"] < 1e-12 and res["nees"] < 1e-12
+
+
+def test_each_group_on_its_own_states_gives_the_dense_recursions_numbers():
+    """The per-source budget carries each source group's truth covariance on the states that
+    group reaches (the navigation errors and its own sensor or aid states): against the same
+    run on every truth state (the dense recursion), the same contributions, filter and gains
+    to round-off, on a turning car with every IMU source, aid states (lever arms, odometer
+    scale factor, a barometer's Gauss-Markov bias) and the vertical channel free."""
+    from inspro import _assembly
+    from inspro.aided import lincov
+    from inspro.aided.aiding import scenario_and_aiding
+
+    imu = dataclasses.replace(
+        FULL,
+        gyro=dataclasses.replace(FULL.gyro, rate_random_walk=1e-8),
+        accel=dataclasses.replace(FULL.accel, rate_random_walk=1e-6),
+    )
+    g = aided.GNSSPosition(
+        sigma=2.0, rate=1.0, outages=[(60.0, 150.0)], lever_arm=(1.0, 0.0, -1.5),
+        lever_arm_sigma=0.1,
+    )  # fmt: skip
+    odo = aided.Odometer(sigma=0.05, rate=1.0, scale_factor=0.01)
+    baro = aided.BaroAltitude(sigma=1.0, rate=1.0, bias=5.0, bias_time=600.0)
+    scenario, aiding = scenario_and_aiding(
+        imu, _turning(), dict(measurements=[g, odo, baro], duration=150.0, initial=INIT,
+                              vertical="free"), "test",
+    )  # fmt: skip
+    run = lincov.prepare_run(scenario, aiding)
+    lay = run.layout
+    support = np.asarray(run.spec.support)
+    assert support.shape[0] == len(run.groups) + 3 and support.shape[1] < lay.n / 2
+    dense = run.spec._replace(support=())
+    own = _assembly.run_jit(run.spec, run.xs, run.arrays, n_keep=lay.n_nav)
+    ref = _assembly.run_jit(dense, run.xs, run.arrays, n_keep=lay.n_nav)
+    for a, b in zip(own, ref, strict=True):
+        a, b = np.asarray(a), np.asarray(b)
+        assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b))

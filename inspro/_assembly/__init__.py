@@ -1,11 +1,17 @@
 """The assembly layer (private): between the linear engine and the analyses.
 
 One run of the truth and filter error recursions of a moving or stationary INS, free-inertial
-or aided: its state layout (:mod:`.layout`: every index into a state vector by name), its
+or aided: its state layout (:mod:`.layout`: every index into a state vector by name), its inputs
+(:mod:`.inputs`: each step's environment, the aids' schedule, the filter's bias model), its
 structure and numbers, each step's exact matrices, the scan (:mod:`.run`). The free-inertial
 analyses of a moving vehicle (covariance, Monte Carlo) and every aided analysis run on it.
 """
 
+from .inputs import bias_model as bias_model
+from .inputs import environment as environment
+from .inputs import outage_windows as outage_windows
+from .inputs import run_bytes as run_bytes
+from .inputs import schedule as schedule
 from .layout import ATTITUDE as ATTITUDE
 from .layout import BARO as BARO
 from .layout import HORIZONTAL as HORIZONTAL
@@ -22,15 +28,10 @@ from .run import Prepared as Prepared
 from .run import RunArrays as RunArrays
 from .run import Solution as Solution
 from .run import Spec as Spec
-from .run import bias_model as bias_model
-from .run import environment as environment
 from .run import merged as merged
-from .run import outage_windows as outage_windows
 from .run import prepare_run as prepare_run
-from .run import run_bytes as run_bytes
 from .run import run_jit as run_jit
 from .run import run_steps as run_steps
-from .run import schedule as schedule
 from .run import solve as solve
 from .run import step_matrices as step_matrices
 

@@ -22,16 +22,15 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from .. import _checks, _linear, local_level
+from .. import _linear, local_level
 from .._config import DTYPE, ensure_x64
 from .._uncertainty import radial_quantile
 from ..earth import Earth
-from ..local_level import Legs, Motion
 from ..local_level.augmented import AugmentedModel, GroupNoise, SensorState
 from ..local_level.dynamics import STATE_INDEX
-from ..local_level.motion import step_environment
 from ..scenario import Scenario
 from ..sensors import IMUSpec
+from .inputs import bias_model, check_memory, environment, schedule
 from .layout import Layout, horizontal_variance
 
 
@@ -49,6 +48,8 @@ class Spec(NamedTuple):
     constant: bool
     squarings: int
     order: int
+    #: each group's truth states (:func:`inspro._linear.restricted`; () all of them)
+    support: tuple[tuple[int, ...], ...] = ()
 
     @property
     def layout(self) -> Layout:
@@ -133,9 +134,11 @@ def _nav_noise(g_gyro, g_acc, arw2, vrw2):
     )
 
 
-def step_matrices(spec: Spec, x, a):
+def step_matrices(spec: Spec, x, a, restrict: bool = False):
     """The :class:`inspro._linear.FilteredSteps` of one step from its environment ``x`` and
-    the run's arrays ``a`` (scaled coordinates)."""
+    the run's arrays ``a`` (scaled coordinates); ``restrict``: on each group's own truth
+    states (:attr:`Spec.support`, :func:`inspro._linear.restricted`: each noisy group's
+    process noise discretised on its own subsystem)."""
     model = _truth_model(spec)
     lay = spec.layout
     nav, n, m = lay.nav, lay.n, lay.m
@@ -152,7 +155,18 @@ def step_matrices(spec: Spec, x, a):
     nav_q = _nav_noise(g_gyro, g_acc, a.arw2[idx], a.vrw2[idx])
     qc = a.qc[idx].at[:, nav, nav].add(nav_q)
     qcs = d[None, :, None] * qc * d[None, None, :]
-    phi, qd = _linear.discretize_series(fs, qcs, a.dt, spec.squarings, spec.order)
+    cut = restrict and bool(spec.support)
+    if cut:  # each noisy group on its own states: F and Q_c there, the series there
+        sup = np.asarray(spec.support, dtype=int)[idx]
+        f_own = _linear.restricted_covariance(jnp.broadcast_to(fs, qcs.shape), sup)
+        _, qd = _linear.discretize_series(
+            f_own, _linear.restricted_covariance(qcs, sup), a.dt, spec.squarings, spec.order
+        )
+        phi, _ = _linear.discretize_series(
+            fs, jnp.zeros((0, n, n), DTYPE), a.dt, spec.squarings, spec.order
+        )
+    else:
+        phi, qd = _linear.discretize_series(fs, qcs, a.dt, spec.squarings, spec.order)
     ff = jnp.zeros((m, m), DTYPE).at[nav, nav].set(f[nav, nav])
     ff = ff.at[nav, lay.gyro_bias].set(g_gyro).at[nav, lay.accel_bias].set(g_acc)
     extra = jnp.arange(lay.n_nav, m)
@@ -178,7 +192,8 @@ def step_matrices(spec: Spec, x, a):
     h = jnp.zeros((r, n), DTYPE).at[:, nav].set(h_nav).at[:, lay.truth_aids].set(h_aid)
     h_f = jnp.zeros((r, m), DTYPE).at[:, nav].set(h_nav).at[:, lay.filter_aids].set(h_aid)
     h, h_f = h / d[None, :], h_f / df[None, :]
-    return _linear.FilteredSteps(phi, qd, phi_f, qd_f[0], h, h_f, a.r, a.r_f, mask)
+    s = _linear.FilteredSteps(phi, qd, phi_f, qd_f[0], h, h_f, a.r, a.r_f, mask)
+    return _linear.restricted(s, spec.support) if cut else s
 
 
 def run_steps(spec: Spec, xs, a, n_keep: int, remat: bool = False):
@@ -187,20 +202,26 @@ def run_steps(spec: Spec, xs, a, n_keep: int, remat: bool = False):
     them (memory of the carry per step on constant dynamics, per chunk of steps otherwise,
     not of the series' terms)."""
     maybe = jax.checkpoint if remat else (lambda f: f)
-    carry = _linear.initial(a.p0, a.p0_f, a.tmap)
+    sup = spec.support
+    tmap = _linear.restricted_map(a.tmap, sup) if sup else a.tmap
+    p0 = _linear.restricted_covariance(a.p0, sup) if sup else a.p0
+    carry = _linear.initial(p0, a.p0_f, tmap)
     first = _linear.report(carry, n_keep)
 
+    def steps_of(x):  # one step's matrices, on each group's own states
+        return step_matrices(spec, x, a, restrict=True)
+
     if spec.constant:  # the same step every time: build it once
-        fixed = step_matrices(spec, (xs[0], xs[1], xs[2], xs[3][0]), a)
+        fixed = steps_of((xs[0], xs[1], xs[2], xs[3][0]))
 
         @maybe
         def body(c, mask):
-            c, k = _linear.advance(c, fixed._replace(mask=mask), a.tmap, spec.noisy)
+            c, k = _linear.advance(c, fixed._replace(mask=mask), tmap, spec.noisy)
             return c, (_linear.report(c, n_keep), k)
 
         _, (outs, ks) = lax.scan(body, carry, xs[3])
     else:
-        outs, ks = _scan_in_chunks(spec, xs, a, carry, n_keep, maybe)
+        outs, ks = _scan_in_chunks(steps_of, xs, tmap, spec.noisy, carry, n_keep, maybe)
     stacked = tuple(jnp.concatenate([f[None], o], axis=0) for f, o in zip(first, outs, strict=True))
     return (*stacked, ks)
 
@@ -209,7 +230,7 @@ def run_steps(spec: Spec, xs, a, n_keep: int, remat: bool = False):
 CHUNK = 32
 
 
-def _scan_in_chunks(spec: Spec, xs, a, carry, n_keep: int, maybe):
+def _scan_in_chunks(steps_of, xs, tmap, noisy, carry, n_keep: int, maybe):
     """The recursion over time-varying steps, their matrices built ``CHUNK`` steps at a time
     (vmapped: the truth's series of one step is small matrix products, batched they run at
     the machine's speed) and the filter recursion scanned over them; the last chunk is
@@ -232,11 +253,11 @@ def _scan_in_chunks(spec: Spec, xs, a, carry, n_keep: int, maybe):
     @maybe
     def chunk_body(c, inputs):
         x, ok = inputs
-        built = jax.vmap(lambda one: step_matrices(spec, one, a))(x)
+        built = jax.vmap(steps_of)(x)
 
         def body(c, step):
             s, keep = step
-            new, k = _linear.advance(c, s, a.tmap, spec.noisy)
+            new, k = _linear.advance(c, s, tmap, noisy)
             new = jax.tree.map(lambda n_, o_: jnp.where(keep, n_, o_), new, c)
             return new, (_linear.report(new, n_keep), k)
 
@@ -248,106 +269,6 @@ def _scan_in_chunks(spec: Spec, xs, a, carry, n_keep: int, maybe):
 
 
 run_jit = jax.jit(run_steps, static_argnames=("spec", "n_keep", "remat"))
-
-
-# --- inputs ---------------------------------------------------------------------------------
-
-
-def environment(trajectory_or_latitude, t, attitude, earth: Earth):
-    """(constant, env at the step midpoints, env at the step ends with the body rate
-    ``"rate"`` [rad/s, body axes] the lever arms need, each step's mean omega_nb [rad/s,
-    NED]: its rotation over the step / dt, so a bank entered between samples counts whole
-    whatever the sample rate; :func:`inspro.local_level.motion.step_environment`)."""
-    keys = ("lat", "alt", "vel", "force", "euler")
-    if isinstance(trajectory_or_latitude, Legs) and not trajectory_or_latitude.constant:
-        return (False, *step_environment(trajectory_or_latitude, t, earth))
-    if isinstance(trajectory_or_latitude, Motion) and not trajectory_or_latitude.constant:
-        traj = trajectory_or_latitude
-        mids = 0.5 * (t[1:] + t[:-1])
-        env = traj.sample(mids, earth)
-        at = traj.sample(t, earth)
-        end = {k: v[1:] for k, v in at.items()}
-        h = min(0.05, 0.25 * float(t[1] - t[0]))
-        omega = local_level.mean_turn_rate(jnp.asarray(at["euler"], DTYPE), jnp.asarray(t, DTYPE))
-        end["rate"] = traj.body_rate(t[1:], earth, h)
-        return (
-            False,
-            {k: jnp.asarray(env[k], DTYPE) for k in keys},
-            {k: jnp.asarray(end[k], DTYPE) for k in (*keys, "rate")},
-            jnp.asarray(omega, DTYPE),
-        )
-    if isinstance(trajectory_or_latitude, Motion):
-        s = trajectory_or_latitude.sample(np.array([0.0]), earth)
-        env = {k: jnp.asarray(s[k][0], DTYPE) for k in keys}
-    else:
-        _checks.check_latitude(trajectory_or_latitude)
-        g = float(earth.gravity_at(float(trajectory_or_latitude)))
-        env = {
-            "lat": jnp.asarray(float(trajectory_or_latitude), DTYPE),
-            "alt": jnp.zeros((), DTYPE),
-            "vel": jnp.zeros(3, DTYPE),
-            "force": jnp.asarray([0.0, 0.0, -g], DTYPE),
-            "euler": jnp.asarray(attitude, DTYPE),
-        }
-    end = {**env, "rate": jnp.asarray(local_level.body_rate(env, earth), DTYPE)}
-    return True, env, end, jnp.zeros(3, DTYPE)
-
-
-def schedule(measurements, t, vertical):
-    """(K, r) masks: a row is measured at t_k when the aid is available and t_k reaches its
-    next sample time (every 1/rate)."""
-    cols = []
-    for mz in measurements:
-        n_prev = np.floor(t[:-1] * mz.rate + 1e-9)
-        n_here = np.floor(t[1:] * mz.rate + 1e-9)
-        on = (n_here > n_prev) & mz.available(t[1:])
-        cols += [on] * mz.row_count(vertical)
-    if not cols:
-        return np.zeros((len(t) - 1, 0))
-    return np.stack(cols, axis=1).astype(float)
-
-
-def outage_windows(measurements, t_end):
-    spans = sorted({w for mz in measurements for w in mz.outages})
-    return [(a, min(b, t_end)) for a, b in spans if a < t_end]
-
-
-def bias_model(imu: IMUSpec):
-    """The filter's bias states (gyro x y z, accel x y z) from its assumed IMU: (P0, decay
-    1/tau [1/s], q) per state (:class:`inspro.aided.FilterDesign` states the rule)."""
-    p0, decay, q = [], [], []
-    for triad in ("gyro", "accel"):
-        spec = getattr(imu, triad)
-        b, s, tau = spec.axes("bias"), spec.axes("instability"), spec.axes("correlation_time")
-        k = spec.axes("rate_random_walk")
-        for a in range(3):
-            p0.append(b[a] ** 2 + s[a] ** 2)
-            gm = s[a] > 0 and b[a] == 0
-            decay.append(1.0 / tau[a] if gm else 0.0)
-            q.append((_linear.gauss_markov_psd(s[a], tau[a]) if s[a] > 0 else 0.0) + k[a] ** 2)
-    return np.array(p0), np.array(decay), np.array(q)
-
-
-def run_bytes(steps: int, groups: int, n_nav: int, m: int) -> float:
-    """An upper estimate of the memory [bytes] a run of ``steps`` keeps: at every step each
-    source group's navigation covariance (the budget), the filter's, their copies in the
-    result, the step's inputs. Measured: 6.6 kB a step for 8 groups of 7 navigation states
-    (a 2 h and an 8 h run of one mission); this gives 13 kB."""
-    return (steps + 1) * 8.0 * (2.5 * (groups + 1) * n_nav**2 + 2.0 * m**2 + 200.0)
-
-
-def _check_memory(scenario: Scenario, groups: int, lay: Layout) -> None:
-    """Refuse, before anything is allocated, a run of ``groups`` source groups that would
-    not fit in memory."""
-    need = run_bytes(scenario.steps, groups, lay.n_nav, lay.m)
-    have = _checks.available_memory()
-    if need > have:
-        raise ValueError(
-            f"duration {scenario.duration:g} s at step {scenario.step:g} s is {scenario.steps:,} "
-            f"steps: the run would keep about {need / 1e9:.3g} GB ({groups} source groups at "
-            f"every step); about {have / 1e9:.3g} GB is available: take a longer step or a "
-            "shorter mission"
-        )
 
 
 def prepare_run(scenario: Scenario, measurements: tuple = (), assumed=None) -> Prepared:
@@ -364,7 +285,7 @@ def prepare_run(scenario: Scenario, measurements: tuple = (), assumed=None) -> P
     aid = [st for mz in measurements for st in mz.aid_states(earth)]
     lay = Layout(vertical, len(truth.sensors), len(aid))
     labels = dict.fromkeys(st.label for st in aid)  # the aids' own error states, a group each
-    _check_memory(scenario, len(truth.groups) + len(labels) + len(measurements), lay)
+    check_memory(scenario, len(truth.groups) + len(labels) + len(measurements), lay)
     t = scenario.times
     f_imu = getattr(assumed, "imu", None) or imu
     f_init = getattr(assumed, "initial", None) or init
@@ -471,6 +392,7 @@ def prepare_run(scenario: Scenario, measurements: tuple = (), assumed=None) -> P
         constant,
         squarings,
         order,
+        supports(p0, qc, n_nav),
     )
     xs = (env, end, omega, jnp.asarray(masks, DTYPE))
     return Prepared(
@@ -489,6 +411,26 @@ def _aid_names(aid) -> tuple[str, ...]:
         seen[st.label] = k + 1
         out.append(f"{st.label} {'xyz'[k]}" if counts[st.label] == 3 else st.label)
     return tuple(out)
+
+
+def supports(p0: np.ndarray, qc: np.ndarray, n_nav: int) -> tuple[tuple[int, ...], ...]:
+    """Each group's truth states for :func:`inspro._linear.restricted`: the navigation errors
+    and the sensor and aid states its initial covariance ``p0`` (G, n, n) or its noise ``qc``
+    (G', n, n, the first G' groups) excites; nothing else drives a sensor or an aid state
+    (F's rows for them hold only their own decay), so the rest stays zero in that group.
+    Padded with n to the largest; () where that would save nothing (one group, or a group
+    that reaches nearly every state)."""
+    n = p0.shape[1]
+    own = []
+    for g in range(p0.shape[0]):
+        hit = np.any(p0[g] != 0, axis=0)
+        if g < qc.shape[0]:
+            hit = hit | np.any(qc[g] != 0, axis=0)
+        own.append(tuple(range(n_nav)) + tuple(int(j) for j in np.flatnonzero(hit[n_nav:]) + n_nav))
+    k = max(len(o) for o in own)
+    if len(own) < 2 or 4 * k > 3 * n:
+        return ()
+    return tuple(o + (n,) * (k - len(o)) for o in own)
 
 
 def _padded(grp: GroupNoise, n: int) -> GroupNoise:
@@ -513,7 +455,9 @@ def merged(run: Prepared) -> Prepared:
     )  # fmt: skip
     noisy = (0,) if run.spec.noisy else ()
     return run._replace(
-        spec=run.spec._replace(n_truth_groups=1, noisy=noisy), arrays=a, groups=["total"]
+        spec=run.spec._replace(n_truth_groups=1, noisy=noisy, support=()),
+        arrays=a,
+        groups=["total"],
     )
 
 

@@ -25,6 +25,9 @@ from .filtered import FilteredSteps as FilteredSteps
 from .filtered import advance as advance
 from .filtered import initial as initial
 from .filtered import report as report
+from .filtered import restricted as restricted
+from .filtered import restricted_covariance as restricted_covariance
+from .filtered import restricted_map as restricted_map
 from .propagation import Grid as Grid
 from .propagation import grid_for as grid_for
 from .propagation import grid_indices as grid_indices
@@ -81,6 +84,9 @@ __all__ = [
     "psd_factor",
     "report",
     "responses",
+    "restricted",
+    "restricted_covariance",
+    "restricted_map",
     "scan_intervals",
     "scan_uniform",
     "series_plan",

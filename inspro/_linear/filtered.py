@@ -10,7 +10,10 @@ follows exactly through every step and e's is its lower block. For fixed gains P
 covariance (initial errors, each process noise, each measurement noise), so the recursion is
 run per source group (a batch axis) and the groups add exactly: the error budget.
 
-Measurements are masked per step (``mask`` 0 rows contribute nothing: H rows zeroed, R rows
+Each group's truth block may be carried on the states it can reach only (:func:`restricted`:
+a group's initial error and noise excite some states, and where no other state drives those
+the rest of the truth stays exactly zero in that group), so a budget of many small groups
+costs little more than one run. Measurements are masked per step (``mask`` 0 rows contribute nothing: H rows zeroed, R rows
 set to 1, so the gain's columns for them vanish). Everything here is pure JAX: jit, and
 ``jax.jacfwd`` through it (a re-tuned filter: differentiate through the Riccati recursion).
 """
@@ -54,9 +57,48 @@ class FilteredSteps(NamedTuple):
 def initial(p0s, p0_f, tmap):
     """The carry before the first step: the blocks (xx, ex, ee) of the covariance of
     y = [x; e] per group (the estimate starts at zero, so e = T x) and the filter's own
-    covariance. ``p0s`` (G, n, n), ``p0_f`` (m, m), ``tmap`` (m, n)."""
+    covariance. ``p0s`` (G, n, n), ``p0_f`` (m, m), ``tmap`` (m, n) or per group (G, m, n)."""
     pex = tmap @ p0s
-    return (p0s, pex, pex @ tmap.T), p0_f
+    return (p0s, pex, pex @ _t(tmap)), p0_f
+
+
+def _t(x):
+    return jnp.swapaxes(x, -1, -2)
+
+
+def _with_zero_state(x, axes: tuple[int, ...]):
+    """``x`` with one state of zeros appended along each of ``axes`` (the padding index)."""
+    widths = [(0, 1) if a in axes else (0, 0) for a in range(x.ndim)]
+    return jnp.pad(x, widths)
+
+
+def restricted(s: FilteredSteps, support):
+    """The step ``s`` on each group's own truth states: ``support`` (G, k) the states of each
+    group (static integers; n, one past the last state, pads a group to k). phi and h become
+    per group (G, k, k) and (G, r, k); ``s.qd`` must be on the supports already (the noise of
+    a group's subsystem: :func:`inspro._linear.discretize_series` of its F and Q_c there,
+    :func:`restricted_covariance`); the filter's matrices are unchanged. Exact when no state
+    outside a group's support is driven by one inside it (F's block structure) and the
+    group's initial covariance and noise lie on it: the truth's covariance outside the
+    support is then zero in that group at every step, and the products that would touch it
+    vanish. T and P0 go with it (:func:`restricted_map`, :func:`restricted_covariance`)."""
+    idx = np.asarray(support, dtype=int)
+    phi = _with_zero_state(s.phi, (0, 1))[idx[:, :, None], idx[:, None, :]]
+    h = jnp.moveaxis(_with_zero_state(s.h, (1,))[:, idx], 1, 0)
+    return s._replace(phi=phi, h=h)
+
+
+def restricted_map(tmap, support):
+    """T (m, n) on each group's ``support`` (G, k): (G, m, k)."""
+    return jnp.moveaxis(_with_zero_state(tmap, (1,))[:, np.asarray(support, dtype=int)], 1, 0)
+
+
+def restricted_covariance(ps, support):
+    """Each group's (G, n, n) covariance (or any matrix) on its ``support`` (G, k):
+    (G, k, k)."""
+    idx = np.asarray(support, dtype=int)
+    g = np.arange(idx.shape[0])[:, None, None]
+    return _with_zero_state(ps, (1, 2))[g, idx[:, :, None], idx[:, None, :]]
 
 
 def report(carry, n_keep: int):
@@ -87,7 +129,8 @@ def advance(carry, s: FilteredSteps, tmap, noisy: tuple[int, ...] | None = None)
     blocks it involves: the truth's own block P_xx never sees the filter (Phi P_xx Phi^T +
     Q, no update), so a derivative with respect to the filter's tuning carries none of it,
     and a step costs about a third of the dense (n + m)^3 products. ``noisy`` (static): the
-    groups ``s.qd`` belongs to (None: every group, in order)."""
+    groups ``s.qd`` belongs to (None: every group, in order). ``s`` and ``tmap`` may be
+    per group (:func:`restricted`)."""
     (pxx, pex, pee), pf = carry
     if pxx.shape[0] == 1 and (noisy is None or noisy):  # one group: plain matrix products
         one = s._replace(qd=s.qd[0], r=s.r[0])
@@ -101,13 +144,14 @@ def _advance(blocks, pf, s, tmap, noisy=None):
     phi, phi_f = s.phi, s.phi_f
     c = tmap @ phi - phi_f @ tmap
     u = c @ pxx + phi_f @ pex  # (G, m, n): the e rows of A P over the x columns
-    v = c @ jnp.swapaxes(pex, -1, -2) + phi_f @ pee  # over the e columns
-    pxx = phi @ pxx @ phi.T
-    pex = u @ phi.T
-    pee = u @ c.T + v @ phi_f.T
+    v = c @ _t(pex) + phi_f @ pee  # over the e columns
+    pxx = phi @ pxx @ _t(phi)
+    pex = u @ _t(phi)
+    pee = u @ _t(c) + v @ phi_f.T
     if noisy is None or noisy:
-        tq = tmap @ s.qd  # (G', m, n)
-        adds = (s.qd, tq, tq @ tmap.T)
+        tn = tmap if tmap.ndim == 2 or noisy is None else tmap[np.asarray(noisy, dtype=int)]
+        tq = tn @ s.qd  # (G', m, n)
+        adds = (s.qd, tq, tq @ _t(tn))
         if noisy is None:
             pxx, pex, pee = (b + q for b, q in zip((pxx, pex, pee), adds, strict=True))
         else:
@@ -120,8 +164,8 @@ def _advance(blocks, pf, s, tmap, noisy=None):
     n_rows = jnp.eye(pf.shape[0], dtype=pf.dtype) - k @ h_f  # (m, m)
     rg = s.r * (s.mask[:, None] * s.mask[None, :])  # unmeasured rows carry no noise
     pex_new = m_rows @ pxx + n_rows @ pex
-    pee = pex_new @ m_rows.T + (m_rows @ jnp.swapaxes(pex, -1, -2) + n_rows @ pee) @ n_rows.T
+    pee = pex_new @ _t(m_rows) + (m_rows @ _t(pex) + n_rows @ pee) @ n_rows.T
     pee = pee + k @ rg @ k.T
-    pxx = 0.5 * (pxx + jnp.swapaxes(pxx, -1, -2))
-    pee = 0.5 * (pee + jnp.swapaxes(pee, -1, -2))
+    pxx = 0.5 * (pxx + _t(pxx))
+    pee = 0.5 * (pee + _t(pee))
     return ((pxx, pex_new, pee), pf), k

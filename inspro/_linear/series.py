@@ -40,8 +40,9 @@ def series_plan(norm_f: float, dt: float) -> tuple[int, int]:
 
 
 def discretize_series(f, qcs, dt, squarings: int, order: int):
-    """(Phi (N, N), Q_d (G, N, N)) over ``dt`` for F (N, N) and the groups' Q_c (G, N, N).
-    Pure JAX (vmap over steps); ``squarings`` and ``order`` static (:func:`series_plan`)."""
+    """(Phi (N, N), Q_d (G, N, N)) over ``dt`` for F (N, N) and the groups' Q_c (G, N, N);
+    F may be one per group (G, N, N), Phi then too. Pure JAX (vmap over steps);
+    ``squarings`` and ``order`` static (:func:`series_plan`)."""
     n = f.shape[-1]
     h = dt / (2.0**squarings)
     eye = jnp.eye(n, dtype=f.dtype)
@@ -56,7 +57,7 @@ def discretize_series(f, qcs, dt, squarings: int, order: int):
         coef = coef * h / (k + 1)
         qd = qd + coef * lk
     for _ in range(squarings):
-        qd = phi @ qd @ phi.T + qd
+        qd = phi @ qd @ jnp.swapaxes(phi, -1, -2) + qd
         phi = phi @ phi
     return phi, 0.5 * (qd + jnp.swapaxes(qd, -1, -2))
 
