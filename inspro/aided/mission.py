@@ -473,7 +473,14 @@ def _requirement(table, where: str) -> MissionRequirement:
 
 def load_mission(path) -> AidedMission:
     """Read an aided mission file (schema in the module docstring and docs/guides/aided.md)."""
-    raw, where, base = read_toml(path, "mission"), str(path), Path(path).parent
+    return mission_from_table(read_toml(path, "mission"), str(path), Path(path).parent)
+
+
+def mission_from_table(raw: dict, where: str, base: Path) -> AidedMission:
+    """The :class:`AidedMission` of a mission file's parsed TOML ``raw`` (``where`` names it in
+    messages; relative paths in it are relative to ``base``): :func:`load_mission` without the
+    file, for missions changed in memory (:mod:`inspro.sweep`'s cases)."""
+    path = Path(where)
     check_keys(raw, _TABLES, where, "table")
     for section in ("trajectory", "imu", "aid"):
         if section not in raw:

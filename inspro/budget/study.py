@@ -86,6 +86,13 @@ def load_study(path=None) -> Study:
         raw, where, base = parse_toml(DEFAULT_STUDY, "built-in study"), "built-in study", Path(".")
     else:
         raw, where, base = read_toml(path, "study"), str(path), Path(path).parent
+    return study_from_table(raw, where, base)
+
+
+def study_from_table(raw: dict, where: str, base: Path) -> Study:
+    """The :class:`Study` of a study file's parsed TOML ``raw`` (``where`` names it in
+    messages, relative paths are relative to ``base``): :func:`load_study` without the file,
+    for studies changed in memory (:mod:`inspro.sweep`'s cases)."""
     check_keys(raw, _TABLES, where, "table")
     for section in ("mission", "requirement", "sources"):
         if section not in raw:

@@ -1,7 +1,7 @@
 """Command line: a thin layer over the Python API (every number printed comes from it).
 
 One module per command (``drift``, ``budget`` with ``report``, ``stochastic`` for
-``covariance`` and ``montecarlo``, ``aided``, ``design``, ``tune``, ``allan``) over ``common`` (flags in engineering units, one-line
+``covariance`` and ``montecarlo``, ``aided``, ``design``, ``tune``, ``allan``, ``sweep``) over ``common`` (flags in engineering units, one-line
 errors, output). Bad input prints one line on stderr, ``inspro <command>: error: <flag>:
 <problem>``, and exits with status 2; nothing is written.
 """
@@ -12,7 +12,7 @@ import argparse
 import os
 import sys
 
-from . import aided, allan, budget, design, drift, stochastic, tune
+from . import aided, allan, budget, design, drift, stochastic, sweep, tune
 from .common import Parser, UsageError, version
 
 __all__ = ["build_parser", "main"]
@@ -35,6 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     design.add_parser(sub)
     tune.add_parser(sub)
     allan.add_parser(sub)
+    sweep.add_parser(sub)
     return parser
 
 

@@ -21,6 +21,7 @@ from .free import ned_errors as ned_errors
 from .free import position_errors as position_errors
 from .free import study_errors as study_errors
 from .style import source_color as source_color
+from .sweep import sweep_map as sweep_map
 from .style import time_axis as time_axis
 
 __all__ = [
@@ -37,5 +38,6 @@ __all__ = [
     "position_errors",
     "source_color",
     "study_errors",
+    "sweep_map",
     "time_axis",
 ]
