@@ -44,7 +44,7 @@ from .progress import ProgressMeter, as_meter
 from .scenario import Scenario, refuse_front_door
 from .sensors import IMUSpec
 
-__all__ = ["MonteCarlo", "monte_carlo", "work_seconds"]
+__all__ = ["MonteCarlo", "merge_chunks", "monte_carlo", "work_seconds"]
 
 _BINS = 1024
 _BLOCK = 32  # steps per block matrix in the noise simulation
@@ -101,6 +101,9 @@ class MonteCarlo:
         devices: how many devices shared the samples.
         covariance: the linear covariance analysis of the same system and times (the
             prediction the samples are compared with; it also sets the histogram ranges).
+        chunk_sums: with ``chunks`` given, ``({chunk: (sum of e (T, h), sum of e^2 (T, h))},
+            radial-error histogram counts (T, 1024))`` of the chunks run, for
+            :func:`merge_chunks`.
     """
 
     t: np.ndarray
@@ -112,6 +115,7 @@ class MonteCarlo:
     path: str
     devices: int
     covariance: covariance.Covariance
+    chunk_sums: dict | None = dataclasses.field(default=None, repr=False)
 
     @property
     def cep50(self):
@@ -325,6 +329,7 @@ def monte_carlo(
     devices=None,
     generator: Literal["splitmix", "threefry"] = "splitmix",
     earth: Earth = WGS84,
+    chunks=None,
 ) -> MonteCarlo:
     """Sample the sensor errors, propagate them, and return streaming statistics.
 
@@ -352,6 +357,12 @@ def monte_carlo(
             a counter-based generator ~5x faster on a CPU, float32-accurate variates with
             tails to 5.4 sigma; see ``inspro._rng``) or ``"threefry"``
             (``jax.random.normal`` in float64). The propagation is float64 either way.
+        chunks: run only these chunks (indices 0 to ceil(n_samples / chunk) - 1; chunk i
+            draws from ``fold_in(key, i)``, so it is the same samples whoever runs it): the
+            statistics of those samples, with each chunk's sums kept (``chunk_sums``);
+            :func:`merge_chunks` of runs that cover every chunk is the whole run, to the bit
+            (:func:`inspro.sweep.monte_carlo` runs the chunks on workers). Stationary
+            vehicles (the trajectory path does not split).
 
     The noise simulation is exact in distribution: Phi and Q_d from Van Loan, Q_d = L L^T on
     its numerical rank (the random-constant states get no noise), and the K = 32 steps of a
@@ -397,6 +408,8 @@ def monte_carlo(
         raise ValueError(f"quantiles={quantiles!r} must lie in (0, 1)")
     meter = as_meter(progress)
     if isinstance(latitude, local_level.Motion):
+        if chunks is not None:
+            raise ValueError("chunks: the Monte Carlo on a trajectory does not run by chunks")
         return _on_trajectory(
             key, imu, t, latitude, n_samples, initial, sampler, chunk, qs, vertical, meter,
             earth, model,
@@ -428,7 +441,10 @@ def monte_carlo(
     if mesh is not None:
         chunk = max(len(devs), chunk - chunk % len(devs))
     n_chunks = -(-n_samples // chunk)
-    total = n_chunks * chunk
+    picked = range(n_chunks) if chunks is None else sorted({int(i) for i in chunks})
+    if not picked or picked[0] < 0 or picked[-1] >= n_chunks:
+        raise ValueError(f"chunks={chunks!r}: expected indices 0 to {n_chunks - 1} (one or more)")
+    total = len(picked) * chunk
     s1 = np.zeros((n_t, horiz))
     s2 = np.zeros((n_t, horiz))
     counts = np.zeros((n_t, _BINS), np.int64)
@@ -445,7 +461,7 @@ def monte_carlo(
         y = jnp.asarray(np.ascontiguousarray(np.transpose(y, (1, 2, 0))), DTYPE)  # (r, o, T)
         r_max = jnp.asarray(r_max_np, DTYPE)
         path = "linear"
-        calls: list[tuple[int, int | None]] = [(i, None) for i in range(n_chunks)]
+        calls: list[tuple[int, int | None]] = [(i, None) for i in picked]
 
         def run(i, _seg, state):
             a, b, c = _linear_jit(
@@ -478,7 +494,7 @@ def monte_carlo(
         # the simulation runs in scaled units (position x d): scale the histogram range too
         r_seg = jnp.asarray(pad.reshape(n_seg, per_seg, _BLOCK) * dh[0], DTYPE)
         path = "simulation"
-        calls = [(i, g) for i in range(n_chunks) for g in range(-1, n_seg if n_t > 1 else 0)]
+        calls = [(i, g) for i in picked for g in range(-1, n_seg if n_t > 1 else 0)]
 
         def run(i, seg, state):
             kc = jax.random.fold_in(key, i)
@@ -499,29 +515,70 @@ def monte_carlo(
 
     state = None
     scale2 = dh if noisy else np.ones(horiz)
+    sums = {}  # with chunks: each chunk's float sums (T x h each), added below in order
     meter.start(len(calls), "monte carlo")
     try:
         for i, seg in calls:
             state, rows, a, b, c = run(i, seg, state)
-            s1[rows] += np.asarray(a) / scale2
-            s2[rows] += np.asarray(b) / scale2**2
-            counts[rows] += np.asarray(c)
+            if chunks is None:
+                s1[rows] += np.asarray(a) / scale2
+                s2[rows] += np.asarray(b) / scale2**2
+            else:
+                one = sums.setdefault(i, (np.zeros_like(s1), np.zeros_like(s2)))
+                one[0][rows], one[1][rows] = np.asarray(a) / scale2, np.asarray(b) / scale2**2
+            counts[rows] += np.asarray(c)  # integers: any order gives the same counts
             meter.update(1)
     finally:
         meter.close()
+    for i in sorted(sums):  # chunk by chunk, as the loop above adds them without chunks
+        s1, s2 = s1 + sums[i][0], s2 + sums[i][1]
+    out = _statistics(t_np, s1, s2, counts, total, qs, path, len(devs), cov)
+    return out if chunks is None else dataclasses.replace(out, chunk_sums=(sums, counts))
+
+
+def _statistics(t, s1, s2, counts, total, qs, path, devices, cov) -> MonteCarlo:
     mean = s1 / total
     rms = np.sqrt(s2 / total)
-    if horiz == 1:
+    if s1.shape[-1] == 1:
         mean = np.concatenate([mean, np.zeros_like(mean)], -1)
         rms = np.concatenate([rms, np.zeros_like(rms)], -1)
+    r_max = np.maximum(_SPAN * cov.drms, 1e-9)
     return MonteCarlo(
-        t=t_np,
+        t=t,
         n_samples=total,
         mean=mean,
         rms=rms,
         drms=np.sqrt(np.sum(rms**2, axis=-1)),
-        quantiles=_quantiles_from_hist(counts, r_max_np, qs, total),
+        quantiles=_quantiles_from_hist(counts, r_max, qs, total),
         path=path,
-        devices=len(devs),
+        devices=devices,
         covariance=cov,
     )
+
+
+def merge_chunks(parts) -> MonteCarlo:
+    """One :class:`MonteCarlo` of runs of the same call on disjoint ``chunks``: their chunk
+    sums added in chunk order (the order a single run adds them in, so the statistics are
+    that run's to the bit: means, RMS and histogram counts, never an average of averages)."""
+    parts = list(parts)
+    if not parts or any(p.chunk_sums is None for p in parts):
+        raise ValueError("merge_chunks: give one or more runs made with chunks=")
+    sums: dict = {}
+    counts = 0
+    for p in parts:
+        for i, v in p.chunk_sums[0].items():
+            if i in sums:
+                raise ValueError(f"merge_chunks: chunk {i} is in two of the runs")
+            sums[i] = v
+        counts = counts + p.chunk_sums[1]
+    first = parts[0]
+    s1, s2 = (np.zeros_like(x) for x in next(iter(sums.values())))
+    for i in sorted(sums):
+        s1, s2 = s1 + sums[i][0], s2 + sums[i][1]
+    per_chunk = first.n_samples // len(first.chunk_sums[0])
+    qs = tuple(sorted(first.quantiles))
+    out = _statistics(
+        first.t, s1, s2, counts, per_chunk * len(sums), qs, first.path, first.devices,
+        first.covariance,
+    )  # fmt: skip
+    return dataclasses.replace(out, chunk_sums=(sums, counts))

@@ -50,7 +50,10 @@ from ._files import read_toml
 from ._io import write_text_atomic
 from ._table import Table, column
 
-__all__ = ["SweepPlan", "SweepTable", "load_sweep", "run_case", "run_sweep", "sweep_plan"]
+__all__ = [
+    "SweepPlan", "SweepTable", "dask_client", "load_sweep", "monte_carlo", "run_case", "run_sweep",
+    "sweep_plan",
+]  # fmt: skip
 
 ANALYSES = {"mission": ("covariance", "budget"), "study": ("budget",)}
 #: Retries of a case whose worker died (Dask re-runs it elsewhere; an exception is not
@@ -312,14 +315,19 @@ def _study_budget(raw: dict, where: str, base: Path) -> dict:
 # --- the executors ----------------------------------------------------------------------
 
 
-def _case_task(plan: SweepPlan, index: int, cache_dir: str | None) -> dict:
-    """One case in a worker process: the caller's compilation cache, then :func:`run_case`."""
+def _in_worker(cache_dir: str | None) -> None:
+    """A worker process compiles into the caller's persistent compilation cache."""
     if cache_dir:
         import jax
 
         if not getattr(jax.config, "jax_compilation_cache_dir"):  # noqa: B009
             jax.config.update("jax_compilation_cache_dir", cache_dir)
             jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+
+
+def _case_task(plan: SweepPlan, index: int, cache_dir: str | None) -> dict:
+    """One case in a worker process: the caller's compilation cache, then :func:`run_case`."""
+    _in_worker(cache_dir)
     return run_case(plan, index)
 
 
@@ -329,42 +337,43 @@ def _cache_dir() -> str | None:
     return getattr(jax.config, "jax_compilation_cache_dir") or None  # noqa: B009
 
 
-def _serial(plan, todo, done: Callable[[dict], None]) -> None:
-    for index in todo:
-        done(run_case(plan, index))
-
-
-def _processes(plan, todo, done, workers: int) -> None:
-    import concurrent.futures
-    import multiprocessing
-
-    context = multiprocessing.get_context("spawn")  # JAX's threads do not survive a fork
+def execute(task: Callable, items: list, executor, workers: int | None, done, name: str) -> None:
+    """``done(task(*item, cache_dir))`` for every item, as each completes, on ``executor``
+    (``"serial"``, ``"processes"`` with ``workers``, or a Dask client; ``name`` and the
+    item's index make its Dask key). ``task`` is a module-level function (it is pickled)."""
     cache = _cache_dir()
-    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
-        futures = [pool.submit(_case_task, plan, i, cache) for i in todo]
+    if executor == "serial":
+        for item in items:
+            done(task(*item, None))
+    elif executor == "processes":
+        import concurrent.futures
+        import multiprocessing
+
+        context = multiprocessing.get_context("spawn")  # JAX's threads do not survive a fork
+        n = workers or os.cpu_count() or 1
+        with concurrent.futures.ProcessPoolExecutor(n, mp_context=context) as pool:
+            futures = [pool.submit(task, *item, cache) for item in items]
+            try:
+                for fut in concurrent.futures.as_completed(futures):
+                    done(fut.result())
+            except BaseException:
+                for fut in futures:
+                    fut.cancel()
+                raise
+    elif hasattr(executor, "map") and hasattr(executor, "submit"):
+        from distributed import as_completed
+
+        futures = [
+            executor.submit(task, *item, cache, key=f"{name}-{k}", retries=RETRIES, pure=False)
+            for k, item in enumerate(items)
+        ]
         try:
-            for fut in concurrent.futures.as_completed(futures):
+            for fut in as_completed(futures):
                 done(fut.result())
-        except BaseException:
-            for fut in futures:
-                fut.cancel()
-            raise
-
-
-def _dask(plan, todo, done, client) -> None:
-    from distributed import as_completed
-
-    cache = _cache_dir()
-    keys = [f"inspro-case-{plan.digest}-{i}" for i in todo]
-    futures = client.map(
-        _case_task, [plan] * len(todo), list(todo), [cache] * len(todo), key=keys,
-        retries=RETRIES, pure=False,
-    )  # fmt: skip
-    try:
-        for fut in as_completed(futures):
-            done(fut.result())
-    finally:
-        client.cancel(futures)
+        finally:
+            executor.cancel(futures)
+    else:
+        raise ValueError(f"executor={executor!r}; expected 'serial', 'processes' or a dask Client")
 
 
 def dask_client(workers: int | None = None, scheduler: str | None = None):
@@ -385,6 +394,74 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
         host="127.0.0.1", dashboard_address=None,
     )  # fmt: skip
     return Client(cluster)
+
+
+# --- a Monte Carlo by chunks -----------------------------------------------------------
+
+
+def _chunk_task(key_data, args: tuple, kwargs: dict, indices: list, cache_dir) -> object:
+    _in_worker(cache_dir)
+    import jax.numpy as jnp
+
+    from .montecarlo import monte_carlo as run
+
+    return run(jnp.asarray(key_data), *args, **kwargs, chunks=indices)
+
+
+def monte_carlo(
+    key, imu, t=None, latitude=None, *, n_samples: int, chunk: int = 16384,
+    executor="serial", workers: int | None = None, tasks: int | None = None,
+    progress=None, **kwargs,
+):  # fmt: skip
+    """:func:`inspro.montecarlo.monte_carlo` split into tasks of whole chunks and run on
+    ``executor`` (as :func:`run_sweep`'s): chunk i draws from ``fold_in(key, i)`` whoever
+    runs it and the chunks' sums are added in chunk order (:func:`inspro.montecarlo.
+    merge_chunks`), so the result is ``monte_carlo(key, ..., chunk=chunk)``'s to the bit.
+
+    Args:
+        key: a raw ``jax.random.PRNGKey`` (or typed key); imu, t, latitude, n_samples and
+            ``kwargs``: as :func:`inspro.montecarlo.monte_carlo` (a stationary vehicle).
+        chunk: samples a chunk (the unit of the split; it sets which samples are drawn).
+        tasks: how many tasks (default: 4 a worker, at most one a chunk).
+        progress: an :class:`inspro.progress.ProgressMeter` (one step per task).
+    """
+    import jax
+    import numpy as np
+
+    from .montecarlo import merge_chunks
+    from .progress import as_meter
+
+    if not (isinstance(chunk, int) and chunk >= 1):
+        raise ValueError(f"chunk={chunk!r} must be a positive integer")
+    if not (isinstance(n_samples, int) and n_samples >= 2):
+        raise ValueError(f"n_samples={n_samples!r} must be an integer >= 2")
+    if "chunks" in kwargs:
+        raise ValueError("chunks: the split is this function's (give tasks= instead)")
+    typed = jax.dtypes.issubdtype(getattr(key, "dtype", None), jax.dtypes.prng_key)
+    key_data = np.asarray(jax.random.key_data(key) if typed else key)
+    n_chunks = -(-n_samples // chunk)
+    parallel = 1 if executor == "serial" else (workers or os.cpu_count() or 1)
+    n_tasks = min(n_chunks, tasks or 4 * parallel)
+    if n_tasks < 1:
+        raise ValueError(f"tasks={tasks!r} must be a positive integer")
+    per = -(-n_chunks // n_tasks)
+    groups = [list(range(a, min(a + per, n_chunks))) for a in range(0, n_chunks, per)]
+    items = [((key_data), (imu, t, latitude), dict(kwargs, n_samples=n_samples, chunk=chunk), g)
+             for g in groups]  # fmt: skip
+    parts: list = []
+    meter = as_meter(progress)
+    meter.start(len(items), "monte carlo tasks")
+
+    def done(part) -> None:
+        parts.append(part)
+        meter.update()
+
+    try:
+        name = f"inspro-mc-{hashlib.sha256(key_data.tobytes()).hexdigest()[:12]}-{n_samples}"
+        execute(_chunk_task, items, executor, workers, done, name)
+    finally:
+        meter.close()
+    return merge_chunks(parts)
 
 
 # --- the study --------------------------------------------------------------------------
@@ -448,16 +525,8 @@ def run_sweep(
         meter.update()
 
     try:
-        if executor == "serial":
-            _serial(plan, todo, done)
-        elif executor == "processes":
-            _processes(plan, todo, done, workers or os.cpu_count() or 1)
-        elif hasattr(executor, "map") and hasattr(executor, "submit"):
-            _dask(plan, todo, done, executor)
-        else:
-            raise ValueError(
-                f"executor={executor!r}; expected 'serial', 'processes' or a dask Client"
-            )
+        items = [(plan, i) for i in todo]
+        execute(_case_task, items, executor, workers, done, f"inspro-case-{plan.digest}")
     finally:
         meter.close()
     return _table([rows[i] for i in range(n)])
