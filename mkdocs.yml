@@ -64,6 +64,7 @@ nav:
       - Budgets: guides/budgets.md
       - The aided INS: guides/aided.md
       - From an IMU log to a spec: guides/allan.md
+      - Trade studies (sweeps, Dask): guides/sweeps.md
       - Example studies: examples.md
   - Notebooks:
       - 01 Schuler error sources: notebooks/01_schuler_error_sources.ipynb
@@ -83,7 +84,7 @@ nav:
       - allan: api/allan.md
       - covariance, montecarlo: api/stochastic.md
       - aided: api/aided.md
-      - budget: api/budget.md
+      - budget, sweep: api/budget.md
       - plots, report, progress, explore: api/outputs.md
   - Benchmarks: benchmarks.md
   - Architecture: architecture.md

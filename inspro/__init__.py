@@ -79,7 +79,7 @@ __all__ = [
 #: The public modules loaded on first use (each imports more: cvxpy, matplotlib, SciPy).
 _ON_FIRST_USE = (
     "aided", "allan", "budget", "cli", "covariance", "explore", "formats", "montecarlo",
-    "plots", "report",
+    "plots", "report", "sweep",
 )  # fmt: skip
 
 

@@ -115,7 +115,7 @@ class MonteCarlo:
     path: str
     devices: int
     covariance: covariance.Covariance
-    chunk_sums: dict | None = dataclasses.field(default=None, repr=False)
+    chunk_sums: tuple | None = dataclasses.field(default=None, repr=False)
 
     @property
     def cep50(self):
@@ -515,7 +515,7 @@ def monte_carlo(
 
     state = None
     scale2 = dh if noisy else np.ones(horiz)
-    sums = {}  # with chunks: each chunk's float sums (T x h each), added below in order
+    sums: dict = {}  # with chunks: each chunk's float sums (T x h each), added below in order
     meter.start(len(calls), "monte carlo")
     try:
         for i, seg in calls:

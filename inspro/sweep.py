@@ -40,6 +40,7 @@ import itertools
 import json
 import math
 import os
+import uuid
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
@@ -51,8 +52,8 @@ from ._io import write_text_atomic
 from ._table import Table, column
 
 __all__ = [
-    "SweepPlan", "SweepTable", "dask_client", "load_sweep", "monte_carlo", "run_case", "run_sweep",
-    "sweep_plan",
+    "SweepPlan", "SweepTable", "dask_client", "dominant", "execute", "load_sweep", "monte_carlo",
+    "run_case", "run_sweep", "sweep_plan",
 ]  # fmt: skip
 
 ANALYSES = {"mission": ("covariance", "budget"), "study": ("budget",)}
@@ -363,15 +364,19 @@ def execute(task: Callable, items: list, executor, workers: int | None, done, na
     elif hasattr(executor, "map") and hasattr(executor, "submit"):
         from distributed import as_completed
 
+        run = uuid.uuid4().hex[:8]  # a key of its own each run: a finished run's are released
         futures = [
-            executor.submit(task, *item, cache, key=f"{name}-{k}", retries=RETRIES, pure=False)
+            executor.submit(
+                task, *item, cache, key=f"{name}-{run}-{k}", retries=RETRIES, pure=False
+            )
             for k, item in enumerate(items)
         ]
         try:
             for fut in as_completed(futures):
                 done(fut.result())
-        finally:
-            executor.cancel(futures)
+        except BaseException:
+            executor.cancel(futures)  # interrupted: nothing left running for this run
+            raise
     else:
         raise ValueError(f"executor={executor!r}; expected 'serial', 'processes' or a dask Client")
 

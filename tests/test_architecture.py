@@ -158,7 +158,7 @@ LAYERS = {
                "inspro._cost", "inspro._uncertainty", "inspro.scenario"),
     "assembly": ("inspro._assembly",),
     "analyses": ("inspro.aided", "inspro.covariance", "inspro.montecarlo", "inspro.allan"),
-    "budget": ("inspro.budget",),
+    "budget": ("inspro.budget", "inspro.sweep"),
     "faces": ("inspro.cli", "inspro.plots", "inspro.report", "inspro.explore", "inspro.formats"),
 }  # fmt: skip
 

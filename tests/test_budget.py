@@ -659,3 +659,25 @@ def test_the_allocator_knows_no_physics():
         budget.Allocator(MISSION, RATE, sources()).solve(),
     )
     assert a.cost == pytest.approx(b.cost, rel=1e-12)
+
+
+def test_an_answer_does_not_depend_on_what_the_shared_problem_solved_before():
+    """Allocators of one shape and cost model share one compiled cvxpy problem (a sweep's
+    rows re-use its canonical form). The solver's answer on it differs from a fresh
+    compile's in the last digits; the Newton polish takes both to the optimum's round-off,
+    so the allocation is the same whether the problem is fresh or has solved others first."""
+    from inspro.budget import optimality
+
+    optimality._PROBLEMS.clear()
+    fresh = budget.Allocator(MISSION, RATE, sources()).solve()
+    for lat in (0.0, 30.0, 75.0):  # the shared problem solves other rows in between
+        other = dataclasses.replace(MISSION, latitude=lat * units.DEG)
+        budget.Allocator(other, RATE, sources()).solve()
+    shared = budget.Allocator(MISSION, RATE, sources())
+    assert shared._problem is budget.Allocator(MISSION, RATE, sources())._problem
+    again = shared.solve()
+    assert again.cost == pytest.approx(fresh.cost, rel=1e-12)
+    for s, v in fresh.specs.items():
+        assert again.specs[s] == pytest.approx(v, rel=1e-9), s
+    assert again.specs_display == fresh.specs_display
+    assert again.tightest_time == fresh.tightest_time

@@ -24,6 +24,7 @@ MODULES = (
     "inspro.sensors", "inspro.sources", "inspro.allan", "inspro.formats", "inspro.covariance",
     "inspro.montecarlo", "inspro.aided", "inspro.aided.measurements", "inspro.budget",
     "inspro.catalog", "inspro.plots", "inspro.report", "inspro.progress", "inspro.explore",
+    "inspro.sweep",
 )  # fmt: skip
 
 

@@ -1,7 +1,8 @@
 """Trade studies (inspro.sweep, ``inspro sweep``): each case is the file's own analysis with
 the swept values put in (checked against the analysis run directly on the file edited by
 hand), whichever executor runs it (serial, a process pool, a Dask LocalCluster of 2 worker
-processes on loopback: the same table, to the bit, with a worker killed mid-run too), an
+processes on loopback: the same table to round-off, with a worker killed mid-run too; the
+Monte Carlo by chunks to the bit), an
 interrupted study resumes from the cases it wrote, a failing case is its row."""
 
 from __future__ import annotations
@@ -61,11 +62,14 @@ def serial(study_file):
 
 
 def _same(a, b) -> None:
+    """The same table: text and flags equal, numbers to 1e-12 (a budget's allocation re-uses
+    its process's compiled cvxpy problem, whose history moves the solver's answer in the last
+    bits; budget.optimality.compiled_problem: measured 2e-16)."""
     assert list(a.columns) == list(b.columns)
     for k, x in a.columns.items():
         y = b.columns[k]
         if x.dtype.kind == "f":
-            assert np.array_equal(x, y, equal_nan=True), k
+            assert np.allclose(x, y, rtol=1e-12, atol=0.0, equal_nan=True), k
         else:
             assert (x == y).all(), k
 
@@ -198,7 +202,7 @@ def test_a_monte_carlo_by_chunks_is_the_whole_run_to_the_bit(mc_args, client):
 
 def test_dask_gives_the_same_table_with_a_worker_killed_mid_run(study_file, serial, client):
     """After the first case arrives the worker running another is killed (SIGKILL): Dask
-    re-runs its case elsewhere, the table is the serial one to the bit."""
+    re-runs its case elsewhere, the table is the serial one."""
     killed = []
 
     class KillOnce:

@@ -235,7 +235,7 @@ class Allocator:
         self.statistical = self.k is not None
         self.times = times
         self.sens = sens
-        n, T = len(self.free), len(self.times)
+        T = len(self.times)
         # normalised variables: u = s / s_ref (worst case) or (s / s_ref)^2 (statistical)
         self._ref = np.array([sources[s].reference for s in self.free])
         lo = np.array([sources[s].limits[0] for s in self.free]) / self._ref
@@ -244,19 +244,8 @@ class Allocator:
         cost_ref = np.array([sources[s].cost for s in self.free])
         if self.statistical:
             lo, hi, q = lo**2, hi**2, q / 2
-        self._u = cp.Variable(n, pos=True)
-        self._a = cp.Parameter((T, n), nonneg=True)
-        self._rhs = cp.Parameter(T)
-        cost = cp.sum(
-            cp.hstack(
-                [
-                    c * cp.power(self._u[i], -float(qi))
-                    for i, (c, qi) in enumerate(zip(cost_ref, q, strict=True))
-                ]
-            )
-        )
-        self._rows = self._a @ self._u <= self._rhs
-        self._problem = cp.Problem(cp.Minimize(cost), [self._rows, self._u >= lo, self._u <= hi])
+        self._compiled = optimality.compiled_problem(T, cost_ref, q, lo, hi)
+        self._u, self._a, self._rhs, self._rows, self._problem, _lock = self._compiled
         self._program = optimality.Program(cost_ref, q, lo, hi)
 
     # row weights and right-hand sides in normalised form (divided by the bound term)
@@ -452,23 +441,26 @@ class Allocator:
         best_err, best_contrib = self.achieved(best)
         if np.any(best_err > bound * (1 + 1e-9)):
             return self._infeasible(bound, best, best_err, best_contrib)
-        self._a.value, self._rhs.value = w, rhs
-        with warnings.catch_warnings():  # an inaccurate solve is polished and re-checked
-            warnings.simplefilter("ignore", UserWarning)
-            try:
-                self._problem.solve(solver=cp.CLARABEL, **_CLARABEL_TOLERANCES)
-            except cp.error.SolverError as err:
+        with self._compiled[-1]:  # a problem shared by the allocators of its shape
+            self._a.value, self._rhs.value = w, rhs
+            with warnings.catch_warnings():  # an inaccurate solve is polished and re-checked
+                warnings.simplefilter("ignore", UserWarning)
+                try:
+                    self._problem.solve(solver=cp.CLARABEL, **_CLARABEL_TOLERANCES)
+                except cp.error.SolverError as err:
+                    return dataclasses.replace(
+                        self._infeasible(bound, best, best_err, best_contrib),
+                        diagnosis=f"infeasible: the solver failed ({err})",
+                    )
+            status = self._problem.status
+            if status not in ("optimal", "optimal_inaccurate"):
                 return dataclasses.replace(
                     self._infeasible(bound, best, best_err, best_contrib),
-                    diagnosis=f"infeasible: the solver failed ({err})",
+                    diagnosis=f"infeasible: the solver ended with status {status!r}",
                 )
-        if self._problem.status not in ("optimal", "optimal_inaccurate"):
-            return dataclasses.replace(
-                self._infeasible(bound, best, best_err, best_contrib),
-                diagnosis=f"infeasible: the solver ended with status {self._problem.status!r}",
-            )
-        u = np.clip(np.asarray(self._u.value), self._program.lo, self._program.hi)
-        lam = np.maximum(np.asarray(self._rows.dual_value), 0.0)
+            u = np.asarray(self._u.value, dtype=float).copy()
+            lam = np.maximum(np.asarray(self._rows.dual_value, dtype=float), 0.0)
+        u = np.clip(u, self._program.lo, self._program.hi)
         # d cost*/d b_t for the un-normalised rows (see the module docstring)
         # active: (numerically) zero slack in the normalised row; the interior-point duals of
         # the other rows are solver residue and are zeroed

@@ -9,17 +9,20 @@ same rows, equal to the last bit, gave costs 5e-8 apart on two CPU code paths, a
 1e-4 apart along flat directions); :func:`newton_polished` takes its answer to the round-off
 of the optimality (KKT) conditions. :func:`merged_duals` keeps one row a peak where the
 dense re-check put several constraint times on the same peak of error / bound;
-:func:`peaks_above` finds the times the re-check adds.
+:func:`peaks_above` finds the times the re-check adds; :func:`compiled_problem` keeps one
+compiled cvxpy problem per shape and cost model for every allocator that has them.
 """
 
 from __future__ import annotations
 
+import threading
 from typing import NamedTuple
 
+import cvxpy as cp
 import numpy as np
 import scipy.optimize
 
-__all__ = ["Program", "merged_duals", "newton_polished", "peaks_above"]
+__all__ = ["Program", "compiled_problem", "merged_duals", "newton_polished", "peaks_above"]
 
 
 class Program(NamedTuple):
@@ -138,3 +141,42 @@ def peaks_above(t, ratio, level: float, most: int) -> np.ndarray:
     out = t[peak[order]] + frac[order] * (t[1] - t[0])
     ends = [t[i] for i in (0, len(t) - 1) if ratio[i] > level]
     return np.unique(np.concatenate([out, ends]))
+
+
+#: Compiled problems by shape and cost model, shared by the allocators that have them (a
+#: sweep's rows): cvxpy compiles a DPP problem's canonical form once (~70 ms) and a re-solve
+#: only sets its Parameters. What the solver returns then differs from a fresh compile's in
+#: its last digits (3e-8 of the cost: the same rows, another canonical ordering), which
+#: optimality.newton_polished takes to the round-off of the optimality conditions, so an
+#: answer does not depend on what ran before it (tests/test_budget.py).
+_PROBLEMS: dict = {}
+_MAX_PROBLEMS = 64
+_PROBLEMS_LOCK = threading.Lock()
+
+
+def compiled_problem(rows: int, cost, exponent, lo, hi) -> tuple:
+    """(u, A, rhs, the rows' constraint, the problem, its lock) of minimise sum_i c_i
+    u_i^-q_i subject to A u <= rhs, lo <= u <= hi, with ``rows`` constraint rows."""
+    key = (rows, *(np.asarray(x, dtype=float).tobytes() for x in (cost, exponent, lo, hi)))
+    with _PROBLEMS_LOCK:
+        if key in _PROBLEMS:
+            return _PROBLEMS[key]
+    n = len(cost)
+    u = cp.Variable(n, pos=True)
+    a = cp.Parameter((rows, n), nonneg=True)
+    rhs = cp.Parameter(rows)
+    total = cp.sum(
+        cp.hstack(
+            [
+                c * cp.power(u[i], -float(qi))
+                for i, (c, qi) in enumerate(zip(cost, exponent, strict=True))
+            ]
+        )
+    )
+    constraint = a @ u <= rhs
+    problem = cp.Problem(cp.Minimize(total), [constraint, u >= lo, u <= hi])
+    entry = (u, a, rhs, constraint, problem, threading.Lock())
+    with _PROBLEMS_LOCK:
+        if len(_PROBLEMS) >= _MAX_PROBLEMS:
+            _PROBLEMS.pop(next(iter(_PROBLEMS)))  # the oldest
+        return _PROBLEMS.setdefault(key, entry)

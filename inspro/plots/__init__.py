@@ -21,8 +21,8 @@ from .free import ned_errors as ned_errors
 from .free import position_errors as position_errors
 from .free import study_errors as study_errors
 from .style import source_color as source_color
-from .sweep import sweep_map as sweep_map
 from .style import time_axis as time_axis
+from .sweep import sweep_map as sweep_map
 
 __all__ = [
     "aided_errors",

@@ -6,6 +6,7 @@ import itertools
 import json
 import math
 import textwrap
+from pathlib import Path
 
 import numpy as np
 from matplotlib.colors import LogNorm, Normalize
@@ -118,5 +119,6 @@ def sweep_map(table, plan, *, title: str | None = None) -> Figure:
     if image is not None:
         fig.colorbar(image, ax=grid.ravel().tolist(), label=metric, shrink=0.9)
     note = ", red where a requirement is not met" if unmet.any() else ""
-    fig.suptitle(title or f"{plan.where}: {metric}, each case's dominant source{note}")
+    name = Path(plan.where).name
+    fig.suptitle(title or f"{name}: {metric}, each case's dominant source{note}")
     return fig
