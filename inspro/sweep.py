@@ -6,13 +6,15 @@ A sweep file is an aided mission file (docs/guides/aided.md) or a budget study f
 dotted path into the file (an entry of a table array by its index: ``aid.0.sigma``) and the
 list of values to put there, written as in the file (units included); the cases are the
 product of the lists, the first key varying slowest. A table-array entry swept over
-``"on"`` / ``"off"`` is kept or dropped (an aid on or off)::
+``"on"`` / ``"off"`` is kept or dropped (an aid on or off):
 
-    [sweep]
-    analysis = "covariance"          # missions: "covariance" (default) or "budget"
-    "imu.gyro.bias" = ["0.1 deg/h", "1 deg/h", "10 deg/h"]
-    "aid.0.outages" = [[["9 min", "10 min"]], [["8 min", "10 min"]]]
-    "aid.1" = ["on", "off"]
+```toml
+[sweep]
+analysis = "covariance"          # missions: "covariance" (default) or "budget"
+"imu.gyro.bias" = ["0.1 deg/h", "1 deg/h", "10 deg/h"]
+"aid.0.outages" = [[["9 min", "10 min"]], [["8 min", "10 min"]]]
+"aid.1" = ["on", "off"]
+```
 
 Each case is the file with its values put in, read by the same loader as the file itself
 (so a bad value is the loader's message, in that case's row) and analysed: an aided
