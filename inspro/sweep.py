@@ -38,7 +38,6 @@ from __future__ import annotations
 import copy
 import dataclasses
 import hashlib
-import itertools
 import json
 import math
 import os
@@ -85,9 +84,11 @@ class SweepPlan:
         """``{path: value}`` of case ``index`` (0-based; the first axis varies slowest)."""
         if not 0 <= index < len(self):
             raise ValueError(f"case {index} is not a case of this sweep (0 to {len(self) - 1})")
-        combos = itertools.product(*(values for _p, values in self.axes))
-        values = next(itertools.islice(combos, index, None))
-        return {p: v for (p, _vals), v in zip(self.axes, values, strict=True)}
+        out, rest = {}, index
+        for path, values in reversed(self.axes):  # mixed radix, the last axis fastest
+            rest, k = divmod(rest, len(values))
+            out[path] = values[k]
+        return {p: out[p] for p, _vals in self.axes}
 
     def name_of(self, path: str) -> str:
         """``path`` with the type of the aid it is in: ``aid.1 (odometer)``."""

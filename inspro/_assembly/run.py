@@ -14,6 +14,7 @@ aids.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -22,7 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from .. import _linear, local_level
+from .. import _linear, _programs, local_level
 from .._config import DTYPE, ensure_x64
 from .._uncertainty import radial_quantile
 from ..earth import Earth
@@ -486,7 +487,11 @@ def _plan_norm(structure, n_core, env, omega, constant, arrays, b_decay) -> floa
     if constant:
         env, omega = jax.tree.map(lambda x: x[None], (env, omega))
     d = arrays.d[:n_core]
-    norms = _step_norms_jit(structure, env, omega, arrays.earth, arrays.tau, d)
+    args = (env, omega, arrays.earth, arrays.tau, d)
+    norms = _programs.call(
+        "step-norms", functools.partial(_step_norms, structure), repr(structure), args,
+        lambda: _step_norms_jit(structure, *args),
+    )  # fmt: skip
     nf = float(jnp.max(norms))
     return max(nf, float(np.max(b_decay)) if b_decay.size else 0.0) * 1.5
 
@@ -513,7 +518,13 @@ def solve(run: Prepared, *, budget: bool = True) -> Solution:
     False: ``contributions`` then holds the truth's total under its one group's name)."""
     lay = run.layout
     nav, extra, h = lay.nav, lay.filter_extra, lay.horizontal
-    true, filt_p, diag, diag_f, ks = run_jit(run.spec, run.xs, run.arrays, n_keep=lay.n_nav)
+    true, filt_p, diag, diag_f, ks = _programs.call(
+        "run",
+        functools.partial(run_steps, run.spec, n_keep=lay.n_nav),
+        f"{run.spec!r} {lay.n_nav}",
+        (run.xs, run.arrays),
+        lambda: run_jit(run.spec, run.xs, run.arrays, n_keep=lay.n_nav),
+    )
     dn = run.d[nav]
     unscale = 1.0 / (dn[:, None] * dn[None, :])
     true = np.asarray(true) * unscale

@@ -5,12 +5,13 @@ exact rows of noise terms from a covariance analysis."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import local_level, schuler
+from .. import _programs, local_level, schuler
 from .. import sources as registry
 from .._config import DTYPE
 from ..earth import Earth
@@ -66,10 +67,19 @@ def rows_at(mission: Mission, t, latitude, *, statistical: bool, uniform: bool =
                 jnp.asarray(flat[0], DTYPE),
                 jnp.asarray((flat[-1] - flat[0]) / (len(flat) - 1), DTYPE),
             )
-            return _rows_jit(
-                span, lat, earth, mission.alignment, statistical, names, uniform=len(flat)
-            )
-        return _rows_jit(jnp.asarray(t, DTYPE), lat, earth, mission.alignment, statistical, names)
+            t_arg: object = span
+            n_uniform: int | None = len(flat)
+        else:
+            t_arg, n_uniform = jnp.asarray(t, DTYPE), None
+        static = (mission.alignment, statistical, names, n_uniform)
+        return _programs.call(
+            "budget-rows",
+            functools.partial(_rows_local_level, alignment=static[0], statistical=statistical,
+                              names=names, uniform=n_uniform),
+            repr(static),
+            (t_arg, lat, earth),
+            lambda: _rows_jit(t_arg, lat, earth, *static[:3], uniform=n_uniform),
+        )  # fmt: skip
     return _rows_single_jit(jnp.asarray(t, DTYPE), lat, earth, mission.alignment)
 
 

@@ -95,7 +95,8 @@ def _joined_dash_values(argv: list[str]) -> list[str]:
 
 
 def _use_compilation_cache() -> None:
-    """The command's persistent JAX compilation cache, so a repeat run skips compiling:
+    """The command's persistent JAX compilation cache, so a repeat run skips compiling (and
+    its largest traced programs, :mod:`inspro._programs`, so it skips tracing them):
     ``$INSPRO_CACHE_DIR``, else ``$XDG_CACHE_HOME/inspro/jax`` (``~/.cache/inspro/jax``);
     ``INSPRO_CACHE_DIR=""`` turns it off. A cache already configured (e.g. by
     ``JAX_COMPILATION_CACHE_DIR``) is left as it is, and so is JAX's configuration whenever
@@ -117,6 +118,9 @@ def _use_compilation_cache() -> None:
     jax.config.update("jax_compilation_cache_dir", where)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    from .. import _programs
+
+    _programs.keep_in(os.path.join(where, "programs"))  # traced programs too (jax.export)
 
 
 def _stop_on_interrupt(name: str) -> None:

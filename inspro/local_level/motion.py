@@ -41,6 +41,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import _programs
 from .._config import DTYPE
 from ..earth import WGS84, Earth
 from .dynamics import dcm, mean_turn_rate, rates
@@ -310,7 +311,10 @@ def step_environment(motion: Legs, t, earth: Earth = WGS84):
     it (a gyro scale-factor error integrates to S times the angle rolled, whatever the
     rate), wherever the grid falls."""
     t = jnp.asarray(t, DTYPE)
-    return _step_environment_jit(motion, t, earth)
+    return _programs.call(
+        "step-environment", _step_environment_jit, "", (motion, t, earth),
+        lambda: _step_environment_jit(motion, t, earth),
+    )  # fmt: skip
 
 
 @jax.jit
