@@ -6,7 +6,9 @@ A sweep file is an aided mission file (docs/guides/aided.md) or a budget study f
 dotted path into the file (an entry of a table array by its index: ``aid.0.sigma``) and the
 list of values to put there, written as in the file (units included); the cases are the
 product of the lists, the first key varying slowest. A table-array entry swept over
-``"on"`` / ``"off"`` is kept or dropped (an aid on or off):
+``"on"`` / ``"off"`` is kept or dropped (an aid on or off); ``file``, a list of mission (or
+study) files relative to this one, sweeps whole missions: a case reads the file named and
+puts the other values in it (the sweep file's own tables are then only its defaults):
 
 ```toml
 [sweep]
@@ -76,6 +78,8 @@ class SweepPlan:
     axes: tuple
     where: str
     base: str
+    #: the ``file`` axis' files: ``((value as written, their tables, their folder), ...)``
+    files: tuple = ()
 
     def __len__(self) -> int:
         return math.prod(len(values) for _path, values in self.axes)
@@ -106,7 +110,9 @@ class SweepPlan:
     @property
     def digest(self) -> str:
         """A digest of everything a case depends on (resumed results must match it)."""
-        text = json.dumps([self.kind, self.analysis, self.raw, self.axes], sort_keys=True)
+        text = json.dumps(
+            [self.kind, self.analysis, self.raw, self.axes, self.files], sort_keys=True
+        )
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -132,8 +138,27 @@ def load_sweep(path) -> SweepPlan:
     return _plan(raw, table, analysis, str(path), str(Path(path).parent))
 
 
+def _kind(raw: dict) -> str:
+    return "mission" if "aid" in raw or "trajectory" in raw else "study"
+
+
 def _plan(raw: dict, axes: dict, analysis, where: str, base: str) -> SweepPlan:
-    kind = "mission" if "aid" in raw or "trajectory" in raw else "study"
+    kind = _kind(raw)
+    files = []
+    if "file" in axes:  # whole files swept: each read now, relative to this one
+        names = axes["file"]
+        if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+            raise ValueError(f"{where}: sweep.file = {names!r} must be a list of file names")
+        for name in names:
+            path = Path(base) / name
+            other = read_toml(path, "sweep.file")
+            other.pop("sweep", None)
+            if _kind(other) != kind:
+                raise ValueError(
+                    f"{where}: sweep.file {name!r} is a {_kind(other)} file; this one is a "
+                    f"{kind} file (a sweep's files are of one kind)"
+                )
+            files.append((name, other, str(path.parent)))
     choices = ANALYSES[kind]
     analysis = choices[0] if analysis is None else analysis
     if analysis not in choices:
@@ -148,9 +173,11 @@ def _plan(raw: dict, axes: dict, analysis, where: str, base: str) -> SweepPlan:
             raise ValueError(
                 f"{where}: sweep.{path!s} = {values!r} must be a list of one or more values"
             )
-        _put(copy.deepcopy(raw), path, values[0], where)  # the path exists (checked early)
+        if path != "file":  # the path exists in every file swept (checked early)
+            for tables in [raw] if not files else [f[1] for f in files]:
+                _put(copy.deepcopy(tables), path, values[0], where)
         out.append((str(path), tuple(_frozen(v) for v in values)))
-    return SweepPlan(kind, analysis, raw, tuple(out), where, base)
+    return SweepPlan(kind, analysis, raw, tuple(out), where, base, tuple(files))
 
 
 def _frozen(v):
@@ -199,14 +226,20 @@ def _put(raw: dict, path: str, value, where: str) -> None:
             raise ValueError(f"{where}: sweep path {path!r}: {here!r} is a value, not a table")
 
 
-def _case_tables(plan: SweepPlan, index: int) -> dict:
-    raw = copy.deepcopy(plan.raw)
-    for path, value in plan.case(index).items():
-        _put(raw, path, value, plan.where)
+def _case_tables(plan: SweepPlan, index: int) -> tuple[dict, Path]:
+    """(the case's tables, the folder their relative paths are relative to)."""
+    case = plan.case(index)
+    raw, base = plan.raw, plan.base
+    if "file" in case:
+        _name, raw, base = next(f for f in plan.files if f[0] == case["file"])
+    raw = copy.deepcopy(raw)
+    for path, value in case.items():
+        if path != "file":
+            _put(raw, path, value, plan.where)
     for key, val in list(raw.items()):
         if isinstance(val, list) and any(v is _DROP for v in val):
             raw[key] = [v for v in val if v is not _DROP]
-    return raw
+    return raw, Path(base)
 
 
 # --- one case ---------------------------------------------------------------------------
@@ -220,12 +253,12 @@ def run_case(plan: SweepPlan, index: int) -> dict:
     row |= {p: _text(v) for p, v in plan.case(index).items()}
     where = f"{plan.where} case {index}"
     try:
-        raw = _case_tables(plan, index)
+        raw, base = _case_tables(plan, index)
         if plan.kind == "study":
-            return row | _study_budget(raw, where, Path(plan.base))
+            return row | _study_budget(raw, where, base)
         from .aided.mission import mission_from_table
 
-        mission = mission_from_table(raw, where, Path(plan.base))
+        mission = mission_from_table(raw, where, base)
         if plan.analysis == "budget":
             return row | _mission_budget(mission)
         return row | _mission_covariance(mission)

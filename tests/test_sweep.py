@@ -295,3 +295,23 @@ def test_without_dask_the_message_says_how_to_install_it(monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed fails
     with pytest.raises(ValueError, match=r"pip install 'inspro\[dask\]'"):
         sweep.dask_client(2)
+
+
+def test_whole_mission_files_are_an_axis_too():
+    """``file``: each case reads the mission named (relative to the sweep's own file) and
+    puts the other values in it; a study among missions is refused."""
+    base = ROOT / "examples" / "tactical-60s-aided.toml"
+    files = ["tactical-60s-aided.toml", "uav-gnss-aided.toml"]
+    plan = sweep.sweep_plan(base, {"file": files, "aid.0.sigma": ["2 m"]})
+    table = sweep.run_sweep(plan)
+    assert list(table.columns["file"]) == files
+    for i, name in enumerate(files):
+        run = aided.load_mission(ROOT / "examples" / name).run()
+        worst = max(run.outages, key=lambda o: o.r95)
+        got = table.columns["R95 at its end [m]"][i]
+        if name.startswith("tactical"):  # its own GNSS noise is the 2 m put in
+            assert got == pytest.approx(worst.r95, rel=1e-12)
+        else:
+            assert got != pytest.approx(worst.r95, rel=1e-6)  # the 2 m replaced its own
+    with pytest.raises(ValueError, match="is a study file; this one is a mission file"):
+        sweep.sweep_plan(base, {"file": ["cruise-4h.toml"]})
