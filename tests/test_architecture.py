@@ -154,7 +154,7 @@ LAYERS = {
     "foundation": ("inspro._config", "inspro._pytree", "inspro.earth", "inspro._checks",
                    "inspro.units", "inspro._files", "inspro._io", "inspro._table",
                    "inspro._growth", "inspro._rng", "inspro.progress", "inspro._linear", "inspro.sources",
-                   "inspro._programs"),
+                   "inspro._programs", "inspro._executors"),
     "models": ("inspro.schuler", "inspro.local_level", "inspro.sensors", "inspro.catalog",
                "inspro._cost", "inspro._uncertainty", "inspro.scenario"),
     "assembly": ("inspro._assembly",),
