@@ -285,6 +285,7 @@ def test_the_command_prints_writes_and_fails_cleanly(study_file, tmp_path, capsy
         ([str(ROOT / "examples" / "cruise-4h.toml")], "no [sweep] table"),
         ([str(study_file), "--resume"], "--resume needs --out DIR"),
         ([str(study_file), "--processes", "0"], "--processes: 0 must be 1 or more"),
+        ([str(study_file), "--out", str(study_file)], "--out: "),
     ):
         assert cli.main(["sweep", *argv]) == 2
         err = capsys.readouterr().err

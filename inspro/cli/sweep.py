@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 from .common import UsageError, csv_path, emit, plot_path
 
@@ -72,6 +73,8 @@ def _run_sweep(args) -> int:
             raise UsageError(f"{flag}: {n} must be 1 or more")
     if args.resume and args.out is None:
         raise UsageError("--resume needs --out DIR (the folder of the cases already run)")
+    if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():
+        raise UsageError(f"--out: {args.out!r} is a file, not a folder")
     plan = sweep.load_sweep(args.sweep)
     client = None
     executor: object = "serial"
