@@ -52,7 +52,8 @@ def call(name: str, fn: Callable, static: str, args: tuple, fallback: Callable):
     input shapes); ``fallback()`` (the caller's own jit) when no folder is set or ``args``
     hold tracers (a kept program is not differentiable). ``static``: the repr of what ``fn``
     closes over (part of the key)."""
-    if _FOLDER is None or any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves(args)):
+    leaves = jax.tree.leaves(args)
+    if _FOLDER is None or any(isinstance(x, jax.core.Tracer) for x in leaves):
         return fallback()  # off, or inside a trace (a derivative): the caller's own jit
     try:
         program = _kept(name, fn, static, args)
@@ -63,7 +64,7 @@ def call(name: str, fn: Callable, static: str, args: tuple, fallback: Callable):
             f"inspro: the traced program {name!r} could not be kept ({err})", stacklevel=2
         )
         return fallback()
-    return program.call(*jax.tree.leaves(args))
+    return program.call(*leaves)
 
 
 def _kept(name: str, fn: Callable, static: str, args: tuple):

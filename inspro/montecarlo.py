@@ -287,14 +287,7 @@ def _on_trajectory(key, imu, t, trajectory, n_samples, initial, sampler, chunk, 
             meter.update(1)
     finally:
         meter.close()
-    total = n_chunks * chunk
-    rms = np.sqrt(s2 / total)
-    return MonteCarlo(
-        t=flat, n_samples=total, mean=s1 / total, rms=rms,
-        drms=np.sqrt(np.sum(rms**2, axis=-1)),
-        quantiles=_quantiles_from_hist(counts, r_max_np, qs, total), path="trajectory",
-        devices=1, covariance=cov,
-    )  # fmt: skip
+    return _statistics(flat, s1, s2, counts, n_chunks * chunk, qs, "trajectory", 1, cov)
 
 
 def _quantiles_from_hist(counts, r_max, qs, n):
@@ -530,10 +523,17 @@ def monte_carlo(
             meter.update(1)
     finally:
         meter.close()
-    for i in sorted(sums):  # chunk by chunk, as the loop above adds them without chunks
-        s1, s2 = s1 + sums[i][0], s2 + sums[i][1]
+    s1, s2 = _added_in_order(s1, s2, sums)  # as the loop above adds them without chunks
     out = _statistics(t_np, s1, s2, counts, total, qs, path, len(devs), cov)
     return out if chunks is None else dataclasses.replace(out, chunk_sums=(sums, counts))
+
+
+def _added_in_order(s1, s2, sums: dict):
+    """``s1``, ``s2`` plus each chunk's sums ``{chunk: (s1_i, s2_i)}`` in chunk order (the
+    order a run adds them in: the same float sums however the chunks were split)."""
+    for i in sorted(sums):
+        s1, s2 = s1 + sums[i][0], s2 + sums[i][1]
+    return s1, s2
 
 
 def _statistics(t, s1, s2, counts, total, qs, path, devices, cov) -> MonteCarlo:
@@ -572,9 +572,8 @@ def merge_chunks(parts) -> MonteCarlo:
             sums[i] = v
         counts = counts + p.chunk_sums[1]
     first = parts[0]
-    s1, s2 = (np.zeros_like(x) for x in next(iter(sums.values())))
-    for i in sorted(sums):
-        s1, s2 = s1 + sums[i][0], s2 + sums[i][1]
+    zero = np.zeros_like(next(iter(sums.values()))[0])
+    s1, s2 = _added_in_order(zero, zero, sums)
     per_chunk = first.n_samples // len(first.chunk_sums[0])
     qs = tuple(sorted(first.quantiles))
     out = _statistics(

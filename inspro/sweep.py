@@ -324,10 +324,7 @@ def _mission_budget(mission) -> dict:
         return {"status": "not converged", "note": f"{result.iterations} filter re-designs"}
     if not result.feasible:
         return {"status": "infeasible", "note": str(alloc.diagnosis or "the re-check failed")}
-    out: dict = {"status": "ok", "note": "", "cost": float(alloc.cost)}
-    out |= {f"{s} spec": alloc.specs_display[s] for s in mission.sources}
-    name, share = dominant(alloc.shares(), _order())
-    return out | {"dominant source": name, "dominant share": share}
+    return _allocated(alloc, list(mission.sources))
 
 
 def _study_budget(raw: dict, where: str, base: Path) -> dict:
@@ -339,9 +336,16 @@ def _study_budget(raw: dict, where: str, base: Path) -> dict:
     alloc = result.allocation
     if not alloc.feasible:
         return {"status": "infeasible", "note": str(alloc.diagnosis)}
+    return _allocated(alloc, [s for s in study.sources if s in alloc.specs], margin=True)
+
+
+def _allocated(alloc, sources: list, margin: bool = False) -> dict:
+    """A feasible allocation's columns: cost (and margin), each source's spec as shown, the
+    source with the largest share at the tightest constraint."""
     out: dict = {"status": "ok", "note": "", "cost": float(alloc.cost)}
-    out["margin [m]"] = float(alloc.margin)
-    out |= {f"{s} spec": alloc.specs_display[s] for s in study.sources if s in alloc.specs}
+    if margin:
+        out["margin [m]"] = float(alloc.margin)
+    out |= {f"{s} spec": alloc.specs_display[s] for s in sources}
     name, share = dominant(alloc.shares(), _order())
     return out | {"dominant source": name, "dominant share": share}
 
@@ -385,7 +389,6 @@ def monte_carlo(
         progress: an :class:`inspro.progress.ProgressMeter` (one step per task).
     """
     import jax
-    import numpy as np
 
     from .montecarlo import merge_chunks
     from .progress import as_meter
@@ -405,7 +408,7 @@ def monte_carlo(
         raise ValueError(f"tasks={tasks!r} must be a positive integer")
     per = -(-n_chunks // n_tasks)
     groups = [list(range(a, min(a + per, n_chunks))) for a in range(0, n_chunks, per)]
-    items = [((key_data), (imu, t, latitude), dict(kwargs, n_samples=n_samples, chunk=chunk), g)
+    items = [(key_data, (imu, t, latitude), dict(kwargs, n_samples=n_samples, chunk=chunk), g)
              for g in groups]  # fmt: skip
     parts: list = []
     meter = as_meter(progress)

@@ -95,7 +95,7 @@ def _run_sweep(args) -> int:
             if cluster is not None:
                 cluster.close()
     if csv is not None:
-        write_csv(csv, {k: v for k, v in table.columns.items()})
+        write_csv(csv, table.columns)
     if plot is not None:
         from .._io import save_figure
         from ..plots import sweep_map
