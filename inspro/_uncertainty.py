@@ -84,14 +84,19 @@ def radial_quantile(cov2, p: float, n_theta: int = 32, iters: int = 12):
     mean_phi [r / v exp(-r^2 / (2 v))])."""
     if not 0 < p < 1:
         raise ValueError(f"p={p!r} must be in (0, 1)")
-    cov2 = jnp.asarray(cov2, DTYPE)
+    # one compiled program per size bucket (a power of two), not per series length: a new
+    # duration or step reuses it; the padding is zero covariance, whose radius is 0. Given
+    # numbers (not traced), the padding and the cut are NumPy's (JAX would compile each
+    # small operation for each new shape)
+    xp = jnp if isinstance(cov2, jax.core.Tracer) else np
+    cov2 = xp.asarray(cov2, DTYPE)
     batch = cov2.shape[:-2]
     flat = cov2.reshape(-1, 2, 2)
-    # one compiled program per size bucket (a power of two), not per series length: a new
-    # duration or step reuses it; the padding is zero covariance, whose radius is 0
     size = max(64, 1 << max(flat.shape[0] - 1, 0).bit_length())
-    flat = jnp.concatenate([flat, jnp.zeros((size - flat.shape[0], 2, 2), DTYPE)])
-    r = _radial_jit(flat, jnp.asarray(p, DTYPE), n_theta, iters)
+    flat = xp.concatenate([flat, xp.zeros((size - flat.shape[0], 2, 2), DTYPE)])
+    r = _radial_jit(flat, np.float64(p), n_theta, iters)
+    if xp is np:
+        return jnp.asarray(np.asarray(r)[: math.prod(batch)].reshape(batch))
     return r[: math.prod(batch)].reshape(batch)
 
 

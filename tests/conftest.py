@@ -17,12 +17,15 @@ _CACHE = _ROOT / ".pytest_cache" / "jax-cache"
 # elemental emitters instead of the fusion emitters (-44 % compile time, the same run time)
 # and LLVM at -O0 (another -55 %, programs ~1.5x slower). The numbers are the product's to
 # round-off (test_reproducible.py compares a seeded run against the default compiler at
-# 1e-7; the goldens hold every number to its printed digit). Only for the jaxlib series the
-# flags were checked on: XLA aborts on a flag it does not know. INSPRO_TEST_XLA_FLAGS=""
-# runs the suite with XLA's default compiler.
+# 1e-7; the goldens hold every number to its printed digit), and each program as one LLVM
+# module instead of parallel parts (on 2 cores the split costs more than it saves: -8 % of
+# the compile time, measured on the aided runs and their gradients). Only for the jaxlib
+# series the flags were checked on: XLA aborts on a flag it does not know.
+# INSPRO_TEST_XLA_FLAGS="" runs the suite with XLA's default compiler.
 SUITE_XLA_FLAGS = os.environ.setdefault(
     "INSPRO_TEST_XLA_FLAGS",
     "--xla_cpu_use_fusion_emitters=false --xla_backend_optimization_level=0"
+    " --xla_cpu_parallel_codegen_split_count=1"
     if importlib.metadata.version("jaxlib").split(".")[:2] == ["0", "10"]
     else "",
 )

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -14,6 +15,9 @@ from .._config import DTYPE
 from ..earth import WGS84, Earth
 from .dynamics import VERTICAL, INSErrors, Vertical, augmented, rates, system_matrix
 from .propagation import initial_state, prepare, propagate
+
+#: :func:`system_matrix` compiled: given numbers, one program rather than each operation's own
+_system_matrix = jax.jit(system_matrix, static_argnames="vertical")
 
 # --- modes ----------------------------------------------------------------------------------
 
@@ -62,7 +66,7 @@ def modes(
     alt = jnp.asarray(altitude, DTYPE)
     r, g, omega, rho = rates(lat, alt, vel, earth)
     force = jnp.cross(2 * omega + rho, vel) - jnp.stack([0.0 * g, 0.0 * g, g])
-    f, _ = system_matrix(
+    f, _ = _system_matrix(
         lat, alt, vel, force, jnp.zeros(3, DTYPE), earth, vertical, baro_time_constant
     )
     lam = np.linalg.eigvals(np.asarray(f))

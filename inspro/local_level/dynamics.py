@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Literal, NamedTuple
 
 import jax
@@ -214,6 +215,10 @@ def system_matrix(lat, alt, vel, force, euler, earth: Earth, vertical: Vertical,
     return f[jnp.ix_(idx, idx)], gm[idx, :]
 
 
+#: :func:`system_matrix` compiled (for the callers that give it numbers)
+_system_matrix_jit = jax.jit(system_matrix, static_argnames="vertical")
+
+
 def scales(earth: Earth, vertical: Vertical, force_inputs: tuple[str, ...] = ()):
     """Diagonal scaling of the augmented state (positions / R, velocities / (R w0), ...),
     then of the optional inputs ``force_inputs`` (names of :data:`FORCE_INPUTS`)."""
@@ -240,9 +245,11 @@ def force_input_map(gm, force, euler, force_inputs: tuple[str, ...]):
     return jnp.concatenate(cols, axis=1)
 
 
+@functools.partial(jax.jit, static_argnames=("vertical", "force_inputs"))
 def augmented(env, earth, vertical: Vertical, tau, force_inputs: tuple[str, ...] = ()):
     """Scaled augmented matrices for every segment of ``env`` (leading axis S), with the
-    optional inputs ``force_inputs`` after the seven constant ones."""
+    optional inputs ``force_inputs`` after the seven constant ones (jit-compiled: given
+    numbers, one program per shape rather than each operation's own)."""
     n_extra = sum(FORCE_INPUTS[k] for k in force_inputs)
 
     def one(lat, alt, vel, force, euler):
@@ -313,7 +320,7 @@ def error_dynamics(
     zero = jnp.zeros((), DTYPE)
     e64 = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), earth)
     force = jnp.stack([zero, zero, -e64.gravity_at(lat)])
-    f, g = system_matrix(
+    f, g = _system_matrix_jit(
         lat, zero, jnp.zeros(3, DTYPE), force, jnp.asarray(attitude, DTYPE), e64, vertical,
         jnp.asarray(baro_time_constant, DTYPE),
     )  # fmt: skip

@@ -384,7 +384,7 @@ def stationary_response(
     g = jnp.asarray(earth.gravity_at(jnp.asarray(latitude, DTYPE)), DTYPE)
     env["force"] = jnp.stack([0.0 * g, 0.0 * g, -g])[None]
     earth64 = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), earth)
-    return _core(errs, tparams, env, env, earth64, tau, static)
+    return _core_jit(errs, tparams, env, env, earth64, tau, static=static)
 
 
 def _stationary_fn(errors, t, vertical, baro_time_constant, earth):

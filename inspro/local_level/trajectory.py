@@ -7,6 +7,7 @@ import dataclasses
 import math
 import numbers
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -291,6 +292,7 @@ class Trajectory(Motion):
         return cls(t, lat, lon, np.full(n, float(altitude)), vel, att)
 
 
+@jax.jit
 def _dcm(euler):
     return dcm(jnp.asarray(euler, DTYPE))
 
@@ -299,7 +301,8 @@ def body_rate(env: dict, earth: Earth, turn_rate=None) -> np.ndarray:
     """(..., 3) body-axis inertial angular rate C^T (Omega + rho + turn rate) [rad/s] at the
     samples ``env`` (lat, alt, vel, euler) and the turn rate (body relative to NED, in NED;
     None: zero), as NumPy (:func:`inertial_body_rate` in JAX)."""
-    return np.asarray(inertial_body_rate(env, earth, turn_rate))
+    keys = ("lat", "alt", "vel", "euler")
+    return np.asarray(_inertial_body_rate_jit({k: env[k] for k in keys}, earth, turn_rate))
 
 
 def inertial_body_rate(env: dict, earth: Earth, turn_rate=None):
@@ -310,6 +313,9 @@ def inertial_body_rate(env: dict, earth: Earth, turn_rate=None):
     )  # fmt: skip
     w_n = omega + rho + (0.0 if turn_rate is None else jnp.asarray(turn_rate, DTYPE))
     return jnp.einsum("...ji,...j->...i", _dcm(env["euler"]), w_n)
+
+
+_inertial_body_rate_jit = jax.jit(inertial_body_rate)
 
 
 def stationary_env(latitude, attitude):

@@ -273,7 +273,10 @@ def closed_form(errors: ChannelErrors, t, latitude, earth: Earth = WGS84) -> Cha
     | psi_z0 | R c psi_z0 (t - sin(w0t)/w0) | R c psi_z0 (1-cos) | c psi_z0 sin(w0t) / w0 | psi_z0 |
     """
     errors, _grid, _tp, lat, earth = _prepare(errors, t, latitude, earth)
-    t = jnp.asarray(t, DTYPE)
+    return _closed_form_jit(errors, jnp.asarray(t, DTYPE), lat, earth)
+
+
+def _closed_form_core(errors: ChannelErrors, t, lat, earth: Earth) -> ChannelState:
     g, r = earth.gravity, earth.radius
     w = earth.schuler_frequency
     c = earth.rate * jnp.cos(lat)
@@ -311,6 +314,10 @@ def closed_form(errors: ChannelErrors, t, latitude, earth: Earth = WGS84) -> Cha
     batch = jnp.broadcast_shapes(*(jnp.shape(leaf) for leaf in jax.tree.leaves(errors)))
     shape = batch + t.shape
     return ChannelState(*(jnp.broadcast_to(f, shape) for f in (position, velocity, tilt, azimuth)))
+
+
+#: one compiled program per shape (op by op, a closed form is ~60 small programs to compile)
+_closed_form_jit = jax.jit(_closed_form_core)
 
 
 # --- sensitivities (autodiff) ---------------------------------------------------------------
