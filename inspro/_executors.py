@@ -87,8 +87,11 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
         ) from None
     if scheduler is not None:
         return Client(scheduler)
+    # no dashboard; the scheduler's own HTTP routes on a free loopback port (its default,
+    # 8787, is taken when two sweeps run at once, and then it warns)
     cluster = LocalCluster(
         n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
         host="127.0.0.1", dashboard_address=None,
+        scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
     )  # fmt: skip
     return Client(cluster)
