@@ -576,7 +576,7 @@ class Allocator:
                 return sum(cols[s] ** 2 * specs[s] ** 2 for s in names) - (b / k) ** 2
             return sum(jnp.abs(cols[s]) * specs[s] for s in names) - b
 
-        jac = np.asarray(jax.jacfwd(g)(theta))  # (T, 2)
+        jac = np.asarray(jax.jit(jax.jacfwd(g))(theta))  # (T, 2); one program, not op by op
         # duals of the normalised rows -> duals of the un-normalised rows
         norm = (bound / k) ** 2 if self.statistical else bound
         mu = lam / norm
