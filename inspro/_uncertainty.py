@@ -96,7 +96,7 @@ def radial_quantile(cov2, p: float, n_theta: int = 32, iters: int = 12):
     flat = xp.concatenate([flat, xp.zeros((size - flat.shape[0], 2, 2), DTYPE)])
     r = _radial_jit(flat, np.float64(p), n_theta, iters)
     if xp is np:
-        return jnp.asarray(np.asarray(r)[: math.prod(batch)].reshape(batch))
+        return jnp.asarray(np.asarray(r)[: math.prod(batch)].reshape(batch), DTYPE)
     return r[: math.prod(batch)].reshape(batch)
 
 

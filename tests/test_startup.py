@@ -71,3 +71,42 @@ def test_a_kept_traced_program_gives_the_runs_own_numbers(tmp_path):
                           timeout=300)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert list((tmp_path / "cache" / "programs").glob("run-*.jaxexport"))
+
+
+def test_given_numbers_a_closed_form_and_a_quantile_compile_one_program_each():
+    """Op by op, JAX traces and compiles every small operation for every new shape in every
+    process (~60 programs for one closed form); given numbers, the closed forms run as one
+    program and the radial quantile pads and cuts in NumPy around its own. Shapes no other
+    test uses, so that nothing is cached before."""
+    import jax
+    import numpy as np
+
+    from inspro import schuler
+    from inspro._uncertainty import radial_quantile
+    from inspro.earth import WGS84
+
+    traced: list[str] = []
+
+    def listen(event, _seconds, fun_name=None, **_kw):
+        if event.endswith("jaxpr_trace_duration"):
+            traced.append(str(fun_name))
+
+    jax.monitoring.register_event_duration_secs_listener(listen)
+    try:
+        t = np.linspace(0.0, 5200.0, 53)
+        s = schuler.closed_form(schuler.ChannelErrors(eps_a=np.full(3, 1e-4)), t, 0.7)
+        closed = list(traced)
+        traced.clear()
+        cov = np.zeros((7, 53, 2, 2))
+        cov[..., 0, 0], cov[..., 1, 1] = 4.0, 1.0
+        r = radial_quantile(cov, 0.5)
+    finally:
+        jax.monitoring.unregister_event_duration_listener(listen)
+    assert closed == ["_closed_form_core"], closed
+    assert set(traced) <= {"_radial_quantile"}, traced
+    assert s.position.shape == (3, 53) and r.shape == (7, 53)
+    # the numbers: the accelerometer's closed form and the quantile of sigmas 2 and 1 m
+    w = float(WGS84.schuler_frequency)
+    expected = 1e-4 * (1 - np.cos(w * t)) / w**2
+    assert np.allclose(np.asarray(s.position[0]), expected, rtol=1e-9, atol=1e-9)
+    assert 1.0 < float(r[0, 0]) < 2.0

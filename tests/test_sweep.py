@@ -148,21 +148,8 @@ def test_an_aided_case_is_the_missions_own_run():
 
 
 def test_a_process_pool_gives_the_same_table(study_file, serial):
-    _same(sweep.run_sweep(sweep.load_sweep(study_file), executor="processes", workers=2), serial)
-
-
-@pytest.fixture(scope="module")
-def client():
-    """A LocalCluster of 2 worker processes on loopback, shut down by the tests' end."""
-    c = sweep.dask_client(2)
-    try:
-        assert all(a.startswith("tcp://127.0.0.1:") for a in c.scheduler_info()["workers"])
-        yield c
-    finally:
-        cluster = c.cluster
-        c.close()
-        cluster.close()
-    assert cluster.status.name == "closed"
+    """One spawned worker process (the cases pickled there and back) gives the serial table."""
+    _same(sweep.run_sweep(sweep.load_sweep(study_file), executor="processes", workers=1), serial)
 
 
 MC = dict(n_samples=20_000, chunk=4096)  # 5 chunks, the last one whole (20,480 samples)
@@ -184,46 +171,59 @@ def _same_mc(a, b) -> None:
     assert all(np.array_equal(a.quantiles[q], b.quantiles[q]) for q in b.quantiles)
 
 
-def test_a_monte_carlo_by_chunks_is_the_whole_run_to_the_bit(mc_args, client):
-    """Chunk i draws from fold_in(key, i) and the chunks' sums are added in chunk order, so
-    the split run (serial, or on the 2 Dask workers) is the single run's to the bit; a
-    chunk run twice is refused, and the statistics agree with the covariance (noise path)."""
-    whole = montecarlo.monte_carlo(*mc_args, **MC)
-    _same_mc(sweep.monte_carlo(*mc_args, **MC, tasks=3), whole)
-    _same_mc(sweep.monte_carlo(*mc_args, **MC, executor=client, workers=2), whole)
-    ratio = whole.drms[1:] / whole.covariance.drms[1:]
-    assert np.all(np.abs(ratio - 1) < 5 / np.sqrt(whole.n_samples))  # ~5 sigma of an RMS
-    part = montecarlo.monte_carlo(*mc_args, **MC, chunks=[0, 1])
-    with pytest.raises(ValueError, match="chunk 0 is in two of the runs"):
-        montecarlo.merge_chunks([part, part])
-    with pytest.raises(ValueError, match="expected indices 0 to 4"):
-        montecarlo.monte_carlo(*mc_args, **MC, chunks=[5])
+def test_on_two_dask_workers_a_chunked_monte_carlo_and_a_sweep_that_loses_a_worker(
+    mc_args, study_file, serial
+):
+    """One LocalCluster of 2 worker processes on loopback, closed at the end (one test, so
+    that the suite's two pytest workers do not start a cluster each):
 
+    - chunk i of a Monte Carlo draws from fold_in(key, i) and the chunks' sums are added in
+      chunk order, so the split run (serial, or on the 2 Dask workers) is the single run's
+      to the bit; a chunk run twice is refused, and the statistics agree with the
+      covariance (noise path);
+    - after the first case of a sweep arrives, the worker running another is killed
+      (SIGKILL): Dask re-runs its case elsewhere, and the table is the serial one."""
+    client = sweep.dask_client(2)
+    try:
+        assert all(a.startswith("tcp://127.0.0.1:") for a in client.scheduler_info()["workers"])
+        whole = montecarlo.monte_carlo(*mc_args, **MC)
+        _same_mc(sweep.monte_carlo(*mc_args, **MC, tasks=3), whole)
+        _same_mc(sweep.monte_carlo(*mc_args, **MC, executor=client, workers=2), whole)
+        ratio = whole.drms[1:] / whole.covariance.drms[1:]
+        assert np.all(np.abs(ratio - 1) < 5 / np.sqrt(whole.n_samples))  # ~5 sigma of an RMS
+        part = montecarlo.monte_carlo(*mc_args, **MC, chunks=[0, 1])
+        with pytest.raises(ValueError, match="chunk 0 is in two of the runs"):
+            montecarlo.merge_chunks([part, part])
+        with pytest.raises(ValueError, match="expected indices 0 to 4"):
+            montecarlo.monte_carlo(*mc_args, **MC, chunks=[5])
 
-def test_dask_gives_the_same_table_with_a_worker_killed_mid_run(study_file, serial, client):
-    """After the first case arrives the worker running another is killed (SIGKILL): Dask
-    re-runs its case elsewhere, the table is the serial one."""
-    killed = []
+        killed = []
 
-    class KillOnce:
-        def start(self, total, desc):
-            pass
+        class KillOnce:
+            def start(self, total, desc):
+                pass
 
-        def update(self, n=1):
-            if killed or n == 0:
-                return
-            busy = [w for w, keys in client.processing().items() if keys]
-            if busy:
-                pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
-                os.kill(pid, signal.SIGKILL)
-                killed.append(pid)
+            def update(self, n=1):
+                if killed or n == 0:
+                    return
+                busy = [w for w, keys in client.processing().items() if keys]
+                if busy:
+                    pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
+                    os.kill(pid, signal.SIGKILL)
+                    killed.append(pid)
 
-        def close(self):
-            pass
+            def close(self):
+                pass
 
-    table = sweep.run_sweep(sweep.load_sweep(study_file), executor=client, progress=KillOnce())
-    assert killed, "no case was running when the first one came back"
-    _same(table, serial)
+        plan = sweep.load_sweep(study_file)
+        table = sweep.run_sweep(plan, executor=client, progress=KillOnce())
+        assert killed, "no case was running when the first one came back"
+        _same(table, serial)
+    finally:
+        cluster = client.cluster
+        client.close()
+        cluster.close()
+    assert cluster.status.name == "closed"
 
 
 def test_an_interrupted_sweep_resumes_from_the_cases_it_wrote(study_file, serial, tmp_path):
