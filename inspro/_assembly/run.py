@@ -367,14 +367,14 @@ def prepare_run(scenario: Scenario, measurements: tuple = (), assumed=None) -> P
     # --- the environment and the exact-discretisation plan
     constant, env, end, omega = environment(scenario.motion, t, scenario.attitude, earth)
     masks = schedule(measurements, t, vertical)
-    dev = _on_device
-    arrays = RunArrays(
-        earth=e64, tau=dev(scenario.baro_time_constant), dt=dev(step), d=dev(d),
-        d_f=dev(d_f), p0=dev(p0), qc=dev(qc), arw2=dev(arw2), vrw2=dev(vrw2), r=dev(r),
-        p0_f=dev(p0_f), qc_f=dev(qc_f), arw2_f=dev(f_imu.gyro.axes("random_walk") ** 2),
-        vrw2_f=dev(f_imu.accel.axes("random_walk") ** 2), decay_f=dev(b_decay), r_f=dev(r_f),
-        tmap=dev(tmap),
+    # float64 NumPy, then transferred: jnp.asarray of NumPy without a dtype, or of a Python
+    # number, compiles a small program for each new shape
+    numbers = dict(
+        tau=scenario.baro_time_constant, dt=step, d=d, d_f=d_f, p0=p0, qc=qc, arw2=arw2,
+        vrw2=vrw2, r=r, p0_f=p0_f, qc_f=qc_f, arw2_f=f_imu.gyro.axes("random_walk") ** 2,
+        vrw2_f=f_imu.accel.axes("random_walk") ** 2, decay_f=b_decay, r_f=r_f, tmap=tmap,
     )  # fmt: skip
+    arrays = RunArrays(earth=e64, **jax.device_put(_linear.as_f64(numbers)))
     structure = (vertical, truth.sensors, tuple(float(x) for x in truth.correlation_time))
     norm = _plan_norm(structure, lay.n_core, env, omega, constant, arrays, b_decay)
     squarings, order = _linear.series_plan(norm, step)
@@ -399,12 +399,6 @@ def prepare_run(scenario: Scenario, measurements: tuple = (), assumed=None) -> P
         spec, xs, arrays, t, truth.names, [name for name, _ in groups], measurements, d, d_f,
         step, _aid_names(aid),
     )  # fmt: skip
-
-
-def _on_device(x) -> jax.Array:
-    """A float64 array of ``x`` on the device, transferred (``jnp.asarray`` of a NumPy array
-    without a dtype, or of a Python number, compiles a small program for each new shape)."""
-    return jax.device_put(np.asarray(x, dtype=np.float64))
 
 
 def _aid_names(aid) -> tuple[str, ...]:

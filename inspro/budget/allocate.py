@@ -244,8 +244,8 @@ class Allocator:
         cost_ref = np.array([sources[s].cost for s in self.free])
         if self.statistical:
             lo, hi, q = lo**2, hi**2, q / 2
-        self._compiled = optimality.compiled_problem(T, cost_ref, q, lo, hi)
-        self._u, self._a, self._rhs, self._rows, self._problem, _lock = self._compiled
+        compiled = optimality.compiled_problem(T, cost_ref, q, lo, hi)
+        self._u, self._a, self._rhs, self._rows, self._problem, self._lock = compiled
         self._program = optimality.Program(cost_ref, q, lo, hi)
 
     # row weights and right-hand sides in normalised form (divided by the bound term)
@@ -441,7 +441,7 @@ class Allocator:
         best_err, best_contrib = self.achieved(best)
         if np.any(best_err > bound * (1 + 1e-9)):
             return self._infeasible(bound, best, best_err, best_contrib)
-        with self._compiled[-1]:  # a problem shared by the allocators of its shape
+        with self._lock:  # a problem shared by the allocators of its shape
             self._a.value, self._rhs.value = w, rhs
             with warnings.catch_warnings():  # an inaccurate solve is polished and re-checked
                 warnings.simplefilter("ignore", UserWarning)

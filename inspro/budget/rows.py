@@ -71,14 +71,14 @@ def rows_at(mission: Mission, t, latitude, *, statistical: bool, uniform: bool =
             n_uniform: int | None = len(flat)
         else:
             t_arg, n_uniform = jnp.asarray(t, DTYPE), None
-        static = (mission.alignment, statistical, names, n_uniform)
+        align = mission.alignment
         return _programs.call(
             "budget-rows",
-            functools.partial(_rows_local_level, alignment=static[0], statistical=statistical,
+            functools.partial(_rows_local_level, alignment=align, statistical=statistical,
                               names=names, uniform=n_uniform),
-            repr(static),
+            repr((align, statistical, names, n_uniform)),
             (t_arg, lat, earth),
-            lambda: _rows_jit(t_arg, lat, earth, *static[:3], uniform=n_uniform),
+            lambda: _rows_jit(t_arg, lat, earth, align, statistical, names, uniform=n_uniform),
         )  # fmt: skip
     return _rows_single_jit(jnp.asarray(t, DTYPE), lat, earth, mission.alignment)
 
