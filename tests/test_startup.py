@@ -12,11 +12,11 @@ INSPRO = Path(sys.executable).parent / "inspro"
 ARGV = ["drift", "--duration", "1h", "--step", "60s", "--json"]
 
 
-def _run(tmp_path, **env):
+def _run(tmp_path, argv=ARGV, **env):
     base = {k: v for k, v in os.environ.items() if not k.startswith(("JAX_", "INSPRO_", "XDG_"))}
     base["XDG_CACHE_HOME"] = str(tmp_path / "xdg")
     proc = subprocess.run(
-        [str(INSPRO), *ARGV], env=base | env, capture_output=True, text=True, timeout=300
+        [str(INSPRO), *argv], env=base | env, capture_output=True, text=True, timeout=300
     )
     assert proc.returncode == 0, proc.stderr
     return proc.stdout
@@ -64,12 +64,8 @@ def test_a_kept_traced_program_gives_the_runs_own_numbers(tmp_path):
         assert np.allclose(run.r95, ref.r95, rtol=1e-12, atol=0.0)
         for g, c in ref.contributions.items():
             assert np.allclose(run.contributions[g], c, rtol=1e-12, atol=1e-300), g
-    env = {"INSPRO_CACHE_DIR": str(tmp_path / "cache")}
     argv = ["aided", str(Path(__file__).parent.parent / "examples" / "tactical-60s-aided.toml")]
-    base = {k: v for k, v in os.environ.items() if not k.startswith(("JAX_", "INSPRO_", "XDG_"))}
-    proc = subprocess.run([str(INSPRO), *argv], env=base | env, capture_output=True, text=True,
-                          timeout=300)  # fmt: skip
-    assert proc.returncode == 0, proc.stderr
+    _run(tmp_path, argv, INSPRO_CACHE_DIR=str(tmp_path / "cache"))
     assert list((tmp_path / "cache" / "programs").glob("run-*.jaxexport"))
 
 
