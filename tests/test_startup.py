@@ -69,6 +69,65 @@ def test_a_kept_traced_program_gives_the_runs_own_numbers(tmp_path):
     assert list((tmp_path / "cache" / "programs").glob("run-*.jaxexport"))
 
 
+def test_the_budgets_kept_cost_derivative_gives_its_own_numbers_and_traces_nothing(tmp_path):
+    """``inspro budget``'s derivative of the optimal cost (a forward-mode Jacobian through the
+    3D rows) is kept like the run: read back by a later process, it traces none of the
+    model again and gives the numbers of its own jit; a mission on an Earth turning faster
+    (a number the program holds, not an input) is another program, not a stale one."""
+    import dataclasses
+
+    import jax
+
+    from inspro import _programs, budget, units
+    from inspro.earth import WGS84
+
+    req = budget.Requirement(bound=1.5 * units.NMI, statistic="1-sigma")
+    src = {
+        "eps_g": budget.SourceBudget(0.01 * units.DEG_PER_HOUR, 30e3),
+        "eps_a": budget.SourceBudget(50 * units.MICRO_G, 10e3),
+        "psi0": budget.SourceBudget(fixed=5 * units.ARCSEC),
+        "psi_z0": budget.SourceBudget(fixed=0.5 * units.ARCMIN),
+        "eps_gz": budget.SourceBudget(fixed=0.01 * units.DEG_PER_HOUR),
+    }
+
+    def derivative(rate_factor):
+        earth = dataclasses.replace(WGS84, rate=WGS84.rate * rate_factor)
+        m = budget.Mission(duration=2 * units.HOUR, latitude=0.7, points=7, earth=earth,
+                           model="local-level")  # fmt: skip
+        a = budget.Allocator(m, req, src)
+        d = a.cost_derivative(a.solve())
+        return d["latitude"], d["duration"]
+
+    def close(a, b):
+        return all(abs(x - y) <= 1e-9 * abs(y) for x, y in zip(a, b, strict=True))
+
+    ref = derivative(1.0)
+    traced: list[str] = []
+
+    def listen(event, _seconds, fun_name=None, **_kw):
+        if event.endswith("jaxpr_trace_duration"):
+            traced.append(str(fun_name))
+
+    _programs.keep_in(tmp_path / "programs")
+    try:
+        kept = derivative(1.0)  # traced, exported, written
+        assert list((tmp_path / "programs").glob("budget-cost-derivative-*.jaxexport"))
+        _programs._LOADED.clear()  # as a new process
+        jax.monitoring.register_event_duration_secs_listener(listen)
+        try:
+            again = derivative(1.0)
+        finally:
+            jax.monitoring.unregister_event_duration_listener(listen)
+        faster = derivative(1.5)
+    finally:
+        _programs.keep_in(None)
+        _programs._LOADED.clear()
+    assert set(traced) <= {"call_exported"}, traced  # the kept programs only, no model
+    assert close(kept, ref) and close(again, ref), (kept, again, ref)
+    alone = derivative(1.5)  # the faster Earth's own numbers, by its own jit
+    assert close(faster, alone) and not close(faster, ref), (faster, alone, ref)
+
+
 def test_given_numbers_a_closed_form_and_a_quantile_compile_one_program_each():
     """Op by op, JAX traces and compiles every small operation for every new shape in every
     process (~60 programs for one closed form); given numbers, the closed forms run as one

@@ -10,8 +10,6 @@ import math
 import warnings
 
 import cvxpy as cp
-import jax
-import jax.numpy as jnp
 import numpy as np
 
 from . import diagnosis, optimality
@@ -554,7 +552,10 @@ class Allocator:
         """
         if not allocation.feasible:
             raise ValueError("the allocation is infeasible: no derivative of its cost")
-        theta, rows_of = self._model.traced(self.times, self.requirement)  # needs a Mission
+        if isinstance(self._model, GivenRows):
+            raise ValueError(
+                "cost_derivative needs a Mission (this allocator was built from sensitivities)"
+            )
         if allocation._solution is None:
             raise ValueError("the allocation carries no dual solution (it was not made by solve)")
         if not self._model.differentiable:
@@ -563,22 +564,15 @@ class Allocator:
                 "are not differentiated through latitude and duration)"
             )
         specs, lam, bound = allocation._solution
-        names = self.free + self.fixed
-        k = self.k
         scale_b = float(  # the bound_scale of the last solve
             bound[-1] / np.asarray(self.requirement.bound_at(self.times[-1]))
         )
-
-        def g(theta):
-            t, cols = rows_of(theta)  # the forward model's rows, moving with theta
-            b = scale_b * self.requirement.bound_at(t)
-            if self.statistical:
-                return sum(cols[s] ** 2 * specs[s] ** 2 for s in names) - (b / k) ** 2
-            return sum(jnp.abs(cols[s]) * specs[s] for s in names) - b
-
-        jac = np.asarray(jax.jit(jax.jacfwd(g))(theta))  # (T, 2); one program, not op by op
+        specs_of = {s: specs[s] for s in self.free + self.fixed}
+        k = self.k
+        scale = scale_b if k is None else scale_b / k  # the rows' bound over b(t)
+        jac = self._model.constraint_jacobian(self.times, self.requirement, specs_of, scale)
         # duals of the normalised rows -> duals of the un-normalised rows
-        norm = (bound / k) ** 2 if self.statistical else bound
+        norm = bound if k is None else (bound / k) ** 2
         mu = lam / norm
         d = mu @ jac
         return {"latitude": float(d[0]), "duration": float(d[1])}

@@ -11,11 +11,13 @@ a caller, an aided covariance), which cannot be re-evaluated.
 
 from __future__ import annotations
 
+import functools
+
+import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import schuler
-from .._config import DTYPE
+from .. import _programs, schuler
 from .rows import combine_tied, noise_rows, rows_at, sensitivity_rows
 from .specs import NOISE_SOURCES, Mission, Requirement, SourceBudget, budget_sources
 
@@ -84,11 +86,6 @@ class GivenRows:
     def dense(self, t0: float, t1: float, points: int):
         return None
 
-    def traced(self, times, requirement: Requirement):
-        raise ValueError(
-            "cost_derivative needs a Mission (this allocator was built from sensitivities)"
-        )
-
 
 class MissionRows:
     """The rows of a free-inertial :class:`Mission` for ``sources`` under ``requirement``:
@@ -111,8 +108,8 @@ class MissionRows:
         t, s_budget = sensitivity_rows(
             mission,
             requirement,
-            jnp.asarray(mission.latitude, DTYPE),
-            jnp.asarray(mission.duration, DTYPE),
+            np.asarray(mission.latitude, dtype=np.float64),  # NumPy: a transfer, not a
+            np.asarray(mission.duration, dtype=np.float64),  # small program to compile
         )
         self.grid_times = np.asarray(t)
         self.grid_rows = self._entries(self.grid_times, np.asarray(s_budget))
@@ -151,24 +148,47 @@ class MissionRows:
             self._dense = (t, self.at(t, uniform=True))
         return self._dense
 
-    def traced(self, times, requirement: Requirement):
-        """(theta0, f): theta = (latitude [rad], duration [s]) and f(theta) -> (times, rows),
-        JAX, the constraint grid moving with the duration as :func:`~.rows.constraint_times`
-        moves it; a time not on the grid (a peak the re-check added) stays where it is (at a
-        peak d g / d t = 0: the envelope theorem over t)."""
+    def constraint_jacobian(self, times, requirement: Requirement, specs: dict, scale: float):
+        """(T, 2) d g_t / d theta of the un-normalised constraint rows g_t at ``specs``
+        (``sum_s row_s^2 spec_s^2 - (scale b)^2``, worst case ``sum_s |row_s| spec_s -
+        scale b``, b the requirement's bound at t), theta = (latitude [rad], duration [s]):
+        forward mode through the exact propagator, the constraint grid moving with the
+        duration as :func:`~.rows.constraint_times` moves it; a time not on the grid (a peak
+        the re-check added) stays where it is (at a peak d g / d t = 0: the envelope theorem
+        over t). One program, kept between the command's runs (its numbers are inputs; what
+        it holds, the mission and the requirement, is its key)."""
         m = self.mission
         first0 = float(times[0])
-        u = jnp.asarray((times - first0) / (m.duration - first0), DTYPE)
-        peak = jnp.asarray(~np.isin(times, self.grid_times))
+        data = (
+            np.asarray((times - first0) / (m.duration - first0), dtype=np.float64),  # grid u
+            np.asarray(~np.isin(times, self.grid_times)),  # a re-check's peak: a fixed time
+            np.asarray(times, dtype=np.float64),
+        )
         start = requirement.start(float(m.duration))
-        fixed_t = jnp.asarray(times, DTYPE)
+        statistical, budget_names, ties = self.statistical, self._budget_names, self._ties
+        names = tuple(specs)
 
-        def f(theta):
-            lat, dur = theta[0], theta[1]
+        def rows_of(theta, data):
+            (u, peak, fixed_t), lat, dur = data, theta[0], theta[1]
             first = jnp.maximum(start, dur / m.points)
             t = jnp.where(peak, fixed_t, first + (dur - first) * u)
-            sb = rows_at(m, t, lat, statistical=self.statistical)
-            cols = {s: sb[:, i] for i, s in enumerate(self._budget_names)}
-            return t, combine_tied(cols, self._ties, self.statistical)
+            sb = rows_at(m, t, lat, statistical=statistical)
+            cols = {s: sb[:, i] for i, s in enumerate(budget_names)}
+            return t, combine_tied(cols, ties, statistical)
 
-        return jnp.array([m.latitude, m.duration], DTYPE), f
+        def jacobian(theta, data, spec, scale):
+            def g(theta):
+                t, cols = rows_of(theta, data)
+                b = scale * requirement.bound_at(t)
+                if statistical:
+                    return sum(cols[s] ** 2 * spec[i] ** 2 for i, s in enumerate(names)) - b**2
+                return sum(jnp.abs(cols[s]) * spec[i] for i, s in enumerate(names)) - b
+
+            return jax.jacfwd(g)(theta)
+
+        args = (np.array([m.latitude, m.duration]), data,
+                np.array([specs[s] for s in names], dtype=np.float64),
+                np.asarray(scale, dtype=np.float64))  # fmt: skip
+        key = repr((m, requirement, start, names, sorted(ties.items())))
+        own = functools.partial(jax.jit(jacobian), *args)  # without a folder: its own jit
+        return np.asarray(_programs.call("budget-cost-derivative", jacobian, key, args, own))

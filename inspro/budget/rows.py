@@ -11,9 +11,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import _programs, local_level, schuler
+from .. import _checks, _programs, local_level, schuler
 from .. import sources as registry
 from .._config import DTYPE
+from .._linear import as_f64
 from ..earth import Earth
 from .specs import Mission, Requirement, budget_sources
 
@@ -40,8 +41,10 @@ def constraint_times(mission: Mission, requirement: Requirement, duration):
     """The mission's ``points`` uniform constraint times [s], from the requirement's start
     (or duration / points) to ``duration`` [s] (a JAX value: the times move with it)."""
     start = requirement.start(float(mission.duration))
-    first = jnp.maximum(start, duration / mission.points)
-    return first + (duration - first) * jnp.linspace(0.0, 1.0, mission.points)
+    known = _checks.concrete(duration)  # a number: NumPy (no small programs to compile)
+    xp, duration = (jnp, duration) if known is None else (np, known.astype(np.float64))
+    first = xp.maximum(start, duration / mission.points)
+    return first + (duration - first) * xp.linspace(0.0, 1.0, mission.points)
 
 
 def sensitivity_rows(mission: Mission, requirement: Requirement, latitude, duration):
@@ -57,15 +60,15 @@ def rows_at(mission: Mission, t, latitude, *, statistical: bool, uniform: bool =
     sensitivities, or the 3D model's horizontal ones (see :func:`_rows_local_level`).
     ``uniform``: ``t`` is a concrete uniform grid (the 3D rows then take one transition and
     its powers instead of one per interval)."""
-    earth = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), mission.earth)
-    lat = jnp.asarray(latitude, DTYPE)
+    earth = as_f64(mission.earth)  # NumPy float64 (a transfer, not a small program each)
+    lat = as_f64(latitude)
     names = budget_sources(mission.alignment)
     if mission.model == "local-level":
         if uniform:
             flat = np.asarray(t, dtype=float)
-            span = (
-                jnp.asarray(flat[0], DTYPE),
-                jnp.asarray((flat[-1] - flat[0]) / (len(flat) - 1), DTYPE),
+            span = (  # 0-d NumPy arrays: a NumPy scalar would compile a small conversion
+                np.asarray(flat[0]),
+                np.asarray((flat[-1] - flat[0]) / (len(flat) - 1)),
             )
             t_arg: object = span
             n_uniform: int | None = len(flat)
