@@ -12,6 +12,7 @@ a caller, an aided covariance), which cannot be re-evaluated.
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
@@ -85,6 +86,12 @@ class GivenRows:
 
     def dense(self, t0: float, t1: float, points: int):
         return None
+
+
+#: The cost derivative's jitted Jacobian by its key (:meth:`MissionRows.constraint_jacobian`):
+#: another allocation of the same mission and requirement in this process reuses the
+#: compiled program instead of tracing a new closure (the 32 most recent keys).
+_JACOBIANS: dict[str, Callable] = {}
 
 
 class MissionRows:
@@ -190,5 +197,9 @@ class MissionRows:
                 np.array([specs[s] for s in names], dtype=np.float64),
                 np.asarray(scale, dtype=np.float64))  # fmt: skip
         key = repr((m, requirement, start, names, sorted(ties.items())))
-        own = functools.partial(jax.jit(jacobian), *args)  # without a folder: its own jit
+        if key not in _JACOBIANS:  # the key holds all the closure reads: one jit per key
+            if len(_JACOBIANS) >= 32:
+                _JACOBIANS.pop(next(iter(_JACOBIANS)))
+            _JACOBIANS[key] = jax.jit(jacobian)
+        own = functools.partial(_JACOBIANS[key], *args)  # without a folder: this process's
         return np.asarray(_programs.call("budget-cost-derivative", jacobian, key, args, own))
