@@ -35,9 +35,13 @@ demo: $(VENV)/.installed
 test: $(VENV)/.installed-test
 	$(BIN)/ruff check inspro tests benchmarks
 	$(BIN)/ruff format --check inspro tests benchmarks
-	@# mypy (one core, ~17 s from a clean clone) beside the suite; its report after pytest's
+	@# mypy (one core, ~17 s from a clean clone) beside the suite; its report after pytest's.
+	@# The suite keeps bytecode (__pycache__, ignored by git) even where the environment says
+	@# PYTHONDONTWRITEBYTECODE: without it each worker re-compiles inspro and re-rewrites
+	@# the test modules' asserts (collection 6.2-7.0 s -> 4.4-4.8 s), each kernel and CLI
+	@# subprocess compiles inspro again
 	report=$$(mktemp); $(BIN)/mypy > $$report 2>&1 & pid=$$!; \
-	  $(BIN)/python -m pytest; status=$$?; \
+	  env -u PYTHONDONTWRITEBYTECODE $(BIN)/python -m pytest; status=$$?; \
 	  wait $$pid; typed=$$?; cat $$report; rm -f $$report; \
 	  test $$status -eq 0 && test $$typed -eq 0
 	@# strict, not --quiet: --quiet drops the warnings that strict counts (a docstring's)
