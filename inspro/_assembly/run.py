@@ -315,7 +315,7 @@ def prepare_run(scenario: Scenario, measurements: tuple = (), assumed=None) -> P
     if n_groups == 0:
         raise ValueError("nothing to analyse: the IMU spec, initial errors and aids are all zero")
     d = np.concatenate([truth.scale, [st.scale for st in aid]])
-    e64 = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), earth)
+    e64 = jax.device_put(_linear.as_f64(earth))  # numbers: a transfer, not a conversion
     p0 = np.zeros((n_groups, n, n))
     qc = np.zeros((n_groups - len(measurements), n, n))
     arw2 = np.zeros((n_groups - len(measurements), 3))
@@ -491,7 +491,7 @@ def _plan_norm(structure, n_core, env, omega, constant, arrays, b_decay) -> floa
         "step-norms", functools.partial(_step_norms, structure), repr(structure), args,
         lambda: _step_norms_jit(structure, *args),
     )  # fmt: skip
-    nf = float(jnp.max(norms))
+    nf = float(np.max(np.asarray(norms)))  # in NumPy: not a small program to compile
     return max(nf, float(np.max(b_decay)) if b_decay.size else 0.0) * 1.5
 
 

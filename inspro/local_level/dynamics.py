@@ -228,7 +228,10 @@ def scales(earth: Earth, vertical: Vertical, force_inputs: tuple[str, ...] = ())
     inputs = [1 / w] * 3 + [1 / g] * 3 + [1 / r]
     for name in force_inputs:  # a gyro error per g (per g^2): scaled like a gyro error
         inputs += [(g if name == "gyro_g_sensitivity" else g * g) / w] * FORCE_INPUTS[name]
-    return jnp.stack([jnp.asarray(s, DTYPE) for s in states + inputs])
+    values = states + inputs
+    if not any(isinstance(v, jax.core.Tracer) for v in values):  # numbers: one transfer
+        return jnp.asarray(np.array([float(v) for v in values], dtype=np.float64), DTYPE)
+    return jnp.stack([jnp.asarray(s, DTYPE) for s in values])
 
 
 def force_input_map(gm, force, euler, force_inputs: tuple[str, ...]):

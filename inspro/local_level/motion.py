@@ -140,11 +140,15 @@ class Legs(Motion):
                 raise ValueError(f"legs[{k}] has weave period {period!r} s; expected > 0")
             v = v if v_end is None else float(v_end)
             rows.append((float(d), v, float(turn), float(climb), float(weave), float(period)))
-        cols = [jnp.asarray(col, DTYPE) for col in zip(*rows, strict=True)]
+        # float64 NumPy with its dtype: a transfer (Python numbers, or NumPy without the dtype,
+        # compile a small conversion program)
+        cols = [
+            jnp.asarray(np.array(col, dtype=np.float64), DTYPE) for col in zip(*rows, strict=True)
+        ]
         start = dict(latitude=latitude, longitude=longitude, altitude=altitude, speed=speed,
                      heading=heading)  # fmt: skip
         return cls(
-            **{k: jnp.asarray(float(x), DTYPE) for k, x in start.items()},
+            **{k: jnp.asarray(np.array(float(x)), DTYPE) for k, x in start.items()},
             duration=cols[0], end_speed=cols[1], turn=cols[2], climb=cols[3], weave=cols[4],
             weave_period=cols[5],
         )  # fmt: skip
