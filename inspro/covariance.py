@@ -34,12 +34,11 @@ import math
 import statistics
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from . import _assembly, _checks, _linear, local_level, schuler, units
 from . import sources as registry
-from ._config import DTYPE, ensure_x64
+from ._config import ensure_x64
 from ._uncertainty import InitialUncertainty as InitialUncertainty
 from ._uncertainty import radial_quantile as radial_quantile
 from .earth import WGS84, Earth
@@ -226,23 +225,23 @@ def _local_level_system(
 ):
     """The 3D model augmented with the IMU's sensor states, stationary (SI, NumPy)."""
     model = local_level.augmented_model(imu, init, vertical, earth)
-    zero = jnp.zeros((), DTYPE)
-    env = {
-        "lat": jnp.asarray(latitude, DTYPE),
-        "alt": zero,
-        "vel": jnp.zeros(3, DTYPE),
-        "force": jnp.stack([zero, zero, -jnp.asarray(earth.gravity_at(latitude), DTYPE)]),
-        "euler": jnp.asarray(attitude, DTYPE),
+    env = {  # float64 NumPy: the jitted build's inputs, no small eager programs
+        "lat": np.asarray(latitude, dtype=np.float64),
+        "alt": np.zeros(()),
+        "vel": np.zeros(3),
+        "force": np.array([0.0, 0.0, -float(earth.gravity_at(latitude))]),
+        "euler": np.asarray(attitude, dtype=np.float64),
     }
-    e64 = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), earth)
+    e64 = jax.tree.map(lambda x: np.asarray(x, dtype=np.float64), earth)
 
     def build(env, e64, tau):  # one compiled call, not a hundred small eager ones
         f, gm = local_level.augmented_matrix(model, env, e64, tau)
         return f, local_level.group_noise(model, gm)
 
-    f, (p0s, qcs) = jax.jit(build)(env, e64, jnp.asarray(tau, DTYPE))
-    groups = {g: (np.asarray(p0s[k]), np.asarray(qcs[k])) for k, g in enumerate(model.groups)}
-    return np.asarray(f), groups, model.scale, model.n_nav, model.names
+    # NumPy out: indexing a JAX array per group would compile a slice per shape
+    f, (p0s, qcs) = jax.tree.map(np.asarray, jax.jit(build)(env, e64, np.asarray(tau, dtype=float)))
+    groups = {g: (p0s[k], qcs[k]) for k, g in enumerate(model.groups)}
+    return f, groups, model.scale, model.n_nav, model.names
 
 
 # --- radial statistics ----------------------------------------------------------------------

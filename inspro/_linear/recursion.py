@@ -124,7 +124,8 @@ def constant_group_covariances(fs, p0s, tparams, grid: Grid, inv_d):
             cols.append(col)
         spans.append((start, len(cols)))
     n_out = int(inv_d.shape[0])
-    y = responses(jnp.asarray(fs), jnp.asarray(np.array(cols)), tparams, grid, n_out)
+    # float64 NumPy with its dtype: a transfer (without it JAX compiles a `stage` program)
+    y = responses(jnp.asarray(fs, DTYPE), jnp.asarray(np.array(cols), DTYPE), tparams, grid, n_out)
     return _outer_jit(y, inv_d, spans=tuple(spans))
 
 
@@ -145,7 +146,7 @@ def source_covariances(system: LinearSystem, t: np.ndarray) -> dict[str, np.ndar
     pending = []
     if const:
         pc = constant_group_covariances(fs, p0s[const], tparams, grid, inv_d)
-        pending += [(i, pc[k]) for k, i in enumerate(const)]
+        pending += [(i, (pc, k)) for k, i in enumerate(const)]  # indexed once collected
     if noisy:
         norm_f = float(np.linalg.norm(fs, 1))
         flat = np.atleast_1d(t)
@@ -155,8 +156,13 @@ def source_covariances(system: LinearSystem, t: np.ndarray) -> dict[str, np.ndar
         k1 = max(k1, k0) if not grid.uniform else k1
         for i in noisy:
             res = noisy_group_covariance(
-                jnp.asarray(fs), jnp.asarray(p0s[i]), jnp.asarray(qcs[i]), tparams, inv_d,
+                jnp.asarray(fs, DTYPE), jnp.asarray(p0s[i], DTYPE), jnp.asarray(qcs[i], DTYPE),
+                tparams, inv_d,
                 grid, n_out, k0, k1,
             )  # fmt: skip
             pending.append((i, res.reshape((t_len, n_out, n_out))))
-    return {names[i]: np.asarray(p) for i, p in sorted(pending, key=lambda x: x[0])}
+
+    def collected(p):  # a constant group's block of the batch, cut in NumPy (no program)
+        return np.asarray(p[0])[p[1]] if isinstance(p, tuple) else np.asarray(p)
+
+    return {names[i]: collected(p) for i, p in sorted(pending, key=lambda x: x[0])}
