@@ -232,7 +232,7 @@ def _local_level_system(
         "force": np.array([0.0, 0.0, -float(earth.gravity_at(latitude))]),
         "euler": np.asarray(attitude, dtype=np.float64),
     }
-    e64 = jax.tree.map(lambda x: np.asarray(x, dtype=np.float64), earth)
+    e64 = _linear.as_f64(earth)
 
     def build(env, e64, tau):  # one compiled call, not a hundred small eager ones
         f, gm = local_level.augmented_matrix(model, env, e64, tau)

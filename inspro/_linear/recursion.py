@@ -157,8 +157,7 @@ def source_covariances(system: LinearSystem, t: np.ndarray) -> dict[str, np.ndar
         for i in noisy:
             res = noisy_group_covariance(
                 jnp.asarray(fs, DTYPE), jnp.asarray(p0s[i], DTYPE), jnp.asarray(qcs[i], DTYPE),
-                tparams, inv_d,
-                grid, n_out, k0, k1,
+                tparams, inv_d, grid, n_out, k0, k1,
             )  # fmt: skip
             pending.append((i, res.reshape((t_len, n_out, n_out))))
 
