@@ -165,3 +165,43 @@ def test_given_numbers_a_closed_form_and_a_quantile_compile_one_program_each():
     expected = 1e-4 * (1 - np.cos(w * t)) / w**2
     assert np.allclose(np.asarray(s.position[0]), expected, rtol=1e-9, atol=1e-9)
     assert 1.0 < float(r[0, 0]) < 2.0
+
+
+_STATS_CHECK = """
+import json, sys
+import inspro.budget
+loaded = "scipy.stats" in sys.modules
+from cvxpy.atoms import quantum_rel_entr
+atom = sys.modules["cvxpy.atoms.quantum_rel_entr"]
+deferred = float(atom.entropy([0.2, 0.3, 0.5]))
+import scipy.stats
+print(json.dumps({
+    "loaded": loaded,
+    "deferred": deferred,
+    "real": float(scipy.stats.entropy([0.2, 0.3, 0.5])),
+    "module": type(scipy.stats).__name__ == "module" and scipy.stats is sys.modules["scipy.stats"],
+    "norm": float(scipy.stats.norm.ppf(0.975)),
+}))
+"""
+
+
+def test_budgeting_does_not_load_scipy_stats_and_scipy_stats_stays_scipys():
+    """``inspro.budget`` imports cvxpy without SciPy's statistics package (0.6-0.8 s of a
+    budget command's start, for an atom inspro never builds): after ``import inspro.budget``
+    in a fresh interpreter ``scipy.stats`` is not loaded, the atom's ``entropy`` is SciPy's
+    (-sum p ln p: 1.0297 nats for (0.2, 0.3, 0.5)), and a later ``import scipy.stats`` is
+    the real package (its normal quantile 1.959964)."""
+    import json
+    import math
+
+    proc = subprocess.run(
+        [sys.executable, "-c", _STATS_CHECK], capture_output=True, text=True, timeout=300
+    )
+    assert proc.returncode == 0, proc.stderr
+    got = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert got["loaded"] is False
+    expected = -sum(p * math.log(p) for p in (0.2, 0.3, 0.5))
+    assert math.isclose(got["deferred"], expected, rel_tol=1e-14)
+    assert math.isclose(got["real"], expected, rel_tol=1e-14)
+    assert got["module"] is True
+    assert math.isclose(got["norm"], 1.959963984540054, rel_tol=1e-12)

@@ -43,6 +43,7 @@ cancellations are single-channel, stationary results: on a manoeuvring vehicle, 
 
 from __future__ import annotations
 
+from . import _cvxpy  # noqa: F401  (first: cvxpy without scipy.stats, see there)
 from .aided import AidedBudget as AidedBudget
 from .aided import GradeChoice as GradeChoice
 from .aided import allocate_aided as allocate_aided
