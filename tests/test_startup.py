@@ -3,6 +3,7 @@ $INSPRO_CACHE_DIR or the user's cache directory; INSPRO_CACHE_DIR="" turns it of
 answers do not depend on it; the traced programs kept beside it (jax.export) give the run's
 own numbers. (Start-up times are benchmarks/bench_cli.py's, not a test's.)"""
 
+import contextlib
 import os
 import subprocess
 import sys
@@ -20,6 +21,24 @@ def _run(tmp_path, argv=ARGV, **env):
     )
     assert proc.returncode == 0, proc.stderr
     return proc.stdout
+
+
+@contextlib.contextmanager
+def _traced():
+    """The names of the functions JAX traces inside the block (its monitoring events)."""
+    import jax
+
+    traced: list[str] = []
+
+    def listen(event, _seconds, fun_name=None, **_kw):
+        if event.endswith("jaxpr_trace_duration"):
+            traced.append(str(fun_name))
+
+    jax.monitoring.register_event_duration_secs_listener(listen)
+    try:
+        yield traced
+    finally:
+        jax.monitoring.unregister_event_duration_listener(listen)
 
 
 def test_the_command_caches_its_compilations_where_told(tmp_path):
@@ -76,8 +95,6 @@ def test_the_budgets_kept_cost_derivative_gives_its_own_numbers_and_traces_nothi
     (a number the program holds, not an input) is another program, not a stale one."""
     import dataclasses
 
-    import jax
-
     from inspro import _programs, budget, units
     from inspro.earth import WGS84
 
@@ -102,22 +119,13 @@ def test_the_budgets_kept_cost_derivative_gives_its_own_numbers_and_traces_nothi
         return all(abs(x - y) <= 1e-9 * abs(y) for x, y in zip(a, b, strict=True))
 
     ref = derivative(1.0)
-    traced: list[str] = []
-
-    def listen(event, _seconds, fun_name=None, **_kw):
-        if event.endswith("jaxpr_trace_duration"):
-            traced.append(str(fun_name))
-
     _programs.keep_in(tmp_path / "programs")
     try:
         kept = derivative(1.0)  # traced, exported, written
         assert list((tmp_path / "programs").glob("budget-cost-derivative-*.jaxexport"))
         _programs._LOADED.clear()  # as a new process
-        jax.monitoring.register_event_duration_secs_listener(listen)
-        try:
+        with _traced() as traced:
             again = derivative(1.0)
-        finally:
-            jax.monitoring.unregister_event_duration_listener(listen)
         faster = derivative(1.5)
     finally:
         _programs.keep_in(None)
@@ -128,26 +136,57 @@ def test_the_budgets_kept_cost_derivative_gives_its_own_numbers_and_traces_nothi
     assert close(faster, alone) and not close(faster, ref), (faster, alone, ref)
 
 
+def test_the_local_level_propagation_is_kept_and_read_back_traces_nothing(tmp_path):
+    """``inspro drift --model local-level`` keeps its 3D propagation like the aided run:
+    read back as a new process would, it traces nothing of the model (its inputs, a
+    stationary environment and the Earth, arrive as float64 NumPy: no conversion programs
+    either) and gives the numbers of its own jit; a grid of another length is another
+    program. A north accelerometer bias b = 1e-4 m/s^2 at rest gives the Schuler loop's
+    b (1 - cos w t) / w^2 north (w = sqrt(g / R); Earth rate's coupling over 5 min ~1e-4
+    of it)."""
+    import numpy as np
+
+    from inspro import _programs, local_level
+    from inspro.earth import WGS84
+
+    errors = local_level.INSErrors(accel_bias=np.array([1e-4, 0.0, 0.0]))
+    t = np.linspace(0.0, 300.0, 41)  # a shape no other test uses
+
+    def north(grid):
+        return np.asarray(local_level.propagate(errors, grid, 0.7).position[..., 0])
+
+    ref = north(t)
+    _programs.keep_in(tmp_path / "programs")
+    try:
+        kept = north(t)  # traced, exported, written
+        assert list((tmp_path / "programs").glob("local-level-propagate-*.jaxexport"))
+        _programs._LOADED.clear()  # as a new process
+        with _traced() as traced:
+            again = north(t)
+        longer = north(np.linspace(0.0, 300.0, 43))
+    finally:
+        _programs.keep_in(None)
+        _programs._LOADED.clear()
+    assert set(traced) <= {"call_exported"}, traced
+    assert np.allclose(kept, ref, rtol=1e-12, atol=1e-12)
+    assert np.allclose(again, ref, rtol=1e-12, atol=1e-12)
+    assert longer.shape == (43,) and np.isclose(longer[-1], ref[-1], rtol=1e-12)
+    w = float(WGS84.schuler_frequency)
+    assert np.allclose(ref, 1e-4 * (1 - np.cos(w * t)) / w**2, rtol=1e-3, atol=1e-9)
+
+
 def test_given_numbers_a_closed_form_and_a_quantile_compile_one_program_each():
     """Op by op, JAX traces and compiles every small operation for every new shape in every
     process (~60 programs for one closed form); given numbers, the closed forms run as one
     program and the radial quantile pads and cuts in NumPy around its own. Shapes no other
     test uses, so that nothing is cached before."""
-    import jax
     import numpy as np
 
     from inspro import schuler
     from inspro._uncertainty import radial_quantile
     from inspro.earth import WGS84
 
-    traced: list[str] = []
-
-    def listen(event, _seconds, fun_name=None, **_kw):
-        if event.endswith("jaxpr_trace_duration"):
-            traced.append(str(fun_name))
-
-    jax.monitoring.register_event_duration_secs_listener(listen)
-    try:
+    with _traced() as traced:
         t = np.linspace(0.0, 5200.0, 53)
         s = schuler.closed_form(schuler.ChannelErrors(eps_a=np.full(3, 1e-4)), t, 0.7)
         closed = list(traced)
@@ -155,8 +194,6 @@ def test_given_numbers_a_closed_form_and_a_quantile_compile_one_program_each():
         cov = np.zeros((7, 53, 2, 2))
         cov[..., 0, 0], cov[..., 1, 1] = 4.0, 1.0
         r = radial_quantile(cov, 0.5)
-    finally:
-        jax.monitoring.unregister_event_duration_listener(listen)
     assert closed == ["_closed_form_core"], closed
     assert set(traced) <= {"_radial_quantile"}, traced
     assert s.position.shape == (3, 53) and r.shape == (7, 53)

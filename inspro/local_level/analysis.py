@@ -4,6 +4,7 @@ the table behind ``inspro drift --model local-level``."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import jax
@@ -119,10 +120,14 @@ def to_ins_errors(errors: schuler.ChannelErrors) -> INSErrors:
     psi0 -> phi_E, eps_a -> nabla_N, eps_g -> -eps_E, eps_gz -> -eps_D, v0 -> dv_N,
     psi_z0 -> phi_D."""
 
-    def f(x):
-        return jnp.asarray(x, DTYPE)
+    # given numbers, in NumPy (each operation in JAX would compile a program of its own)
+    known = all(_checks.concrete(v) is not None for v in jax.tree.leaves(errors))
+    xp = np if known else jnp
 
-    z = jnp.zeros_like(
+    def f(x):
+        return xp.asarray(x, DTYPE)
+
+    z = xp.zeros_like(
         f(errors.psi0)
         + f(errors.eps_a)
         + f(errors.eps_g)
@@ -131,11 +136,11 @@ def to_ins_errors(errors: schuler.ChannelErrors) -> INSErrors:
         + f(errors.psi_z0)
     )
     return INSErrors(
-        gyro_bias=jnp.stack([z, z - f(errors.eps_g), z - f(errors.eps_gz)], -1),
-        accel_bias=jnp.stack([z + f(errors.eps_a), z, z], -1),
-        attitude0=jnp.stack([z, z + f(errors.psi0), z + f(errors.psi_z0)], -1),
-        velocity0=jnp.stack([z + f(errors.v0), z, z], -1),
-        position0=jnp.stack([z, z, z], -1),
+        gyro_bias=xp.stack([z, z - f(errors.eps_g), z - f(errors.eps_gz)], -1),
+        accel_bias=xp.stack([z + f(errors.eps_a), z, z], -1),
+        attitude0=xp.stack([z, z + f(errors.psi0), z + f(errors.psi_z0)], -1),
+        velocity0=xp.stack([z + f(errors.v0), z, z], -1),
+        position0=xp.stack([z, z, z], -1),
         baro_bias=z,
     )
 
@@ -194,6 +199,14 @@ def compare_models(
 # --- growth class and the table behind `inspro drift --model local-level` --------------------
 
 
+@functools.partial(jax.jit, static_argnames="vertical")
+def _growth_system(errors, env, earth, tau, vertical: Vertical):
+    """(the augmented matrix (1, N, N), the scaled initial state (1, N)) of a stationary
+    environment: one program (op by op each step compiled its own)."""
+    m = augmented(env, earth, vertical, tau)
+    return m, initial_state(errors, {k: v[0] for k, v in env.items()}, earth, vertical, ())
+
+
 def growth(
     errors: INSErrors | str, latitude, *, vertical: Vertical = "none", earth: Earth = WGS84
 ) -> _growth.Growth:
@@ -218,10 +231,7 @@ def growth(
         errors = to_ins_errors(schuler.ChannelErrors(**{errors: 1.0}))
     args = prepare(errors, 1.0, latitude, vertical, (0.0, 0.0, 0.0), earth, 100.0)
     errs, _tp, env, _eo, earth64, tau, _static = args
-    m = np.asarray(augmented(env, earth64, vertical, tau)[0])
-    z0 = np.asarray(initial_state(errs, {k: v[0] for k, v in env.items()}, earth64, vertical, ()))[
-        0
-    ]
+    m, z0 = (np.asarray(x)[0] for x in _growth_system(errs, env, earth64, tau, vertical))
     results = []
     for axis in (0, 1):
         c = np.zeros(m.shape[0])

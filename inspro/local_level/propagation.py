@@ -4,6 +4,7 @@ autodiff sensitivities to the sources, latitude and heading."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import Literal
 
@@ -11,7 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import _checks, _linear
+from .. import _checks, _linear, _programs
 from .._config import DTYPE, ensure_x64
 from ..earth import WGS84, Earth
 from .dynamics import (
@@ -151,6 +152,16 @@ def _core(errors, tparams, env_steps, env_out, earth, tau, static: _Static):
 _core_jit = jax.jit(_core, static_argnames="static")
 
 
+def _core_fields(errors, tparams, env_steps, env_out, earth, tau, static: _Static) -> tuple:
+    """:func:`_core`'s :class:`NavErrors` as the tuple of its fields (what a kept program,
+    :mod:`inspro._programs`, can return)."""
+    nav = _core(errors, tparams, env_steps, env_out, earth, tau, static)
+    return tuple(getattr(nav, f.name) for f in dataclasses.fields(nav))
+
+
+_core_fields_jit = jax.jit(_core_fields, static_argnames="static")
+
+
 def prepare(errors, t, trajectory_or_latitude, vertical, attitude, earth, baro_time_constant):
     """Boundary checks and the arguments of the pure propagation (errors, time parameters,
     environments, Earth, tau, static choices)."""
@@ -183,24 +194,24 @@ def prepare(errors, t, trajectory_or_latitude, vertical, attitude, earth, baro_t
     t_np = _checks.check_time_grid(t)
     if isinstance(trajectory_or_latitude, Motion) and t_np is not None:
         trajectory_or_latitude.sample(np.atleast_1d(t_np)[-1:], earth)  # range check
-    att = jnp.asarray(attitude, DTYPE)
+    att_c = _checks.concrete(attitude)  # given numbers: NumPy (no conversion to compile)
+    att = jnp.asarray(attitude, DTYPE) if att_c is None else att_c.astype(np.float64)
     if att.shape != (3,):
         raise ValueError(f"attitude must be (roll, pitch, heading) [rad], got shape {att.shape}")
-    earth64 = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), earth)
+    earth64 = _linear.as_f64(earth)
     env_steps, env_out, constant = env_arrays(trajectory_or_latitude, t_np, att, earth)
     grid, tparams = _linear.grid_for(t_np, np.shape(t))
     if t_np is None or not constant:  # traced times or time-varying dynamics: per interval
         grid = _linear.Grid(False, grid.n, 0, grid.scalar)
         tparams = (jnp.reshape(jnp.asarray(t, DTYPE), (grid.n,)),)
     static = _Static(vertical, grid, constant, force_inputs_of(errors))
-    errors = jax.tree.map(lambda x: jnp.asarray(x, DTYPE), errors)
     return (
-        errors,
+        _linear.as_f64(errors),
         tparams,
         env_steps,
         env_out,
         earth64,
-        jnp.asarray(baro_time_constant, DTYPE),
+        np.asarray(baro_time_constant, np.float64),
         static,
     )
 
@@ -251,7 +262,12 @@ def propagate(
             lat0, att0 = trajectory_or_latitude, attitude
         errors = align(errors, lat0, attitude=att0, earth=earth)
     args = prepare(errors, t, trajectory_or_latitude, vertical, attitude, earth, baro_time_constant)
-    return _core_jit(*args[:-1], static=args[-1])
+    *arrays, static = args
+    fields = _programs.call(  # the CLI keeps the traced program (a repeat command skips it)
+        "local-level-propagate", functools.partial(_core_fields, static=static), repr(static),
+        tuple(arrays), lambda: _core_fields_jit(*arrays, static=static),
+    )  # fmt: skip
+    return NavErrors(*fields)
 
 
 def align(

@@ -11,7 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import _checks
+from .. import _checks, _linear
 from .._config import DTYPE
 from ..earth import WGS84, Earth
 from .dynamics import dcm, rates
@@ -351,10 +351,19 @@ def env_arrays(trajectory_or_latitude, t_np, attitude, earth):
         return env_steps, env_out, False
     lat = trajectory_or_latitude
     _checks.check_latitude(lat)
+    env = _stationary_jit(*_linear.as_f64((lat, attitude, earth)))
+    return env, env, True
+
+
+def _stationary(lat, attitude, earth):
     env = stationary_env(lat, attitude)
     g = jnp.asarray(earth.gravity_at(jnp.asarray(lat, DTYPE)), DTYPE)  # f = -g at rest
     env["force"] = jnp.stack([0.0 * g, 0.0 * g, -g])[None]
-    return env, env, True
+    return env
+
+
+# one program (op by op, each step compiled its own in every process)
+_stationary_jit = jax.jit(_stationary)
 
 
 #: The most samples a built trajectory may hold (each ~0.2 kB: 4 GB at the limit).
