@@ -259,8 +259,9 @@ class Legs(Motion):
 
     @property
     def span(self) -> float:  # type: ignore[override]
-        """The total duration [s] as a number (the motion must be concrete)."""
-        return float(self.total_duration)
+        """The total duration [s] as a number (the motion must be concrete; summed in NumPy,
+        which compiles nothing)."""
+        return float(np.sum(np.asarray(self.duration)))
 
     def sample(self, t, earth: Earth = WGS84) -> dict:
         """NumPy latitude, altitude, velocity, attitude and specific force at ``t`` [s]
