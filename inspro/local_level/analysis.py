@@ -118,7 +118,7 @@ class ModelComparison:
 def to_ins_errors(errors: schuler.ChannelErrors) -> INSErrors:
     """The 3D sources equivalent to single-channel ones (level vehicle heading north):
     psi0 -> phi_E, eps_a -> nabla_N, eps_g -> -eps_E, eps_gz -> -eps_D, v0 -> dv_N,
-    psi_z0 -> phi_D."""
+    psi_z0 -> phi_D. Float64 NumPy arrays for given numbers, JAX arrays for traced ones."""
 
     # given numbers, in NumPy (each operation in JAX would compile a program of its own)
     known = all(_checks.concrete(v) is not None for v in jax.tree.leaves(errors))
