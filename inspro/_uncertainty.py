@@ -7,6 +7,7 @@ other for them."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import jax
@@ -14,6 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
+from . import _programs
 from ._config import DTYPE
 
 __all__ = ["RADIAL_STATISTICS", "InitialUncertainty", "radial_quantile", "statistic_name"]
@@ -94,10 +96,14 @@ def radial_quantile(cov2, p: float, n_theta: int = 32, iters: int = 12):
     flat = cov2.reshape(-1, 2, 2)
     size = max(64, 1 << max(flat.shape[0] - 1, 0).bit_length())
     flat = xp.concatenate([flat, xp.zeros((size - flat.shape[0], 2, 2), DTYPE)])
-    r = _radial_jit(flat, np.float64(p), n_theta, iters)
-    if xp is np:
-        return jnp.asarray(np.asarray(r)[: math.prod(batch)].reshape(batch), DTYPE)
-    return r[: math.prod(batch)].reshape(batch)
+    if xp is jnp:
+        return _radial_jit(flat, np.float64(p), n_theta, iters)[: math.prod(batch)].reshape(batch)
+    args = (flat, np.float64(p))
+    r = _programs.call(  # the CLI keeps the traced program (a repeat command skips it)
+        "radial-quantile", functools.partial(_radial_quantile, n_theta=n_theta, iters=iters),
+        f"{n_theta} {iters}", args, lambda: _radial_jit(*args, n_theta, iters),
+    )  # fmt: skip
+    return jnp.asarray(np.asarray(r)[: math.prod(batch)].reshape(batch), DTYPE)
 
 
 def _radial_quantile(cov2, p, n_theta: int, iters: int):

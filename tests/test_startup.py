@@ -56,8 +56,9 @@ def test_the_command_caches_its_compilations_where_told(tmp_path):
 
 def test_a_kept_traced_program_gives_the_runs_own_numbers(tmp_path):
     """The command keeps its largest traced programs (inspro._programs, jax.export) beside
-    its compilation cache; a kept program, read back by a later process or called again,
-    gives the numbers of the run's own jit; a file that cannot be read is traced again."""
+    its compilation cache (the run's and the radial quantile's among them); a kept program,
+    read back by a later process or called again, gives the numbers of the run's own jit
+    (R95 through the kept quantile); a file that cannot be read is traced again."""
     import numpy as np
 
     from inspro import _programs, aided
@@ -70,6 +71,7 @@ def test_a_kept_traced_program_gives_the_runs_own_numbers(tmp_path):
     try:
         runs = [mission.run()]  # traced, exported, written, called
         (kept,) = (tmp_path / "programs").glob("run-*.jaxexport")
+        assert list((tmp_path / "programs").glob("radial-quantile-*.jaxexport"))  # CEP, R95
         _programs._LOADED.clear()
         runs.append(mission.run())  # read back from the file, as a new process does
         kept.write_bytes(b"not a program")
