@@ -177,6 +177,51 @@ def test_the_local_level_propagation_is_kept_and_read_back_traces_nothing(tmp_pa
     assert np.allclose(ref, 1e-4 * (1 - np.cos(w * t)) / w**2, rtol=1e-3, atol=1e-9)
 
 
+def test_the_covariance_engines_programs_are_kept_and_read_back_trace_nothing(tmp_path):
+    """The covariance analyses' engine programs (the constant groups' responses and their
+    outer products, each noisy group's recursion) are kept like the run: read back, none of
+    them is traced again and the numbers are their own jit's; the east gyro's angle random
+    walk N gives the single channel's closed form R^2 N^2 (3t/2 - 2 sin(w t)/w +
+    sin(2 w t)/(4 w)) (1e-6)."""
+    import numpy as np
+
+    from inspro import _programs, covariance, units
+    from inspro.earth import WGS84
+    from inspro.sensors import IMUSpec, SensorSpec
+
+    n, b = 0.002 * units.DEG_PER_SQRT_HOUR, 0.01 * units.DEG_PER_HOUR
+    imu = IMUSpec(
+        gyro=SensorSpec(random_walk=np.array([0.0, n, 0.0]), bias=np.array([0.0, b, 0.0]))
+    )
+    t = np.linspace(0.0, 7200.0, 37)  # a shape no other test uses
+
+    def run():
+        c = covariance.covariance(imu, t, 0.7, model="single-channel")
+        return {g: np.asarray(p[:, 0, 0]) for g, p in c.contributions.items()}
+
+    ref = run()
+    _programs.keep_in(tmp_path / "programs")
+    try:
+        kept = run()
+        names = {p.name.rsplit("-", 1)[0] for p in (tmp_path / "programs").iterdir()}
+        _programs._LOADED.clear()  # as a new process
+        with _traced() as traced:
+            again = run()
+    finally:
+        _programs.keep_in(None)
+        _programs._LOADED.clear()
+    assert {"responses", "outer", "noisy-group"} <= names, names
+    assert not {"propagate_outputs", "_outer", "_noisy_group"} & set(traced), traced
+    for got in (kept, again):
+        assert got.keys() == ref.keys()
+        for g in ref:
+            assert np.allclose(got[g], ref[g], rtol=1e-12, atol=1e-300), g
+    r, w = WGS84.radius, WGS84.schuler_frequency
+    law = r**2 * n**2 * (1.5 * t - 2 * np.sin(w * t) / w + np.sin(2 * w * t) / (4 * w))
+    arw = next(v for g, v in ref.items() if "random walk" in g)
+    assert np.max(np.abs(arw - law)) < 1e-6 * np.max(law)
+
+
 def test_given_numbers_a_closed_form_and_a_quantile_compile_one_program_each():
     """Op by op, JAX traces and compiles every small operation for every new shape in every
     process (~60 programs for one closed form); given numbers, the closed forms run as one

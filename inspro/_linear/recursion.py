@@ -15,13 +15,16 @@ that group's covariance; the groups' covariances add to the total (the error bud
 
 from __future__ import annotations
 
+import functools
 import math
+from typing import Any
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
+from .. import _programs
 from .._config import DTYPE
 from .propagation import Grid, grid_for, interval_lengths, powers, propagate_outputs
 from .system import LinearSystem
@@ -84,7 +87,12 @@ def noisy_group_covariance(fs, p0, qc, tparams, inv_d, grid: Grid, n_out: int, k
     """One noisy source group in scaled coordinates: F, P0, Q_c (N, N), the grid's parameters,
     1/d of the outputs (o,) and the Van Loan doublings of the first and later steps ->
     (T, o, o) output covariance [SI] (jitted)."""
-    return _noisy_jit(fs, p0, qc, tparams, inv_d, grid=grid, n_out=n_out, k0=k0, k1=k1)
+    args = (fs, p0, qc, tparams, inv_d)
+    static: dict[str, Any] = dict(grid=grid, n_out=n_out, k0=k0, k1=k1)
+    return _programs.call(  # the CLI keeps the traced program (a repeat command skips it)
+        "noisy-group", functools.partial(_noisy_group, **static), repr(static), args,
+        lambda: _noisy_jit(*args, **static),
+    )  # fmt: skip
 
 
 def _outer(y, inv_d, spans):
@@ -106,8 +114,14 @@ _responses_jit = jax.jit(propagate_outputs, static_argnames=("grid", "n_out"))
 
 
 def responses(m, z0, tparams, grid: Grid, n_out: int):
-    """Jitted :func:`~.propagation.propagate_outputs`: (T, b, n_out) responses to z0 (b, N)."""
-    return _responses_jit(m, z0, tparams, grid=grid, n_out=n_out)
+    """Jitted :func:`~.propagation.propagate_outputs`: (T, b, n_out) responses to z0 (b, N)
+    (kept by the CLI, :mod:`inspro._programs`)."""
+    args = (m, z0, tparams)
+    static: dict[str, Any] = dict(grid=grid, n_out=n_out)
+    return _programs.call(
+        "responses", functools.partial(propagate_outputs, **static), repr(static), args,
+        lambda: _responses_jit(*args, **static),
+    )  # fmt: skip
 
 
 def constant_group_covariances(fs, p0s, tparams, grid: Grid, inv_d):
@@ -126,7 +140,11 @@ def constant_group_covariances(fs, p0s, tparams, grid: Grid, inv_d):
     n_out = int(inv_d.shape[0])
     # float64 NumPy with its dtype: a transfer (without it JAX compiles a `stage` program)
     y = responses(jnp.asarray(fs, DTYPE), jnp.asarray(np.array(cols), DTYPE), tparams, grid, n_out)
-    return _outer_jit(y, inv_d, spans=tuple(spans))
+    static = dict(spans=tuple(spans))
+    return _programs.call(
+        "outer", functools.partial(_outer, **static), repr(static), (y, inv_d),
+        lambda: _outer_jit(y, inv_d, **static),
+    )  # fmt: skip
 
 
 def source_covariances(system: LinearSystem, t: np.ndarray) -> dict[str, np.ndarray]:
