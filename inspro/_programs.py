@@ -23,7 +23,7 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-__all__ = ["call", "keep_in"]
+__all__ = ["call", "call_jitted", "keep_in"]
 
 _FOLDER: Path | None = None
 _LOADED: dict = {}
@@ -65,6 +65,15 @@ def call(name: str, fn: Callable, static: str, args: tuple, fallback: Callable):
         )
         return fallback()
     return program.call(*leaves)
+
+
+def call_jitted(name: str, fn: Callable, jitted: Callable, args: tuple, **static):
+    """:func:`call` of ``fn(*args, **static)``, whose jit ``jitted`` takes ``static`` as
+    its static keyword arguments: keyed by their repr (integers, tuples and NamedTuples,
+    spelt exactly), ``jitted(*args, **static)`` when not kept."""
+    return call(
+        name, functools.partial(fn, **static), repr(static), args, lambda: jitted(*args, **static)
+    )
 
 
 def _kept(name: str, fn: Callable, static: str, args: tuple):

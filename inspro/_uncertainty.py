@@ -7,7 +7,6 @@ other for them."""
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 
 import jax
@@ -96,13 +95,11 @@ def radial_quantile(cov2, p: float, n_theta: int = 32, iters: int = 12):
     flat = cov2.reshape(-1, 2, 2)
     size = max(64, 1 << max(flat.shape[0] - 1, 0).bit_length())
     flat = xp.concatenate([flat, xp.zeros((size - flat.shape[0], 2, 2), DTYPE)])
+    args, static = (flat, np.float64(p)), dict(n_theta=n_theta, iters=iters)
     if xp is jnp:
-        return _radial_jit(flat, np.float64(p), n_theta, iters)[: math.prod(batch)].reshape(batch)
-    args = (flat, np.float64(p))
-    r = _programs.call(  # the CLI keeps the traced program (a repeat command skips it)
-        "radial-quantile", functools.partial(_radial_quantile, n_theta=n_theta, iters=iters),
-        f"{n_theta} {iters}", args, lambda: _radial_jit(*args, n_theta, iters),
-    )  # fmt: skip
+        return _radial_jit(*args, **static)[: math.prod(batch)].reshape(batch)
+    # the CLI keeps the traced program (a repeat command skips tracing it)
+    r = _programs.call_jitted("radial-quantile", _radial_quantile, _radial_jit, args, **static)
     return jnp.asarray(np.asarray(r)[: math.prod(batch)].reshape(batch), DTYPE)
 
 
@@ -128,4 +125,4 @@ def _radial_quantile(cov2, p, n_theta: int, iters: int):
     return jnp.where(zero, 0.0, r)
 
 
-_radial_jit = jax.jit(_radial_quantile, static_argnums=(2, 3))
+_radial_jit = jax.jit(_radial_quantile, static_argnames=("n_theta", "iters"))

@@ -15,9 +15,7 @@ that group's covariance; the groups' covariances add to the total (the error bud
 
 from __future__ import annotations
 
-import functools
 import math
-from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -87,11 +85,9 @@ def noisy_group_covariance(fs, p0, qc, tparams, inv_d, grid: Grid, n_out: int, k
     """One noisy source group in scaled coordinates: F, P0, Q_c (N, N), the grid's parameters,
     1/d of the outputs (o,) and the Van Loan doublings of the first and later steps ->
     (T, o, o) output covariance [SI] (jitted)."""
-    args = (fs, p0, qc, tparams, inv_d)
-    static: dict[str, Any] = dict(grid=grid, n_out=n_out, k0=k0, k1=k1)
-    return _programs.call(  # the CLI keeps the traced program (a repeat command skips it)
-        "noisy-group", functools.partial(_noisy_group, **static), repr(static), args,
-        lambda: _noisy_jit(*args, **static),
+    return _programs.call_jitted(  # the CLI keeps it (a repeat command skips tracing it)
+        "noisy-group", _noisy_group, _noisy_jit, (fs, p0, qc, tparams, inv_d),
+        grid=grid, n_out=n_out, k0=k0, k1=k1,
     )  # fmt: skip
 
 
@@ -116,12 +112,9 @@ _responses_jit = jax.jit(propagate_outputs, static_argnames=("grid", "n_out"))
 def responses(m, z0, tparams, grid: Grid, n_out: int):
     """Jitted :func:`~.propagation.propagate_outputs`: (T, b, n_out) responses to z0 (b, N)
     (kept by the CLI, :mod:`inspro._programs`)."""
-    args = (m, z0, tparams)
-    static: dict[str, Any] = dict(grid=grid, n_out=n_out)
-    return _programs.call(
-        "responses", functools.partial(propagate_outputs, **static), repr(static), args,
-        lambda: _responses_jit(*args, **static),
-    )  # fmt: skip
+    return _programs.call_jitted(
+        "responses", propagate_outputs, _responses_jit, (m, z0, tparams), grid=grid, n_out=n_out
+    )
 
 
 def constant_group_covariances(fs, p0s, tparams, grid: Grid, inv_d):
@@ -140,11 +133,7 @@ def constant_group_covariances(fs, p0s, tparams, grid: Grid, inv_d):
     n_out = int(inv_d.shape[0])
     # float64 NumPy with its dtype: a transfer (without it JAX compiles a `stage` program)
     y = responses(jnp.asarray(fs, DTYPE), jnp.asarray(np.array(cols), DTYPE), tparams, grid, n_out)
-    static = dict(spans=tuple(spans))
-    return _programs.call(
-        "outer", functools.partial(_outer, **static), repr(static), (y, inv_d),
-        lambda: _outer_jit(y, inv_d, **static),
-    )  # fmt: skip
+    return _programs.call_jitted("outer", _outer, _outer_jit, (y, inv_d), spans=tuple(spans))
 
 
 def source_covariances(system: LinearSystem, t: np.ndarray) -> dict[str, np.ndarray]:

@@ -4,7 +4,6 @@ autodiff sensitivities to the sources, latitude and heading."""
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 from typing import Literal
 
@@ -263,10 +262,9 @@ def propagate(
         errors = align(errors, lat0, attitude=att0, earth=earth)
     args = prepare(errors, t, trajectory_or_latitude, vertical, attitude, earth, baro_time_constant)
     *arrays, static = args
-    fields = _programs.call(  # the CLI keeps the traced program (a repeat command skips it)
-        "local-level-propagate", functools.partial(_core_fields, static=static), repr(static),
-        tuple(arrays), lambda: _core_fields_jit(*arrays, static=static),
-    )  # fmt: skip
+    fields = _programs.call_jitted(  # the CLI keeps it (a repeat command skips tracing it)
+        "local-level-propagate", _core_fields, _core_fields_jit, tuple(arrays), static=static
+    )
     return NavErrors(*fields)
 
 
