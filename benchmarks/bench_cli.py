@@ -69,7 +69,7 @@ def compare(base: str, rounds: int) -> None:
             ["git", "-C", str(ROOT), "archive", base, "inspro"], check=True, capture_output=True
         ).stdout
         subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
-        commands = [(argv, target) for argv, target in COMMANDS]
+        commands = list(COMMANDS)
         commands.append((_car_mission(Path(d)), 2.0))
         print(f"second runs, {rounds} rounds alternately: base {base} / this tree")
         for i, (argv, target) in enumerate(commands):

@@ -41,6 +41,20 @@ def _traced():
         jax.monitoring.unregister_event_duration_listener(listen)
 
 
+@contextlib.contextmanager
+def _keeping(folder):
+    """Traced programs kept in ``folder`` inside the block (inspro._programs), as the CLI
+    keeps them; none kept, and none held in memory, after it."""
+    from inspro import _programs
+
+    _programs.keep_in(folder)
+    try:
+        yield
+    finally:
+        _programs.keep_in(None)
+        _programs._LOADED.clear()
+
+
 def test_the_command_caches_its_compilations_where_told(tmp_path):
     cache = tmp_path / "cache"
     out = _run(tmp_path, INSPRO_CACHE_DIR=str(cache))
@@ -67,8 +81,7 @@ def test_a_kept_traced_program_gives_the_runs_own_numbers(tmp_path):
         Path(__file__).parent.parent / "examples" / "tactical-60s-aided.toml"
     )
     ref = mission.run()
-    _programs.keep_in(tmp_path / "programs")
-    try:
+    with _keeping(tmp_path / "programs"):
         runs = [mission.run()]  # traced, exported, written, called
         (kept,) = (tmp_path / "programs").glob("run-*.jaxexport")
         assert list((tmp_path / "programs").glob("radial-quantile-*.jaxexport"))  # CEP, R95
@@ -78,9 +91,6 @@ def test_a_kept_traced_program_gives_the_runs_own_numbers(tmp_path):
         _programs._LOADED.clear()
         runs.append(mission.run())  # traced again and rewritten
         assert kept.stat().st_size > 1000
-    finally:
-        _programs.keep_in(None)
-        _programs._LOADED.clear()
     for run in runs:
         assert np.allclose(run.r95, ref.r95, rtol=1e-12, atol=0.0)
         for g, c in ref.contributions.items():
@@ -121,17 +131,13 @@ def test_the_budgets_kept_cost_derivative_gives_its_own_numbers_and_traces_nothi
         return all(abs(x - y) <= 1e-9 * abs(y) for x, y in zip(a, b, strict=True))
 
     ref = derivative(1.0)
-    _programs.keep_in(tmp_path / "programs")
-    try:
+    with _keeping(tmp_path / "programs"):
         kept = derivative(1.0)  # traced, exported, written
         assert list((tmp_path / "programs").glob("budget-cost-derivative-*.jaxexport"))
         _programs._LOADED.clear()  # as a new process
         with _traced() as traced:
             again = derivative(1.0)
         faster = derivative(1.5)
-    finally:
-        _programs.keep_in(None)
-        _programs._LOADED.clear()
     assert set(traced) <= {"call_exported"}, traced  # the kept programs only, no model
     assert close(kept, ref) and close(again, ref), (kept, again, ref)
     alone = derivative(1.5)  # the faster Earth's own numbers, by its own jit
@@ -158,21 +164,19 @@ def test_the_local_level_propagation_is_kept_and_read_back_traces_nothing(tmp_pa
         return np.asarray(local_level.propagate(errors, grid, 0.7).position[..., 0])
 
     ref = north(t)
-    _programs.keep_in(tmp_path / "programs")
-    try:
+    with _keeping(tmp_path / "programs"):
         kept = north(t)  # traced, exported, written
         assert list((tmp_path / "programs").glob("local-level-propagate-*.jaxexport"))
         _programs._LOADED.clear()  # as a new process
         with _traced() as traced:
             again = north(t)
         longer = north(np.linspace(0.0, 300.0, 43))
-    finally:
-        _programs.keep_in(None)
-        _programs._LOADED.clear()
+        files = list((tmp_path / "programs").glob("local-level-propagate-*.jaxexport"))
     assert set(traced) <= {"call_exported"}, traced
     assert np.allclose(kept, ref, rtol=1e-12, atol=1e-12)
     assert np.allclose(again, ref, rtol=1e-12, atol=1e-12)
     assert longer.shape == (43,) and np.isclose(longer[-1], ref[-1], rtol=1e-12)
+    assert len(files) == 2  # the longer grid's own program beside the first
     w = float(WGS84.schuler_frequency)
     assert np.allclose(ref, 1e-4 * (1 - np.cos(w * t)) / w**2, rtol=1e-3, atol=1e-9)
 
@@ -200,16 +204,12 @@ def test_the_covariance_engines_programs_are_kept_and_read_back_trace_nothing(tm
         return {g: np.asarray(p[:, 0, 0]) for g, p in c.contributions.items()}
 
     ref = run()
-    _programs.keep_in(tmp_path / "programs")
-    try:
+    with _keeping(tmp_path / "programs"):
         kept = run()
         names = {p.name.rsplit("-", 1)[0] for p in (tmp_path / "programs").iterdir()}
         _programs._LOADED.clear()  # as a new process
         with _traced() as traced:
             again = run()
-    finally:
-        _programs.keep_in(None)
-        _programs._LOADED.clear()
     assert {"responses", "outer", "noisy-group"} <= names, names
     assert not {"propagate_outputs", "_outer", "_noisy_group"} & set(traced), traced
     for got in (kept, again):
