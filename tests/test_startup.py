@@ -4,6 +4,7 @@ answers do not depend on it; the traced programs kept beside it (jax.export) giv
 own numbers. (Start-up times are benchmarks/bench_cli.py's, not a test's.)"""
 
 import contextlib
+import json
 import os
 import subprocess
 import sys
@@ -15,6 +16,7 @@ ARGV = ["drift", "--duration", "1h", "--step", "60s", "--json"]
 
 def _run(tmp_path, argv=ARGV, **env):
     base = {k: v for k, v in os.environ.items() if not k.startswith(("JAX_", "INSPRO_", "XDG_"))}
+    base.pop("PYTHONUNBUFFERED", None)  # stdout buffered, as a user's pipe is
     base["XDG_CACHE_HOME"] = str(tmp_path / "xdg")
     proc = subprocess.run(
         [str(INSPRO), *argv], env=base | env, capture_output=True, text=True, timeout=300
@@ -63,6 +65,9 @@ def test_the_command_caches_its_compilations_where_told(tmp_path):
     again = _run(tmp_path, INSPRO_CACHE_DIR=str(cache))
     off = _run(tmp_path, INSPRO_CACHE_DIR="")
     assert out == again == off  # the cache changes the time, not the answer
+    # the whole answer came through the pipe (the process ends without the interpreter's
+    # teardown, its output flushed first: inspro.cli._end)
+    assert json.loads(out)["total"] and out.endswith("}\n")
     assert not (tmp_path / "xdg").exists()
     _run(tmp_path)  # by default: the user's cache directory
     assert any((tmp_path / "xdg" / "inspro" / "jax").iterdir())

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from typing import NoReturn
 
 from . import aided, allan, budget, design, drift, stochastic, sweep, tune
 from .common import Parser, UsageError, version
@@ -48,10 +49,20 @@ def main(argv: list[str] | None = None) -> int:
     KeyboardInterrupt would land in whatever Python code runs at that instant (a garbage-
     collection callback of JAX ignores it and the run goes on), and tearing the interpreter
     down under JAX's and the solvers' native threads is what made one in three interrupted
-    runs end in a segmentation fault. Called from Python, it returns 130 instead."""
+    runs end in a segmentation fault. Called from Python, it returns 130 instead.
+
+    Run as the program it also ends the process as soon as the command is done, its output
+    flushed (:func:`_end`): what is left is the interpreter's teardown, which does nothing
+    a finished command needs and took 0.2-0.7 s of a 1-3 s run (JAX's backends and every
+    module loaded, freed one by one)."""
     if argv is None:
         _stop_on_interrupt("inspro")
         _use_compilation_cache()
+        _end(_main(None))
+    return _main(argv)
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     command = "?"
     try:
@@ -121,6 +132,22 @@ def _use_compilation_cache() -> None:
     from .. import _programs
 
     _programs.keep_in(os.path.join(where, "programs"))  # traced programs too (jax.export)
+
+
+def _end(status: int) -> NoReturn:
+    """End the process with ``status`` now, skipping the interpreter's teardown: the output
+    streams flushed and JAX's pending effects waited for first; every file the command
+    writes is complete before it returns (written whole, then renamed). A closed pipe on
+    stdout (``inspro ... | head``) loses nothing that was wanted."""
+    jax = sys.modules.get("jax")
+    if jax is not None:
+        jax.effects_barrier()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a reader that went away, or a closed stream
+            pass
+    os._exit(status)
 
 
 def _stop_on_interrupt(name: str) -> None:
