@@ -214,10 +214,11 @@ def run_steps(spec: Spec, xs, a, n_keep: int, remat: bool = False):
 
     if spec.constant:  # the same step every time: build it once
         fixed = steps_of((xs[0], xs[1], xs[2], xs[3][0]))
+        pre = _linear.step_products(fixed, tmap, spec.noisy)
 
         @maybe
         def body(c, mask):
-            c, k = _linear.advance(c, fixed._replace(mask=mask), tmap, spec.noisy)
+            c, k = _linear.advance(c, fixed._replace(mask=mask), tmap, spec.noisy, pre)
             return c, (_linear.report(c, n_keep), k)
 
         _, (outs, ks) = lax.scan(body, carry, xs[3])
@@ -255,14 +256,15 @@ def _scan_in_chunks(steps_of, xs, tmap, noisy, carry, n_keep: int, maybe):
     def chunk_body(c, inputs):
         x, ok = inputs
         built = jax.vmap(steps_of)(x)
+        pre = jax.vmap(lambda s: _linear.step_products(s, tmap, noisy))(built)
 
         def body(c, step):
-            s, keep = step
-            new, k = _linear.advance(c, s, tmap, noisy)
+            s, p, keep = step
+            new, k = _linear.advance(c, s, tmap, noisy, p)
             new = jax.tree.map(lambda n_, o_: jnp.where(keep, n_, o_), new, c)
             return new, (_linear.report(new, n_keep), k)
 
-        return lax.scan(body, c, (built, ok))
+        return lax.scan(body, c, (built, pre, ok))
 
     _, (outs, ks) = lax.scan(chunk_body, carry, (chunks, valid))
     outs = tuple(o.reshape(n * CHUNK, *o.shape[2:])[:steps] for o in outs)

@@ -22,12 +22,14 @@ here (``from ._linear import scan_uniform``), never a module's underscore names.
 """
 
 from .filtered import FilteredSteps as FilteredSteps
+from .filtered import StepProducts as StepProducts
 from .filtered import advance as advance
 from .filtered import initial as initial
 from .filtered import report as report
 from .filtered import restricted as restricted
 from .filtered import restricted_covariance as restricted_covariance
 from .filtered import restricted_map as restricted_map
+from .filtered import step_products as step_products
 from .propagation import Grid as Grid
 from .propagation import grid_for as grid_for
 from .propagation import grid_indices as grid_indices
@@ -61,6 +63,7 @@ __all__ = [
     "FilteredSteps",
     "Grid",
     "LinearSystem",
+    "StepProducts",
     "advance",
     "as_f64",
     "block_matrix",
@@ -92,5 +95,6 @@ __all__ = [
     "series_plan",
     "skew",
     "source_covariances",
+    "step_products",
     "van_loan",
 ]

@@ -115,7 +115,7 @@ def report(carry, n_keep: int):
     )
 
 
-def advance(carry, s: FilteredSteps, tmap, noisy: tuple[int, ...] | None = None):
+def advance(carry, s: FilteredSteps, tmap, noisy: tuple[int, ...] | None = None, pre=None):
     """One propagation and (masked) update of the truth + filter covariances; returns the
     new carry and the gain K (m, r) the filter used.
 
@@ -130,42 +130,94 @@ def advance(carry, s: FilteredSteps, tmap, noisy: tuple[int, ...] | None = None)
     Q, no update), so a derivative with respect to the filter's tuning carries none of it,
     and a step costs about a third of the dense (n + m)^3 products. ``noisy`` (static): the
     groups ``s.qd`` belongs to (None: every group, in order). ``s`` and ``tmap`` may be
-    per group (:func:`restricted`)."""
+    per group (:func:`restricted`). ``pre``: :func:`step_products` of ``s`` (what does not
+    depend on the carry: a scan builds it for many steps at once, outside the recursion);
+    None: formed here."""
     (pxx, pex, pee), pf = carry
     if pxx.shape[0] == 1 and (noisy is None or noisy):  # one group: plain matrix products
         one = s._replace(qd=s.qd[0], r=s.r[0])
-        ((pxx, pex, pee), pf), k = _advance((pxx[0], pex[0], pee[0]), pf, one, tmap)
+        if pre is not None:
+            pre = pre._replace(adds=tuple(a[0] for a in pre.adds))
+        ((pxx, pex, pee), pf), k = _advance((pxx[0], pex[0], pee[0]), pf, one, tmap, None, pre)
         return ((pxx[None], pex[None], pee[None]), pf), k
-    return _advance((pxx, pex, pee), pf, s, tmap, noisy)
+    return _advance((pxx, pex, pee), pf, s, tmap, noisy, pre)
 
 
-def _advance(blocks, pf, s, tmap, noisy=None):
-    pxx, pex, pee = blocks
-    phi, phi_f = s.phi, s.phi_f
-    c = tmap @ phi - phi_f @ tmap
-    u = c @ pxx + phi_f @ pex  # (G, m, n): the e rows of A P over the x columns
-    v = c @ _t(pex) + phi_f @ pee  # over the e columns
-    pxx = phi @ pxx @ _t(phi)
-    pex = u @ _t(phi)
-    pee = u @ _t(c) + v @ phi_f.T
+class StepProducts(NamedTuple):
+    """The products of one step that do not depend on the covariances (:func:`step_products`).
+
+    Attributes:
+        ce: [C | Phi_f], C = T Phi - Phi_f T: the e rows of the propagation (m, n + m), per
+            group where ``s`` is.
+        dh: H - H_f T (r, n): the measurement rows of the truth the filter leaves out, every
+            row (the step's mask applies in :func:`advance`).
+        adds: (Q, T Q, T Q T^T) of the noisy groups: what the process noise adds to the
+            blocks (xx, ex, ee); () when no group has any.
+    """
+
+    ce: jax.Array
+    dh: jax.Array
+    adds: tuple
+
+
+def step_products(s: FilteredSteps, tmap, noisy: tuple[int, ...] | None = None) -> StepProducts:
+    """What :func:`advance` multiplies on one step that depends on the step's matrices and
+    T alone, so that a scan forms it for a block of steps at once (vmapped: batched products
+    run at the machine's speed; in the recursion each costs microseconds however small)."""
+    c = tmap @ s.phi - s.phi_f @ tmap
+    adds: tuple = ()
     if noisy is None or noisy:
         tn = tmap if tmap.ndim == 2 or noisy is None else tmap[np.asarray(noisy, dtype=int)]
         tq = tn @ s.qd  # (G', m, n)
         adds = (s.qd, tq, tq @ _t(tn))
+    return StepProducts(_side_by_side(c, s.phi_f), s.h - s.h_f @ tmap, adds)
+
+
+def _joined(pxx, pex, pee):
+    """The covariance of y = [x; e] whole, [[xx, ex^T], [ex, ee]], from its blocks."""
+    return jnp.concatenate(
+        [jnp.concatenate([pxx, _t(pex)], -1), jnp.concatenate([pex, pee], -1)], -2
+    )
+
+
+def _side_by_side(a, b):
+    """[a | b] along the last axis, a batch axis of either broadcast to the other's."""
+    batch = jnp.broadcast_shapes(a.shape[:-2], b.shape[:-2])
+    a = jnp.broadcast_to(a, batch + a.shape[-2:])
+    b = jnp.broadcast_to(b, batch + b.shape[-2:])
+    return jnp.concatenate([a, b], -1)
+
+
+def _advance(blocks, pf, s, tmap, noisy=None, pre=None):
+    # Products that share an operand are one product of the blocks side by side ([C | Phi_f]
+    # on the whole covariance of y, and so on): fewer, larger matrix products (XLA:CPU
+    # spends microseconds on each, whatever its size); P_xx's own products stay apart, so
+    # that a derivative with respect to the filter carries none of it.
+    if pre is None:
+        pre = step_products(s, tmap, noisy)
+    pxx, pex, pee = blocks
+    phi, phi_f, ce = s.phi, s.phi_f, pre.ce
+    n = pxx.shape[-1]
+    uv = ce @ _joined(pxx, pex, pee)  # [u | v]: the e rows of A P
+    pxx = phi @ pxx @ _t(phi)
+    pex = uv[..., :n] @ _t(phi)
+    pee = uv @ _t(ce)
+    if pre.adds:
         if noisy is None:
-            pxx, pex, pee = (b + q for b, q in zip((pxx, pex, pee), adds, strict=True))
+            pxx, pex, pee = (b + q for b, q in zip((pxx, pex, pee), pre.adds, strict=True))
         else:
             at = np.asarray(noisy, dtype=int)
-            pxx, pex, pee = (b.at[at].add(q) for b, q in zip((pxx, pex, pee), adds, strict=True))
+            pxx, pex, pee = (
+                b.at[at].add(q) for b, q in zip((pxx, pex, pee), pre.adds, strict=True)
+            )
     pf = phi_f @ pf @ phi_f.T + s.qd_f
-    pf, k, h_f, _r = filter_update(pf, s.h_f, s.r_f, s.mask)  # k (m, r)
-    h = s.h * s.mask[:, None]
-    m_rows = -k @ (h - h_f @ tmap)  # (m, n)
-    n_rows = jnp.eye(pf.shape[0], dtype=pf.dtype) - k @ h_f  # (m, m)
+    pf, k, h_f, _r = filter_update(pf, s.h_f, s.r_f, s.mask)  # k (m, r), h_f masked
+    # [M | N] = [-K (H - H_f T) | I - K H_f] on the measured rows: the e rows of the update
+    kmn = k @ _side_by_side(pre.dh * s.mask[:, None], h_f)
+    mn = jnp.concatenate([-kmn[..., :n], jnp.eye(pf.shape[0], dtype=pf.dtype) - kmn[..., n:]], -1)
     rg = s.r * (s.mask[:, None] * s.mask[None, :])  # unmeasured rows carry no noise
-    pex_new = m_rows @ pxx + n_rows @ pex
-    pee = pex_new @ _t(m_rows) + (m_rows @ _t(pex) + n_rows @ pee) @ n_rows.T
-    pee = pee + k @ rg @ k.T
+    ew = mn @ _joined(pxx, pex, pee)  # [pex+ | w]: the e rows of B P
+    pee = ew @ _t(mn) + k @ rg @ k.T
     pxx = 0.5 * (pxx + _t(pxx))
     pee = 0.5 * (pee + _t(pee))
-    return ((pxx, pex_new, pee), pf), k
+    return ((pxx, ew[..., :n], pee), pf), k
