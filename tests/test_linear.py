@@ -83,6 +83,88 @@ def test_an_unmeasured_row_has_no_effect_on_the_filter_update():
     assert np.all(np.asarray(h_m)[1] == 0) and float(r_m[1, 1]) == 1.0
 
 
+def _spd(rng, n, scale=1.0):
+    a = rng.standard_normal((n, n))
+    return scale * (a @ a.T + np.eye(n))
+
+
+@pytest.mark.parametrize("restrict", [False, True])
+def test_one_filtered_step_on_its_blocks_is_the_dense_step_of_truth_and_error(restrict):
+    """advance (the blocks (xx, ex, ee), products side by side, the carry-free ones from
+    step_products) against one step of y = [x; e], e = T x - x^, written densely in NumPy
+    from its definition: y <- [[Phi, 0], [T Phi - Phi_f T, Phi_f]] y + [I; T] w, then
+    e <- e - K (H x + v - H_f x^) with x^ = T x - e and the filter's gain from its own
+    Riccati step on the measured rows (a masked row: no gain, no noise). Three source
+    groups (an initial error, a process noise, a measurement noise), each its own y."""
+    rng = np.random.default_rng(11)
+    n, m, rows = 5, 3, 2
+    phi = np.eye(n) + 0.1 * rng.standard_normal((n, n))
+    phi[3:, :3] = 0.0  # states 3 and 4 driven by 3 and 4 alone,
+    phi[4, :4] = 0.0  # and 4 by itself: each group's support below is exact
+    phi_f = np.eye(m) + 0.1 * rng.standard_normal((m, m))
+    tmap = rng.standard_normal((m, n))
+    h, h_f = rng.standard_normal((rows, n)), rng.standard_normal((rows, m))
+    r_f = np.diag([0.4, 0.9])
+    q_f, pf0 = _spd(rng, m, 0.1), _spd(rng, m)
+    mask = np.array([1.0, 0.0])
+    p0 = np.zeros((3, n, n))
+    p0[0] = _spd(rng, n)
+    q = np.zeros((1, n, n))
+    q[0, :4, :4] = _spd(rng, 4, 0.05)  # group 1's noise reaches states 0-3
+    r = np.zeros((3, rows, rows))
+    r[2] = np.diag([0.3, 0.7])
+    # the reference, dense
+    k = np.zeros((m, rows))
+    pf = phi_f @ pf0 @ phi_f.T + q_f
+    hm = h_f[:1]
+    k[:, :1] = pf @ hm.T @ np.linalg.inv(hm @ pf @ hm.T + r_f[:1, :1])
+    a = np.block([[phi, np.zeros((n, m))], [tmap @ phi - phi_f @ tmap, phi_f]])
+    b = np.block([[np.eye(n), np.zeros((n, m))], [-k @ (h - h_f @ tmap), np.eye(m) - k @ h_f]])
+    gw, gv = np.vstack([np.eye(n), tmap]), np.vstack([np.zeros((n, rows)), -k])
+    qs = [np.zeros((n, n)), q[0], np.zeros((n, n))]
+    ref = []
+    for g in range(3):
+        py0 = np.vstack([np.eye(n), tmap]) @ p0[g] @ np.vstack([np.eye(n), tmap]).T
+        py = b @ (a @ py0 @ a.T + gw @ qs[g] @ gw.T) @ b.T
+        ref.append(py + gv @ (r[g] * np.outer(mask, mask)) @ gv.T)
+    # the engine, on the blocks
+    step = _linear.FilteredSteps(
+        jnp.asarray(phi), jnp.asarray(q), jnp.asarray(phi_f), jnp.asarray(q_f), jnp.asarray(h),
+        jnp.asarray(h_f), jnp.asarray(r), jnp.asarray(r_f), jnp.asarray(mask),
+    )  # fmt: skip
+    p0s, tm = jnp.asarray(p0), jnp.asarray(tmap)
+    if restrict:  # each group on the states it reaches (padded with n)
+        support = ((0, 1, 2, 3, 4), (0, 1, 2, 3, n), (0, 1, 2, n, n))
+        step = _linear.restricted(step, support)
+        step = step._replace(qd=_linear.restricted_covariance(step.qd, support[1:2]))
+        tm = _linear.restricted_map(tm, support)
+        p0s = _linear.restricted_covariance(p0s, support)
+    carry = _linear.initial(p0s, jnp.asarray(pf0), tm)
+    runs = [
+        _linear.advance(carry, step, tm, (1,)),
+        _linear.advance(carry, step, tm, (1,), _linear.step_products(step, tm, (1,))),
+    ]
+    for ((pxx, pex, pee), pf_new), k_new in runs:
+        np.testing.assert_allclose(k_new, k, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(pf_new, _joseph(pf, hm, r_f[:1, :1], k[:, :1]), rtol=1e-12)
+        for g in range(3):
+            idx = support[g] if restrict else tuple(range(n))
+            own = [i for i in idx if i < n]
+            got = np.zeros((n + m, n + m))
+            kk = len(own)
+            got[np.ix_(own, own)] = np.asarray(pxx[g])[:kk, :kk]
+            got[np.ix_(range(n, n + m), own)] = np.asarray(pex[g])[:, :kk]
+            got[np.ix_(own, range(n, n + m))] = np.asarray(pex[g])[:, :kk].T
+            got[n:, n:] = pee[g]
+            scale = np.max(np.abs(ref[g]))
+            np.testing.assert_allclose(got, ref[g], rtol=0, atol=1e-12 * scale)
+
+
+def _joseph(p, h, r, k):
+    a = np.eye(p.shape[0]) - k @ h
+    return a @ p @ a.T + k @ r @ k.T
+
+
 def test_the_gauss_markov_rule_gives_its_steady_state_variance():
     """x' = -x / tau + w with q_c = gauss_markov_psd(sigma, tau): after many correlation
     times the variance (Van Loan, exact) is sigma^2, and the Allan-style short-term growth
