@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 import subprocess
 import sys
 
@@ -142,6 +143,23 @@ def test_entry_point_exit_code_and_no_traceback(tmp_path):
         == "inspro drift: error: --azimuth-drift: '1 m' has dimension length, expected angular rate"
     )
     assert not target.exists()
+
+
+def test_output_that_cannot_be_written_is_a_failure_and_a_reader_that_left_is_not(tmp_path):
+    """The program ends without the interpreter's teardown (inspro.cli._end), so its last
+    flush is its own: to a full disk it says so and fails; into a pipe whose reader has
+    gone (``| head``) it ends quietly with the command's status."""
+    argv = [sys.executable, "-m", "inspro.cli", "drift", *SMALL, "--json"]
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run(argv, stdout=full, stderr=subprocess.PIPE, text=True, env=env)
+    assert proc.returncode == 1
+    assert proc.stderr.count("\n") == 1 and "the output could not be written" in proc.stderr
+    gone = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    assert gone.stdout is not None and gone.stderr is not None
+    gone.stdout.close()  # the reader goes away before the output comes
+    err = gone.stderr.read()
+    assert gone.wait(timeout=120) == 0 and err == b""
 
 
 def test_help_lists_commands(capsys):

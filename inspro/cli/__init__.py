@@ -137,16 +137,23 @@ def _use_compilation_cache() -> None:
 def _end(status: int) -> NoReturn:
     """End the process with ``status`` now, skipping the interpreter's teardown: the output
     streams flushed and JAX's pending effects waited for first; every file the command
-    writes is complete before it returns (written whole, then renamed). A closed pipe on
-    stdout (``inspro ... | head``) loses nothing that was wanted."""
+    writes is complete before it returns (written whole, then renamed). A reader that went
+    away (``inspro ... | head``) is no failure; output that could not be written (a full
+    disk) is one line on stderr and status 1."""
     jax = sys.modules.get("jax")
     if jax is not None:
         jax.effects_barrier()
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (OSError, ValueError):  # a reader that went away, or a closed stream
-            pass
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:  # the reader took what it wanted
+        pass
+    except (OSError, ValueError) as err:
+        os.write(2, f"inspro: error: the output could not be written: {err}\n".encode())
+        status = status or 1
+    try:
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        pass
     os._exit(status)
 
 
