@@ -238,9 +238,9 @@ def _scan_in_chunks(steps_of, xs, tmap, noisy, carry, n_keep: int, maybe):
     the machine's speed), with the products of each that do not depend on the covariances
     (:func:`inspro._linear.step_products`), and the filter recursion scanned over them; the
     last chunk is padded with copies of the last step, which leave the carry as it is. The
-    same numbers as
-    building each step inside the scan, to the bit (measured on the 1 h car: one run 0.54 ->
-    0.31 s, its per-source budget 2.2 -> 1.7 s; chunks of 8-64 compared, 32 fastest). With
+    same numbers as building each step inside the scan, to the bit (measured on the 1 h car:
+    one run 0.54 -> 0.31 s, its per-source budget 2.2 -> 1.7 s; chunks of 8-64 compared, 32
+    fastest). With
     ``remat`` a chunk's steps are recomputed in the reverse pass (memory: one carry a chunk
     and one chunk's steps)."""
     steps = jax.tree.leaves(xs)[0].shape[0]
