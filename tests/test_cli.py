@@ -145,7 +145,7 @@ def test_entry_point_exit_code_and_no_traceback(tmp_path):
     assert not target.exists()
 
 
-def test_output_that_cannot_be_written_is_a_failure_and_a_reader_that_left_is_not(tmp_path):
+def test_output_that_cannot_be_written_is_a_failure_and_a_reader_that_left_is_not():
     """The program ends without the interpreter's teardown (inspro.cli._end), so its last
     flush is its own: to a full disk it says so and fails; into a pipe whose reader has
     gone (``| head``) it ends quietly with the command's status."""

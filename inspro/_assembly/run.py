@@ -240,9 +240,8 @@ def _scan_in_chunks(steps_of, xs, tmap, noisy, carry, n_keep: int, maybe):
     last chunk is padded with copies of the last step, which leave the carry as it is. The
     same numbers as building each step inside the scan, to the bit (measured on the 1 h car:
     one run 0.54 -> 0.31 s, its per-source budget 2.2 -> 1.7 s; chunks of 8-64 compared, 32
-    fastest). With
-    ``remat`` a chunk's steps are recomputed in the reverse pass (memory: one carry a chunk
-    and one chunk's steps)."""
+    fastest). With ``remat`` a chunk's steps are recomputed in the reverse pass (memory: one
+    carry a chunk and one chunk's steps)."""
     steps = jax.tree.leaves(xs)[0].shape[0]
     pad = -steps % CHUNK
     n = (steps + pad) // CHUNK
